@@ -245,7 +245,9 @@ fn bump(c: &mut u32) {
 
 impl<T: Real> Mekf<T> {
     /// A filter at `position` (world, m) and `attitude` (body → world, normalised), at
-    /// rest, with the configured initial covariance; flagged as flying.
+    /// rest, with the configured initial covariance; flagged as flying. Returns the
+    /// ≈0.6 KB (f32) struct by value: where stack is short (the Crazyflie's stabilizer
+    /// task), build once and use [`Self::reinit`] in place.
     ///
     /// # Errors
     /// [`FilterError::InvalidConfig`] for an invalid configuration,
@@ -256,6 +258,38 @@ impl<T: Real> Mekf<T> {
         position: Vector3<T>,
         attitude: Quaternion<T>,
     ) -> Result<Self, FilterError> {
+        let mut f = Self {
+            config,
+            x: Vector9::zeros(),
+            q: Quaternion::identity(),
+            q_init: Quaternion::identity(),
+            r: Matrix3::identity(),
+            p: Matrix9::zeros(),
+            gyro_sum: Vector3::zeros(),
+            acc_sum: Vector3::zeros(),
+            imu_count: 0,
+            imu_time: T::ZERO,
+            gyro_latest: Vector3::zeros(),
+            flying: true,
+            stats: MekfStats::default(),
+        };
+        f.reinit(&config, position, attitude)?;
+        Ok(f)
+    }
+
+    /// Resets this filter in place to the state [`Self::new`] would build from the same
+    /// arguments (configuration, state, covariance, IMU accumulator, counters, flying
+    /// flag), without a second filter on the stack. All arguments are checked before
+    /// anything is written: on error the filter is unchanged.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn reinit(
+        &mut self,
+        config: &MekfConfig<T>,
+        position: Vector3<T>,
+        attitude: Quaternion<T>,
+    ) -> Result<(), FilterError> {
         config.validate()?;
         let q = attitude
             .try_normalize()
@@ -263,9 +297,10 @@ impl<T: Real> Mekf<T> {
         if !position.is_finite() {
             return Err(FilterError::NonFinite);
         }
-        let c = &config;
+        self.config = *config;
+        let c = &self.config;
         let sq = |s: T| s * s;
-        let p = Matrix9::from_diagonal_array([
+        let diag = [
             sq(c.init_std_xy),
             sq(c.init_std_xy),
             sq(c.init_std_z),
@@ -275,26 +310,28 @@ impl<T: Real> Mekf<T> {
             sq(c.init_std_roll_pitch),
             sq(c.init_std_roll_pitch),
             sq(c.init_std_yaw),
-        ]);
-        let mut x = Vector9::zeros();
-        x.set_fixed_rows::<3, 0>(&position);
-        let mut f = Self {
-            config,
-            x,
-            q,
-            q_init: q,
-            r: q.to_rotation_matrix(),
-            p,
-            gyro_sum: Vector3::zeros(),
-            acc_sum: Vector3::zeros(),
-            imu_count: 0,
-            imu_time: T::ZERO,
-            gyro_latest: Vector3::zeros(),
-            flying: true,
-            stats: MekfStats::default(),
-        };
-        f.bound_covariance();
-        Ok(f)
+        ];
+        for (i, row) in self.p.data.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = if i == j { diag[i] } else { T::ZERO };
+            }
+        }
+        for i in 0..9 {
+            self.x[i] = T::ZERO;
+        }
+        self.x.set_fixed_rows::<3, 0>(&position);
+        self.q = q;
+        self.q_init = q;
+        self.r = q.to_rotation_matrix();
+        self.gyro_sum = Vector3::zeros();
+        self.acc_sum = Vector3::zeros();
+        self.imu_count = 0;
+        self.imu_time = T::ZERO;
+        self.gyro_latest = Vector3::zeros();
+        self.flying = true;
+        self.stats = MekfStats::default();
+        self.bound_covariance();
+        Ok(())
     }
 
     /// Replaces the covariance (symmetrised and bounded). For tests and re-initialisation.
@@ -784,4 +821,107 @@ pub fn tof_std<T: Real>(d: T) -> T {
     // k = ln(80) / 1.5
     let k = T::from_f64(2.921_351_089_782_587);
     T::from_f64(0.0025) * (T::ONE + (k * (d - T::from_f64(2.5))).exp())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Everything observable of a filter, for bit-exact comparison.
+    fn snapshot(f: &Mekf<f32>) -> ([f32; 9], [[f32; 9]; 9], [f32; 4], MekfStats) {
+        let q = f.attitude();
+        let mut x = [0.0; 9];
+        for i in 0..9 {
+            x[i] = f.state()[i];
+        }
+        (x, f.covariance().data, [q.w, q.x, q.y, q.z], *f.stats())
+    }
+
+    fn run(f: &mut Mekf<f32>, steps: usize) {
+        let g = Vector3::new(0.01, -0.02, 0.005);
+        let a = Vector3::new(0.1, -0.05, 9.9);
+        for k in 0..steps {
+            f.add_imu(&g, &a, 0.002).unwrap();
+            if k % 10 == 0 {
+                f.update_tof(1.0, 0.01);
+                f.update_flow(0.3, -0.2, 0.25, 0.01);
+            }
+            if k % 25 == 0 {
+                f.update_position(&Vector3::new(0.05, 0.1, 1.0), 0.01);
+            }
+        }
+    }
+
+    #[test]
+    fn reinit_equals_new() {
+        let cfg = MekfConfig::<f32> {
+            proc_noise_acc_xy: 1.5,
+            init_std_xy: 0.02,
+            ..MekfConfig::default()
+        };
+        let (p0, q0) = (
+            Vector3::new(0.5, -0.3, 1.0),
+            Quaternion::from_axis_angle(&Vector3::new(0.0, 0.0, 1.0), 0.4),
+        );
+        // A used filter with another configuration, an accumulator half full, counters
+        // non-zero and the flying flag cleared.
+        let mut used = Mekf::new(
+            MekfConfig::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        run(&mut used, 333);
+        used.set_flying(false);
+        used.update_tof(f32::NAN, 0.01);
+        used.add_imu(&Vector3::zeros(), &Vector3::new(0.0, 0.0, 9.81), 0.002)
+            .unwrap();
+        used.reinit(&cfg, p0, q0).unwrap();
+        let mut fresh = Mekf::new(cfg, p0, q0).unwrap();
+        assert_eq!(snapshot(&used), snapshot(&fresh));
+        assert_eq!(used.config(), fresh.config());
+        // Same future: accumulator, flying flag and initial attitude were reset too.
+        run(&mut used, 500);
+        run(&mut fresh, 500);
+        assert_eq!(snapshot(&used), snapshot(&fresh));
+        used.set_flying(false);
+        fresh.set_flying(false);
+        run(&mut used, 100);
+        run(&mut fresh, 100);
+        assert_eq!(snapshot(&used), snapshot(&fresh));
+    }
+
+    #[test]
+    fn reinit_with_bad_arguments_leaves_filter_unchanged() {
+        let mut f = Mekf::new(
+            MekfConfig::<f32>::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        run(&mut f, 120);
+        let before = snapshot(&f);
+        let bad_cfg = MekfConfig {
+            cov_min: -1.0,
+            ..MekfConfig::default()
+        };
+        let q = Quaternion::identity();
+        assert_eq!(
+            f.reinit(&bad_cfg, Vector3::zeros(), q),
+            Err(FilterError::InvalidConfig)
+        );
+        assert_eq!(
+            f.reinit(
+                &MekfConfig::default(),
+                Vector3::zeros(),
+                Quaternion::new(0.0, 0.0, 0.0, 0.0)
+            ),
+            Err(FilterError::InvalidQuaternion)
+        );
+        assert_eq!(
+            f.reinit(&MekfConfig::default(), Vector3::new(f32::NAN, 0.0, 0.0), q),
+            Err(FilterError::NonFinite)
+        );
+        assert_eq!(snapshot(&f), before);
+    }
 }
