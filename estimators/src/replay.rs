@@ -1,0 +1,396 @@
+//! Replays of Crazyflie uSD logs through the [`Mekf`] (feature `replay`, needs `std`).
+//!
+//! Two kinds of log are understood (see [`detect`]):
+//!
+//! * **flow + ToF** (`crazyflie/mekf/*`): the logged IMU (`estGyroscope`,
+//!   `estAcceleration`), optical flow (`estFlow`) and ToF (`estTOF`) are fed in time
+//!   order, and the estimate is compared with the on-board `stateEstimate.*` at each
+//!   `fixedFrequency` row ([`replay_flow_tof`]);
+//! * **IMU + motion capture** (`crazyflie/flights/*`): the `fixedFrequency` IMU and the
+//!   motion-capture poses of `estPose` (positions fused, [`replay_mocap`]); compared with
+//!   the pose (just before fusing it) and with the on-board estimate.
+//!
+//! Units are converted by [`crate::units`] only. Samples the filter refuses (a time step
+//! of zero or above 1 s, non-finite values) are skipped and counted, never fatal; a log
+//! that lacks an event or a column is a [`ReplayError`]. What it cannot do: the on-board
+//! estimator's exact sample timing (the replay sorts the logged timestamps, ties in log
+//! order of kind) and the firmware's bias-free assumptions are reproduced only as far as
+//! the logs record them.
+
+use crate::mekf::{tof_std, MekfStats};
+use crate::units::{
+    acc_from_g, flow_from_deck, flow_std_from_deck, gyro_from_deg_s, quat_from_xyzw, range_from_mm,
+    FLOW_RESOLUTION,
+};
+use crate::{FilterError, Mekf, MekfConfig};
+use core::fmt;
+use flightlog::{Event, Log, LogError};
+use linalg::{Quaternion, Vector3};
+use std::vec::Vec;
+
+/// One compared instant: the replayed estimate and the reference (on-board estimate or
+/// motion capture). Position world (m), velocity world (m/s), attitude body → world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Time since the first reference sample, s.
+    pub t: f64,
+    /// Replayed position.
+    pub p: Vector3<f64>,
+    /// Replayed world velocity.
+    pub v: Vector3<f64>,
+    /// Replayed attitude.
+    pub q: Quaternion<f64>,
+    /// Reference position.
+    pub ref_p: Vector3<f64>,
+    /// Reference world velocity (for motion-capture rows: the on-board estimate's, the
+    /// mocap has none).
+    pub ref_v: Vector3<f64>,
+    /// Reference attitude.
+    pub ref_q: Quaternion<f64>,
+}
+
+/// RMS differences over a set of [`Row`]s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rms {
+    /// Position, m (norm of the 3-D difference).
+    pub position_m: f64,
+    /// World velocity, m/s.
+    pub velocity_m_s: f64,
+    /// Attitude, degrees (angle of the relative rotation).
+    pub attitude_deg: f64,
+}
+
+/// RMS differences of position, world velocity and attitude; `None` without rows.
+pub fn rms(rows: &[Row]) -> Option<Rms> {
+    if rows.is_empty() {
+        return None;
+    }
+    let n = rows.len() as f64;
+    let mean = |f: &dyn Fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    Some(Rms {
+        position_m: mean(&|r| (r.p - r.ref_p).norm_squared()).sqrt(),
+        velocity_m_s: mean(&|r| (r.v - r.ref_v).norm_squared()).sqrt(),
+        attitude_deg: mean(&|r| (r.q.conjugate() * r.ref_q).log().norm_squared())
+            .sqrt()
+            .to_degrees(),
+    })
+}
+
+/// The result of a replay.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Replay {
+    /// The estimate against the on-board estimate, at each `fixedFrequency` row.
+    pub vs_onboard: Vec<Row>,
+    /// The estimate against each motion-capture pose, before that pose is fused (empty
+    /// for flow + ToF replays).
+    pub vs_mocap: Vec<Row>,
+    /// The filter's counters at the end.
+    pub stats: MekfStats,
+    /// IMU samples and measurements the filter refused (bad time step, non-finite).
+    pub skipped: u32,
+}
+
+/// Why a log cannot be replayed.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum ReplayError {
+    /// Reading the log, or a missing event/column.
+    Log(LogError),
+    /// The initial state taken from the log was refused by the filter.
+    Filter(FilterError),
+    /// The log's content does not fit the replay (says what).
+    Inconsistent(&'static str),
+}
+
+impl fmt::Display for ReplayError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Log(e) => write!(f, "{e}"),
+            Self::Filter(e) => write!(f, "initial state from the log: {e}"),
+            Self::Inconsistent(what) => write!(f, "log not replayable: {what}"),
+        }
+    }
+}
+
+impl std::error::Error for ReplayError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Log(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<LogError> for ReplayError {
+    fn from(e: LogError) -> Self {
+        Self::Log(e)
+    }
+}
+
+impl From<FilterError> for ReplayError {
+    fn from(e: FilterError) -> Self {
+        Self::Filter(e)
+    }
+}
+
+/// Which replay a log supports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReplayKind {
+    /// IMU, flow and ToF events: [`replay_flow_tof`].
+    FlowTof,
+    /// `fixedFrequency` IMU and `estPose` motion capture: [`replay_mocap`].
+    Mocap,
+}
+
+/// The replay the log's events allow (flow + ToF preferred), `None` if neither.
+pub fn detect(log: &Log) -> Option<ReplayKind> {
+    let has = |n: &str| log.event(n).is_some();
+    if [
+        "estGyroscope",
+        "estAcceleration",
+        "estFlow",
+        "estTOF",
+        "fixedFrequency",
+    ]
+    .iter()
+    .all(|n| has(n))
+    {
+        Some(ReplayKind::FlowTof)
+    } else if has("fixedFrequency") && has("estPose") {
+        Some(ReplayKind::Mocap)
+    } else {
+        None
+    }
+}
+
+/// How the deck's raw flow `(deltaX, deltaY)` is mapped to body pixels: the correct
+/// mapping ([`flow_from_deck`]) and two deliberate mistakes, for tests that show a
+/// wrong mapping is detected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowMapping {
+    /// [`flow_from_deck`].
+    Correct,
+    /// Sign-corrected but x and y not swapped (a wrong deck mounting).
+    AxesNotSwapped,
+    /// Swapped but with both signs flipped.
+    SignFlipped,
+}
+
+fn map_flow(m: FlowMapping, dx: f64, dy: f64) -> (f64, f64) {
+    let (x, y) = flow_from_deck(dx, dy);
+    match m {
+        FlowMapping::Correct => (x, y),
+        FlowMapping::AxesNotSwapped => (-dx * FLOW_RESOLUTION, -dy * FLOW_RESOLUTION),
+        FlowMapping::SignFlipped => (-x, -y),
+    }
+}
+
+/// The firmware defaults with the firmware's ToF cone model (7.5° half field of view),
+/// so that a flow + ToF replay compares like with like.
+pub fn flow_tof_config() -> MekfConfig<f64> {
+    MekfConfig {
+        tof_cone_half_angle: 7.5f64.to_radians(),
+        ..MekfConfig::default()
+    }
+}
+
+/// Standard deviation of a motion-capture position used by [`replay_mocap`], m (the
+/// firmware's default for external positions).
+pub const MOCAP_STD_M: f64 = 0.01;
+
+struct Onboard<'a> {
+    cols: [&'a [f64]; 10],
+}
+
+impl<'a> Onboard<'a> {
+    fn new(e: &'a Event) -> Result<Self, LogError> {
+        let n = ["x", "y", "z", "vx", "vy", "vz", "qx", "qy", "qz", "qw"];
+        let mut cols: [&[f64]; 10] = [&[]; 10];
+        for (c, name) in cols.iter_mut().zip(n) {
+            *c = e.get(&std::format!("stateEstimate.{name}"))?;
+        }
+        Ok(Self { cols })
+    }
+    fn at(&self, i: usize) -> (Vector3<f64>, Vector3<f64>, Quaternion<f64>) {
+        let c = |k: usize| self.cols[k][i];
+        (
+            Vector3::new(c(0), c(1), c(2)),
+            Vector3::new(c(3), c(4), c(5)),
+            quat_from_xyzw([c(6), c(7), c(8), c(9)]),
+        )
+    }
+}
+
+fn cols3<'a>(e: &'a Event, names: [&str; 3]) -> Result<[&'a [f64]; 3], LogError> {
+    Ok([e.get(names[0])?, e.get(names[1])?, e.get(names[2])?])
+}
+
+fn row(f: &Mekf<f64>, t: f64, r: (Vector3<f64>, Vector3<f64>, Quaternion<f64>)) -> Row {
+    Row {
+        t,
+        p: f.position(),
+        v: f.velocity_world(),
+        q: f.attitude(),
+        ref_p: r.0,
+        ref_v: r.1,
+        ref_q: r.2,
+    }
+}
+
+fn micros(t: u64, t0: u64) -> f64 {
+    t.saturating_sub(t0) as f64 * 1e-6
+}
+
+/// Flow + ToF replay: the logged IMU, flow and ToF in time order through an MEKF with
+/// `config`, started from the first on-board estimate (position, velocity, attitude);
+/// compared with the on-board estimate at each `fixedFrequency` row
+/// ([`Replay::vs_onboard`]). ToF std from [`tof_std`], flow std from the log.
+///
+/// # Errors
+/// A missing event or column, gyro and accelerometer counts that differ, no
+/// `fixedFrequency` row, or a first on-board state the filter refuses.
+pub fn replay_flow_tof(
+    log: &Log,
+    config: &MekfConfig<f64>,
+    mapping: FlowMapping,
+) -> Result<Replay, ReplayError> {
+    let gy = log.get_event("estGyroscope")?;
+    let ac = log.get_event("estAcceleration")?;
+    let fl = log.get_event("estFlow")?;
+    let tf = log.get_event("estTOF")?;
+    let st = log.get_event("fixedFrequency")?;
+    if gy.len() != ac.len() {
+        return Err(ReplayError::Inconsistent(
+            "estGyroscope and estAcceleration have different sample counts",
+        ));
+    }
+    let onboard = Onboard::new(st)?;
+    let g = cols3(gy, ["gyro.x", "gyro.y", "gyro.z"])?;
+    let a = cols3(ac, ["acc.x", "acc.y", "acc.z"])?;
+    let (fdx, fdy, fstd) = (
+        fl.get("motion.deltaX")?,
+        fl.get("motion.deltaY")?,
+        fl.get("motion.std")?,
+    );
+    let zr = tf.get("range.zrange")?;
+    let Some(&t0) = st.timestamps.first() else {
+        return Err(ReplayError::Inconsistent("no fixedFrequency rows"));
+    };
+    // Merge by timestamp; kinds: 0 IMU pair (gyro time), 1 flow, 2 ToF, 3 compare.
+    let mut items: Vec<(u64, u8, usize)> =
+        Vec::with_capacity(gy.len() + fl.len() + tf.len() + st.len());
+    items.extend(gy.timestamps.iter().enumerate().map(|(i, &t)| (t, 0, i)));
+    items.extend(fl.timestamps.iter().enumerate().map(|(i, &t)| (t, 1, i)));
+    items.extend(tf.timestamps.iter().enumerate().map(|(i, &t)| (t, 2, i)));
+    items.extend(st.timestamps.iter().enumerate().map(|(i, &t)| (t, 3, i)));
+    items.sort_unstable();
+    let (p0, v0, q0) = onboard.at(0);
+    let mut f = Mekf::new(*config, p0, q0)?;
+    f.set_velocity_body(&q0.inverse_rotate(&v0))?;
+    let mut out = Replay {
+        vs_onboard: Vec::with_capacity(st.len()),
+        ..Replay::default()
+    };
+    let (mut last_imu, mut last_flow) = (None::<u64>, None::<u64>);
+    for (t, kind, i) in items {
+        match kind {
+            0 => {
+                if let Some(tp) = last_imu {
+                    let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
+                    let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
+                    if f.add_imu(&w, &s, micros(t, tp)).is_err() {
+                        out.skipped = out.skipped.saturating_add(1);
+                    }
+                }
+                last_imu = Some(t);
+            }
+            1 => {
+                if let Some(tp) = last_flow {
+                    let (px, py) = map_flow(mapping, fdx[i], fdy[i]);
+                    f.update_flow(px, py, flow_std_from_deck(fstd[i]), micros(t, tp));
+                }
+                last_flow = Some(t);
+            }
+            2 => {
+                let d = range_from_mm(zr[i]);
+                f.update_tof(d, tof_std(d));
+            }
+            _ => out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i))),
+        }
+    }
+    out.stats = *f.stats();
+    Ok(out)
+}
+
+/// IMU + motion-capture replay: the `fixedFrequency` IMU and the `estPose` positions
+/// (std [`MOCAP_STD_M`]) through an MEKF with `config`, started at the first pose with
+/// the on-board velocity of the closest earlier row. [`Replay::vs_mocap`] compares with
+/// each new pose before fusing it (its velocity reference is the on-board estimate's),
+/// [`Replay::vs_onboard`] with the on-board estimate at each row from the first pose on.
+///
+/// # Errors
+/// A missing event or column, no pose, or a first pose the filter refuses.
+pub fn replay_mocap(log: &Log, config: &MekfConfig<f64>) -> Result<Replay, ReplayError> {
+    let ff = log.get_event("fixedFrequency")?;
+    let pose = log.get_event("estPose")?;
+    let onboard = Onboard::new(ff)?;
+    let pos = cols3(pose, ["locSrv.x", "locSrv.y", "locSrv.z"])?;
+    let quat = [
+        pose.get("locSrv.qx")?,
+        pose.get("locSrv.qy")?,
+        pose.get("locSrv.qz")?,
+        pose.get("locSrv.qw")?,
+    ];
+    let g = cols3(ff, ["gyro.x", "gyro.y", "gyro.z"])?;
+    let a = cols3(ff, ["acc.x", "acc.y", "acc.z"])?;
+    let mocap = |i: usize| {
+        (
+            Vector3::new(pos[0][i], pos[1][i], pos[2][i]),
+            quat_from_xyzw([quat[0][i], quat[1][i], quat[2][i], quat[3][i]]),
+        )
+    };
+    let Some(&t0) = pose.timestamps.first() else {
+        return Err(ReplayError::Inconsistent("no estPose rows"));
+    };
+    if ff.is_empty() {
+        return Err(ReplayError::Inconsistent("no fixedFrequency rows"));
+    }
+    let mut items: Vec<(u64, u8, usize)> = Vec::with_capacity(ff.len() + pose.len());
+    items.extend(ff.timestamps.iter().enumerate().map(|(i, &t)| (t, 1, i)));
+    items.extend(pose.timestamps.iter().enumerate().map(|(i, &t)| (t, 0, i)));
+    items.sort_unstable();
+    // The last row at or before `t` (the first row if none).
+    let before = |t: u64| ff.timestamps.partition_point(|&s| s <= t).saturating_sub(1);
+    let (p0, q0) = mocap(0);
+    let (_, v0, _) = onboard.at(before(t0));
+    let mut f = Mekf::new(*config, p0, q0)?;
+    f.set_velocity_body(&q0.inverse_rotate(&v0))?;
+    let mut out = Replay::default();
+    let (mut last_imu, mut last_pose_t) = (None::<u64>, 0u64);
+    for (t, kind, i) in items {
+        if t < t0 {
+            continue;
+        }
+        if kind == 0 {
+            let (p, q) = mocap(i);
+            if i > 0 && t != last_pose_t {
+                let (_, rv, _) = onboard.at(before(t));
+                out.vs_mocap.push(row(&f, micros(t, t0), (p, rv, q)));
+            }
+            last_pose_t = t;
+            f.update_position(&p, MOCAP_STD_M);
+        } else {
+            if let Some(tp) = last_imu {
+                let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
+                let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
+                if f.add_imu(&w, &s, micros(t, tp)).is_err() {
+                    out.skipped = out.skipped.saturating_add(1);
+                }
+            }
+            last_imu = Some(t);
+            out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
+        }
+    }
+    out.stats = *f.stats();
+    Ok(out)
+}
