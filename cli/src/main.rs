@@ -68,7 +68,8 @@ struct ValidateArgs {
 
 #[derive(Args)]
 struct FlyArgs {
-    /// hover, step, figure8, or a poly4d CSV file (Crazyswarm/cflib format).
+    /// hover, step, figure8, gates (slalom through three gates), or a poly4d CSV file
+    /// (Crazyswarm/cflib format).
     #[arg(long, default_value = "figure8")]
     scenario: scenario::Scenario,
     /// Estimator feeding the controller.

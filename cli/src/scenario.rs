@@ -25,6 +25,9 @@ pub enum Scenario {
     Step,
     /// The built-in figure-8 (see [`figure8`]).
     Figure8,
+    /// A slalom through the built-in [`GATES`], planned by `rfr plan`'s minimum-snap
+    /// planner (see [`gates_plan`]).
+    Gates,
     /// A poly4d CSV (Crazyswarm/cflib format), flown offset to `FLIGHT_HEIGHT`
     /// if it starts on the ground.
     Csv(std::path::PathBuf),
@@ -37,12 +40,11 @@ impl std::str::FromStr for Scenario {
             "hover" => Scenario::Hover,
             "step" => Scenario::Step,
             "figure8" => Scenario::Figure8,
+            "gates" => Scenario::Gates,
             p if p.ends_with(".csv") => Scenario::Csv(p.into()),
-            other => {
-                return Err(format!(
-                    "unknown scenario `{other}` (expected hover, step, figure8 or a .csv file)"
-                ))
-            }
+            other => return Err(format!(
+                "unknown scenario `{other}` (expected hover, step, figure8, gates or a .csv file)"
+            )),
         })
     }
 }
@@ -82,6 +84,11 @@ pub fn build(scenario: &Scenario, time_scale: f64, duration: Option<f64>) -> Res
             let len = t.duration() + 2.0;
             (t, 1.0, len)
         }
+        Scenario::Gates => {
+            let t = gates_plan()?.time_scaled(time_scale)?;
+            let len = t.duration() + 2.0;
+            (t, 1.0, len)
+        }
         Scenario::Csv(path) => {
             let t = load_csv(path)?.time_scaled(time_scale)?;
             let len = t.duration() + 2.0;
@@ -97,6 +104,74 @@ pub fn build(scenario: &Scenario, time_scale: f64, duration: Option<f64>) -> Res
         t_start,
         duration,
     })
+}
+
+/// A square gate the vehicle flies through: centre, heading of its normal (yaw, the
+/// flight direction through it) and inner side length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gate {
+    /// Centre [m].
+    pub center: [f64; 3],
+    /// Yaw of the gate's normal [rad].
+    pub yaw: f64,
+    /// Inner side length [m].
+    pub size: f64,
+}
+
+/// The gates of the built-in slalom: three 0.5 m gates at ±0.4 m off the x axis.
+pub const GATES: [Gate; 3] = [
+    Gate {
+        center: [1.0, 0.4, FLIGHT_HEIGHT],
+        yaw: 0.0,
+        size: 0.5,
+    },
+    Gate {
+        center: [2.0, -0.4, FLIGHT_HEIGHT],
+        yaw: 0.0,
+        size: 0.5,
+    },
+    Gate {
+        center: [3.0, 0.4, FLIGHT_HEIGHT],
+        yaw: 0.0,
+        size: 0.5,
+    },
+];
+
+/// Speed through each gate of the slalom [m/s], along its normal.
+pub const GATE_SPEED: f64 = 0.8;
+
+/// The slalom: rest at (0, 0, 1 m), through each of [`GATES`] along its normal at
+/// [`GATE_SPEED`], rest at (4, 0, 1 m); 2 s per leg, minimum snap (`crate::plan`).
+pub fn gates_plan() -> Result<MissionTrajectory> {
+    use crate::plan::{PlanFile, Waypoint};
+    let wp = |p: [f64; 3], v: Option<[f64; 3]>| Waypoint {
+        position: Some(p),
+        velocity: v,
+        acceleration: None,
+        duration: Some(2.0),
+    };
+    let mut waypoint = vec![Waypoint {
+        duration: None,
+        ..wp([0.0, 0.0, FLIGHT_HEIGHT], None)
+    }];
+    for g in &GATES {
+        let (s, c) = g.yaw.sin_cos();
+        waypoint.push(wp(g.center, Some([GATE_SPEED * c, GATE_SPEED * s, 0.0])));
+    }
+    waypoint.push(wp([4.0, 0.0, FLIGHT_HEIGHT], None));
+    crate::plan::plan(&PlanFile {
+        total_time: None,
+        continuity: None,
+        waypoint,
+    })
+}
+
+/// The gates a scenario flies through (empty for all but [`Scenario::Gates`]).
+pub fn gates_of(s: &Scenario) -> &'static [Gate] {
+    match s {
+        Scenario::Gates => &GATES,
+        _ => &[],
+    }
 }
 
 /// Reads a poly4d CSV; a trajectory starting below 0.2 m is lifted by `FLIGHT_HEIGHT`
@@ -259,5 +334,22 @@ mod tests {
         assert!(build(&Scenario::Figure8, 0.0, None).is_err());
         assert!(build(&Scenario::Hover, 1.0, Some(-1.0)).is_err());
         assert!("nonsense".parse::<Scenario>().is_err());
+    }
+
+    #[test]
+    fn the_slalom_passes_every_gate_along_its_normal() {
+        let t = gates_plan().unwrap();
+        for (k, g) in GATES.iter().enumerate() {
+            let r = t.eval(2.0 * (k + 1) as f64);
+            let c = Vector3::new(g.center[0], g.center[1], g.center[2]);
+            assert!((r.pos - c).norm() < 1e-6, "gate {k}: {:?}", r.pos);
+            let dir = Vector3::new(g.yaw.cos(), g.yaw.sin(), 0.0);
+            assert!(
+                (r.vel - dir * GATE_SPEED).norm() < 1e-6,
+                "gate {k}: {:?}",
+                r.vel
+            );
+        }
+        assert!(t.eval(t.duration()).vel.norm() < 1e-6);
     }
 }
