@@ -216,7 +216,7 @@ SETTINGS = dict(
     eps_rel=1e-5,
     eps_prim_inf=1e-4,
     eps_dual_inf=1e-4,
-    max_iter=4000,
+    max_iter=1000,
     check_termination=5,
     scaling=10,
     adaptive_rho=False,
@@ -229,6 +229,14 @@ SETTINGS = dict(
 # reliably; 1e-4 on the residuals still puts the cost within ≈1e-5 relative of the optimum.
 F32_EPS = 1e-4
 RHO_GRID = [10.0 ** (k / 4.0) for k in range(-16, 9)]  # 1e-4 … 1e2
+# Infeasibility-detection phase (planning::minsnap::admm::Detect): a second factor at a
+# larger ρ. With fixed ρ, OSQP needs ∝ 1/ρ iterations until δy certifies infeasibility
+# (slalom QP, a corridor box out of reach: 23 690 iterations at ρ = 1e-3, 240 at 0.1,
+# 30–300 for ρ ≥ 0.3, measured with this package). choose_rho_detect() picks ρ from this
+# grid on a family of infeasible variants of the problem; the phase may take twice the
+# worst count of that family.
+RHO_DETECT_GRID = [10.0 ** (k / 4.0) for k in range(-4, 9)]  # 0.1 … 100
+DETECT_MARGIN = 2
 
 
 def _setup(p, a, lo, hi, rho):
@@ -251,6 +259,40 @@ def choose_rho(p, a, los, his) -> float:
     if best is None:
         raise RuntimeError("no rho in the grid solves the problem")
     return best[1]
+
+
+def infeasible_variants(lo, hi, ine, mi: int):
+    """Per piece and axis, the bounds with the middle corridor sample of that piece moved
+    2–3 m beyond its upper bound: unreachable within 0.15 s of the lane under the
+    velocity bounds (Clarabel certifies such cases infeasible in the Rust test)."""
+    out = []
+    corridor = [k for k in range(mi)]
+    for ax in range(3):
+        for k in corridor[1::6]:  # rows per piece: 3 corridor samples, 3 velocity samples
+            l = lo[ax][ine].copy()
+            u = hi[ax][ine].copy()
+            l[k], u[k] = u[k] + 2.0, u[k] + 3.0
+            out.append((ax, l, u))
+    return out
+
+
+def choose_rho_detect(p, a, variants) -> tuple[float, int]:
+    """ρ of the detection phase: the fewest iterations to a primal-infeasibility
+    certificate in the worst variant (cold start). Returns (ρ, worst iterations)."""
+    best = None
+    for rho in RHO_DETECT_GRID:
+        worst = 0
+        for l, u in variants:
+            s = osqp.OSQP()
+            st = dict(SETTINGS, max_iter=5000)
+            s.setup(sp.csc_matrix(np.triu(p)), np.zeros(p.shape[0]), sp.csc_matrix(a), l, u, rho=rho, **st)
+            r = s.solve()
+            worst = max(worst, r.info.iter if r.info.status == "primal infeasible" else 10**9)
+        if best is None or worst < best[1]:
+            best = (rho, worst)
+    if best is None or best[1] >= 10**9:
+        raise RuntimeError("no detection rho certifies every infeasible variant")
+    return best
 
 
 _ARRAY = re.compile(r"OSQP(Float|Int) (\w+)\[(\d+)\] = \{(.*?)\};", re.S)
@@ -340,6 +382,14 @@ def emit(name: str, qp: Qp, doc: str) -> str:
         rho = choose_rho(pr, ar, lr, ur)
         rhos = [rho] * 3
         ws = [read_codegen(_setup(pr, ar, lr[ax], ur[ax], rho)) for ax in range(3)]
+        variants = [(l - a[ine] @ x0[ax], u - a[ine] @ x0[ax])
+                    for ax, l, u in infeasible_variants(lo, hi, ine, mi)]
+        rho_det, det_worst = choose_rho_detect(pr, ar, variants)
+        det_max_iter = DETECT_MARGIN * det_worst
+        wd = read_codegen(_setup(pr, ar, lr[0], ur[0], rho_det))
+        # the detection factor shares the main factor's pattern, permutation and scaling
+        for key in ("linsys_L_p", "linsys_L_i", "linsys_P", "scaling_D_val", "scaling_E_val", "c"):
+            assert np.array_equal(wd[key], ws[0][key]), f"{key} differs between the two factors"
         res = [_setup(pr, ar, lr[ax], ur[ax], rho).solve() for ax in range(3)]
         # One factor serves all axes: the setup (scaling, ρ vector, factor) must not
         # depend on which axis' bounds it saw.
@@ -358,7 +408,9 @@ def emit(name: str, qp: Qp, doc: str) -> str:
                    f"{fmt(rho)} for all axes (fewest iterations of a {len(RHO_GRID)}-point sweep); "
                    f"σ = {fmt(st['sigma'])}, α = {fmt(st['alpha'])}, ε_abs = ε_rel = {fmt(st['eps_abs'])} "
                    f"(f32 tables: {fmt(F32_EPS)}), "
-                   f"check every {st['check_termination']}.\n")
+                   f"check every {st['check_termination']}, at most {st['max_iter']} iterations; "
+                   f"infeasibility-detection factor at ρ = {fmt(rho_det)} for at most {det_max_iter} more "
+                   f"({DETECT_MARGIN}× the worst of {len(variants)} infeasible variants: {det_worst}).\n")
         out.append(f"//! Sizes: nnz(P̄) = {nnz_p}, nnz(Ā) = {nnz_a}, nnz(L) = {nnz_l}, K = {k}.\n")
         out.append(f"//! Operation count: ≈{iter_ops} multiply-adds per ADMM iteration (KKT solve "
                    f"2·nnz(L) + K), ≈{check_ops} per termination check; bound update "
@@ -367,7 +419,7 @@ def emit(name: str, qp: Qp, doc: str) -> str:
     out.append("\n")
     out.append("use crate::minsnap::{PlanError, Problem};\nuse linalg::{Real, Vector3};\n")
     if mi:
-        out.append("use crate::minsnap::admm::{GenScalar, QpData, Settings};\n")
+        out.append("use crate::minsnap::admm::{Detect, GenScalar, QpData, Settings};\n")
         out.append("use crate::minsnap::reduced::Reduction;\n")
     out.append("\n")
     out.append(f"/// Decision variables per axis.\npub const N: usize = {n};\n")
@@ -411,6 +463,10 @@ def emit(name: str, qp: Qp, doc: str) -> str:
             s += _arr(f"L_DINV_{T}", ty, w["linsys_Dinv"])
             s += _arr(f"RHO_{T}", ty, w["work_rho_vec_val"])
             s += _arr(f"RHO_INV_{T}", ty, w["work_rho_inv_vec_val"])
+            s += _arr(f"DET_L_X_{T}", ty, wd["linsys_L_x"])
+            s += _arr(f"DET_L_DINV_{T}", ty, wd["linsys_Dinv"])
+            s += _arr(f"DET_RHO_{T}", ty, wd["work_rho_vec_val"])
+            s += _arr(f"DET_RHO_INV_{T}", ty, wd["work_rho_inv_vec_val"])
             s += f"/// Reduction tables in {ty}.\n"
             s += f"pub static REDUCTION_{T}: Reduction<'static, {ty}> = Reduction {{\n"
             s += f"    fix_rows: &FIX_ROWS,\n    ineq_rows: &INEQ_ROWS,\n"
@@ -436,7 +492,11 @@ def emit(name: str, qp: Qp, doc: str) -> str:
                 s += f"            eps_dual_inf: {fmt(st['eps_dual_inf'])},\n"
                 s += f"            max_iter: {st['max_iter']},\n"
                 s += f"            check_termination: {st['check_termination']},\n"
-                s += "        },\n    };\n"
+                s += "        },\n"
+                s += f"        detect: Some(Detect {{\n            rho: {fmt(rho_det)},\n"
+                s += f"            l_val: &DET_L_X_{T},\n            l_dinv: &DET_L_DINV_{T},\n"
+                s += f"            rho_vec: &DET_RHO_{T},\n            rho_inv_vec: &DET_RHO_INV_{T},\n"
+                s += f"            max_iter: {det_max_iter},\n        }}),\n    }};\n"
             return s
 
         w0 = ws[0]

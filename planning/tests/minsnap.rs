@@ -260,44 +260,113 @@ fn vector_update_moves_gates_without_refactorisation() {
     assert!((s.eval(4.8 * 0.5, 0) - g).norm() < 1e-6);
 }
 
-#[test]
-fn infeasible_and_non_finite_inputs_are_reported() {
+/// The slalom problem with the bounds of one corridor sample replaced (all axes).
+fn slalom_with_box(
+    piece: usize,
+    sample: usize,
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+) -> Problem<f64, { qp_slalom::N }, { qp_slalom::M }> {
     let mut p = qp_slalom::build::<f64>().expect("build");
-    let mut solver =
-        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
-    // a corridor box on piece 1 that the gate at knot 2 (y = 0.25) cannot reach under
-    // the velocity bound: y ∈ [3, 4] m within 0.2 s of a gate at 0.25 m, |v_y| ≤ 2 m/s
     let i = p
         .rows()
         .iter()
-        .position(|r| {
-            matches!(
-                r.kind,
-                RowKind::Corridor {
-                    piece: 1,
-                    sample: 2
-                }
-            )
-        })
+        .position(|r| r.kind == RowKind::Corridor { piece, sample })
         .expect("row");
-    let r = p.rows()[i];
-    p.set_bounds(
-        i,
-        Vector3::new(r.lower[0], 3.0, r.lower[2]),
-        Vector3::new(r.upper[0], 4.0, r.upper[2]),
-    )
-    .expect("set");
-    // With the generated ρ = 1e-3 the infeasibility certificate converges slowly: Python
-    // OSQP on the same data also stops at max_iter (checked when the generator was
-    // written). What must hold: y is reported unsolved and no coefficients come back.
-    match solver.solve(&p) {
+    p.set_bounds(i, lo, hi).expect("set");
+    p
+}
+
+#[test]
+fn infeasible_corridors_are_certified_primal_infeasible() {
+    let mut solver =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let d = qp_slalom::data::<f64>();
+    let limit = d.settings.max_iter + d.detect.expect("detection factor").max_iter;
+    // (axis, box): y ∈ [3, 4] m on piece 1 within 0.2 s of the gate at y = 0.25 m under
+    // |v_y| ≤ 2 m/s; z ∈ [2, 3] m on piece 5 (the lane is z ∈ [0.95, 1.05] m on the
+    // neighbouring samples, |v_z| ≤ 0.5 m/s); x ∈ [−5, −4] m on piece 6.
+    let cases = [
+        (
+            1,
+            1,
+            2,
+            Vector3::new(0.3, 3.0, 0.95),
+            Vector3::new(1.0, 4.0, 1.05),
+        ),
+        (
+            2,
+            5,
+            0,
+            Vector3::new(2.4, -0.3, 2.0),
+            Vector3::new(3.1, 0.3, 3.0),
+        ),
+        (
+            0,
+            6,
+            1,
+            Vector3::new(-5.0, -0.3, 0.95),
+            Vector3::new(-4.0, 0.3, 1.05),
+        ),
+    ];
+    for (axis, piece, sample, lo, hi) in cases {
+        let p = slalom_with_box(piece, sample, lo, hi);
+        // Clarabel agrees that the axis is infeasible
+        assert!(
+            minsnap_common::clarabel_infeasible(&p, axis),
+            "case piece {piece}: Clarabel finds axis {axis} feasible"
+        );
+        solver.cold_start();
+        match solver.solve(&p) {
+            Err(PlanError::Solver {
+                axis: a,
+                status: Status::PrimalInfeasible,
+            }) => {
+                // axes before the infeasible one may solve; the first failing one is it
+                assert_eq!(a, axis, "piece {piece}");
+            }
+            other => {
+                panic!("piece {piece}: expected PrimalInfeasible on axis {axis}, got {other:?}")
+            }
+        }
+        let it = solver.axis(axis).iterations();
+        println!("infeasible box on piece {piece}, axis {axis}: PrimalInfeasible after {it} iterations (limit {limit})");
+        assert!(it <= limit);
+        assert!(solver.axis(axis).solution().is_none());
+        assert!(solver.axis(axis).dual().is_none());
+    }
+    // the same certificate in f32
+    let mut s32 =
+        SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let p64 = slalom_with_box(1, 2, cases[0].3, cases[0].4);
+    let mut p32 = qp_slalom::build::<f32>().expect("build");
+    for (i, r) in p64.rows().iter().enumerate() {
+        if !r.kind.is_equality() {
+            let c = |v: Vector3<f64>| Vector3::new(v[0] as f32, v[1] as f32, v[2] as f32);
+            p32.set_bounds(i, c(r.lower), c(r.upper)).expect("set");
+        }
+    }
+    match s32.solve(&p32) {
         Err(PlanError::Solver {
             axis: 1,
-            status: Status::PrimalInfeasible | Status::MaxIterations,
+            status: Status::PrimalInfeasible,
         }) => {}
-        other => panic!("expected an unsolved y axis, got {other:?}"),
+        other => panic!("f32: expected PrimalInfeasible on y, got {other:?}"),
     }
-    assert!(solver.axis(1).solution().is_none());
+    println!(
+        "f32: PrimalInfeasible after {} iterations",
+        s32.axis(1).iterations()
+    );
+    // a feasible problem afterwards solves again (the failed solve left a cold start)
+    assert!(solver
+        .solve(&qp_slalom::build::<f64>().expect("build"))
+        .is_ok());
+}
+
+#[test]
+fn non_finite_inputs_are_reported() {
+    let mut solver =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
     // NaN waypoint: refused by the builder …
     let mut q = qp_slalom::build::<f64>().expect("build");
     let gate = q

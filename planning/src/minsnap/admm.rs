@@ -14,6 +14,16 @@
 //! [`Admm::new`]). The solver never returns coefficients unless the status is
 //! [`Status::Solved`].
 //!
+//! Infeasibility detection: with a fixed ρ, the number of iterations until δy certifies
+//! infeasibility grows like 1/ρ (measured on the slalom QP with Python OSQP: 23 690
+//! iterations at ρ = 10⁻³, 240 at 0.1, ≈ 60 at ρ ≥ 1), while the ρ that solves feasible
+//! corridor problems fastest is small (10⁻³: 45 iterations). OSQP's adaptive ρ would
+//! handle this but needs a refactorisation. Here the generator stores a second factor at
+//! a large ρ ([`Detect`]); when the main phase ends at its iteration limit, ADMM continues
+//! from its iterates with that factor for at most `Detect::max_iter` iterations, where the
+//! certificates (or the residual test) resolve quickly. An extension of OSQP's embedded
+//! mode 1, which has no such phase.
+//!
 //! Limits: P and A cannot change (durations and the constraint pattern are fixed);
 //! a row that is an equality (l = u) at generation must stay one, because its ρ is 10³
 //! times larger (OSQP's `RHO_EQ_OVER_RHO_INEQ`).
@@ -72,6 +82,24 @@ pub struct Settings<T> {
     pub check_termination: u32,
 }
 
+/// The second KKT factor of the infeasibility-detection phase: the same sparsity pattern,
+/// permutation and scaling as the main factor, another ρ.
+#[derive(Clone, Copy, Debug)]
+pub struct Detect<'a, T> {
+    /// ρ of this phase (inequality rows).
+    pub rho: T,
+    /// Values of L (pattern of [`QpData::l_colptr`], [`QpData::l_rowind`]).
+    pub l_val: &'a [T],
+    /// 1 / D.
+    pub l_dinv: &'a [T],
+    /// ρ per constraint.
+    pub rho_vec: &'a [T],
+    /// 1 / ρ per constraint.
+    pub rho_inv_vec: &'a [T],
+    /// Iteration limit of this phase (added to [`Settings::max_iter`]).
+    pub max_iter: u32,
+}
+
 /// Scaled problem data and the KKT factor, as produced by OSQP's setup (see
 /// `codegen/rfr_codegen/qp.py`). All matrices are CSC with 0-based indices.
 #[derive(Clone, Copy, Debug)]
@@ -120,6 +148,8 @@ pub struct QpData<'a, T> {
     pub rho_inv_vec: &'a [T],
     /// Settings.
     pub settings: Settings<T>,
+    /// Optional infeasibility-detection factor (module docs).
+    pub detect: Option<Detect<'a, T>>,
 }
 
 /// A scalar type for which generated data exist in both precisions: picks the table of
@@ -212,6 +242,7 @@ pub struct Admm<'a, T, const N: usize, const M: usize, const K: usize> {
     rejected: Option<Status>,
     prim_ok: bool,
     dual_ok: bool,
+    detecting: bool,
 }
 
 fn csc_ok(colptr: &[usize], rowind: &[usize], nval: usize, cols: usize, rows: usize) -> bool {
@@ -249,7 +280,13 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             && data.scale_einv.len() == M
             && data.rho_vec.len() == M
             && data.rho_inv_vec.len() == M
-            && data.settings.check_termination >= 1;
+            && data.settings.check_termination >= 1
+            && data.detect.is_none_or(|f| {
+                f.l_val.len() == data.l_val.len()
+                    && f.l_dinv.len() == K
+                    && f.rho_vec.len() == M
+                    && f.rho_inv_vec.len() == M
+            });
         if !ok {
             return Err(DataError::Malformed);
         }
@@ -278,6 +315,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             rejected: None,
             prim_ok: false,
             dual_ok: false,
+            detecting: false,
         })
     }
 
@@ -436,10 +474,20 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         }
     }
 
+    /// (L values, D⁻¹, ρ, ρ⁻¹) of the active phase.
+    fn factor(&self) -> (&'a [T], &'a [T], &'a [T], &'a [T]) {
+        let d = self.data;
+        match (self.detecting, d.detect) {
+            (true, Some(f)) => (f.l_val, f.l_dinv, f.rho_vec, f.rho_inv_vec),
+            _ => (d.l_val, d.l_dinv, d.rho_vec, d.rho_inv_vec),
+        }
+    }
+
     /// Solve the KKT system in place on `sol` (QDLDL: permute, L, D⁻¹, Lᵀ, permute back).
     /// Column slices are cut once per column so the inner loops carry one bounds check.
     fn kkt_solve(&mut self) {
         let d = self.data;
+        let (l_val, l_dinv, _, _) = self.factor();
         let bp = &mut self.bp;
         for (b, &p) in bp.iter_mut().zip(d.perm) {
             *b = self.sol[p];
@@ -447,17 +495,17 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         for j in 0..K {
             let (s, e) = (d.l_colptr[j], d.l_colptr[j + 1]);
             let bj = bp[j];
-            for (&i, &v) in d.l_rowind[s..e].iter().zip(&d.l_val[s..e]) {
+            for (&i, &v) in d.l_rowind[s..e].iter().zip(&l_val[s..e]) {
                 bp[i] -= v * bj;
             }
         }
-        for (b, &di) in bp.iter_mut().zip(d.l_dinv) {
+        for (b, &di) in bp.iter_mut().zip(l_dinv) {
             *b *= di;
         }
         for j in (0..K).rev() {
             let (s, e) = (d.l_colptr[j], d.l_colptr[j + 1]);
             let mut acc = bp[j];
-            for (&i, &v) in d.l_rowind[s..e].iter().zip(&d.l_val[s..e]) {
+            for (&i, &v) in d.l_rowind[s..e].iter().zip(&l_val[s..e]) {
                 acc -= v * bp[i];
             }
             bp[j] = acc;
@@ -469,8 +517,8 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
 
     /// One ADMM iteration (Algorithm 1, steps 3–7).
     fn iterate(&mut self) {
-        let d = self.data;
-        let s = &d.settings;
+        let s = &self.data.settings;
+        let (_, _, rho_vec, rho_inv_vec) = self.factor();
         self.x_prev = self.x;
         self.z_prev = self.z;
         // rhs of eq. (24): [σ x_k − q; z_k − ρ⁻¹ y_k]
@@ -478,7 +526,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             self.sol[i] = s.sigma * self.x_prev[i] - self.q[i];
         }
         for i in 0..M {
-            self.sol[N + i] = self.z_prev[i] - d.rho_inv_vec[i] * self.y[i];
+            self.sol[N + i] = self.z_prev[i] - rho_inv_vec[i] * self.y[i];
         }
         self.kkt_solve();
         // x̃ = sol[..N]; z̃ = rhs_z + ρ⁻¹ ν
@@ -487,13 +535,13 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             self.delta_x[i] = self.x[i] - self.x_prev[i];
         }
         for i in 0..M {
-            let rhs_z = self.z_prev[i] - d.rho_inv_vec[i] * self.y[i];
-            let zt = rhs_z + d.rho_inv_vec[i] * self.sol[N + i];
+            let rhs_z = self.z_prev[i] - rho_inv_vec[i] * self.y[i];
+            let zt = rhs_z + rho_inv_vec[i] * self.sol[N + i];
             let zr = s.alpha * zt + (T::ONE - s.alpha) * self.z_prev[i];
-            let v = zr + d.rho_inv_vec[i] * self.y[i];
+            let v = zr + rho_inv_vec[i] * self.y[i];
             let zn = v.max(self.l[i]).min(self.u[i]);
             self.z[i] = zn;
-            self.delta_y[i] = d.rho_vec[i] * (zr - zn);
+            self.delta_y[i] = rho_vec[i] * (zr - zn);
             self.y[i] += self.delta_y[i];
         }
     }
@@ -640,37 +688,23 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     }
 
     /// Run ADMM from the current iterates (warm start: the previous solution) until the
-    /// termination test, an infeasibility certificate, or `max_iter`.
+    /// termination test, an infeasibility certificate, or `max_iter`; then, if the data
+    /// has a [`Detect`] factor, continue with it for at most its `max_iter` (module docs).
+    /// [`Self::iterations`] counts both phases.
     pub fn solve(&mut self) -> Status {
         if let Some(st) = self.rejected {
             self.iter = 0;
             self.status = st;
             return st;
         }
-        let s = self.data.settings;
-        self.status = Status::MaxIterations;
         let mut k = 0u32;
-        while k < s.max_iter {
-            k += 1;
-            self.iterate();
-            if k % s.check_termination == 0 || k == s.max_iter {
-                if !self.iterates_finite() {
-                    self.status = Status::NumericalError;
-                    break;
-                }
-                if self.converged() {
-                    self.status = Status::Solved;
-                    break;
-                }
-                // as OSQP: certificates are only tested when the residual test failed
-                if !self.prim_ok && self.primal_infeasible() {
-                    self.status = Status::PrimalInfeasible;
-                    break;
-                }
-                if !self.dual_ok && self.dual_infeasible() {
-                    self.status = Status::DualInfeasible;
-                    break;
-                }
+        self.detecting = false;
+        self.status = self.run(self.data.settings.max_iter, &mut k);
+        if self.status == Status::MaxIterations {
+            if let Some(f) = self.data.detect {
+                self.detecting = true;
+                self.status = self.run(f.max_iter, &mut k);
+                self.detecting = false;
             }
         }
         self.iter = k;
@@ -681,6 +715,33 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             }
         }
         self.status
+    }
+
+    /// ADMM for at most `max_iter` iterations with the active factor; `total` counts them.
+    fn run(&mut self, max_iter: u32, total: &mut u32) -> Status {
+        let check = self.data.settings.check_termination;
+        let mut k = 0u32;
+        while k < max_iter {
+            k += 1;
+            *total = total.saturating_add(1);
+            self.iterate();
+            if k % check == 0 || k == max_iter {
+                if !self.iterates_finite() {
+                    return Status::NumericalError;
+                }
+                if self.converged() {
+                    return Status::Solved;
+                }
+                // as OSQP: certificates are only tested when the residual test failed
+                if !self.prim_ok && self.primal_infeasible() {
+                    return Status::PrimalInfeasible;
+                }
+                if !self.dual_ok && self.dual_infeasible() {
+                    return Status::DualInfeasible;
+                }
+            }
+        }
+        Status::MaxIterations
     }
 
     /// The data this solver runs on.
@@ -780,6 +841,7 @@ mod tests {
             rho_vec: &[rho, rho],
             rho_inv_vec: &[1.0 / rho, 1.0 / rho],
             settings: settings(),
+            detect: None,
         };
         let mut s = Admm::<f64, 1, 2, 3>::new(&data).expect("data");
         // feasible: x ≥ 1, x ≤ 2 → x = 1
@@ -833,6 +895,7 @@ mod tests {
             rho_vec: &[rho],
             rho_inv_vec: &[1.0 / rho],
             settings: settings(),
+            detect: None,
         };
         let mut s = Admm::<f64, 1, 1, 2>::new(&data).expect("data");
         s.update_bounds(&[0.0], &[f64::INFINITY]);

@@ -51,6 +51,30 @@ pub fn clarabel_axis<const NV: usize, const M: usize>(
     p: &Problem<f64, NV, M>,
     axis: usize,
 ) -> (Vec<f64>, f64) {
+    let (status, x) = clarabel_run(p, axis);
+    assert!(
+        matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+        "clarabel: {status:?}"
+    );
+    let cost = p.cost(&x);
+    (x, cost)
+}
+
+/// True when Clarabel certifies the QP of one axis primal infeasible.
+pub fn clarabel_infeasible<const NV: usize, const M: usize>(
+    p: &Problem<f64, NV, M>,
+    axis: usize,
+) -> bool {
+    matches!(
+        clarabel_run(p, axis).0,
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+    )
+}
+
+fn clarabel_run<const NV: usize, const M: usize>(
+    p: &Problem<f64, NV, M>,
+    axis: usize,
+) -> (SolverStatus, Vec<f64>) {
     let n = p.unknowns();
     let pd = dense_p(p);
     let ad = dense_a(p);
@@ -99,17 +123,7 @@ pub fn clarabel_axis<const NV: usize, const M: usize>(
         .expect("settings");
     let mut s = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings).expect("clarabel setup");
     s.solve();
-    assert!(
-        matches!(
-            s.solution.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        ),
-        "clarabel: {:?}",
-        s.solution.status
-    );
-    let x = s.solution.x.clone();
-    let cost = p.cost(&x);
-    (x, cost)
+    (s.solution.status, s.solution.x.clone())
 }
 
 #[path = "../common/tolerances.rs"]
