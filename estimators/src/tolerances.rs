@@ -29,13 +29,24 @@ pub const F32_F64_ATTITUDE_RAD: f64 = 1e-4;
 /// differ in the last printed digit between compilers/targets (libm, FMA contraction).
 pub const GOLDEN_RELATIVE: f64 = 1e-6;
 /// Simulated flight with IMU + flow + ToF only, mean position RMS over 20 seeds of one
-/// 7.28 s figure-8 lap. NOT the 5 cm: horizontal position is unobservable with
-/// flow, so its error is the integral of the velocity error. With the real flow noise
-/// (0.2 px) and the firmware's variance floor 1e-6 on the attitude error, the velocity
-/// error is ≈3–4 cm/s and the position RMS 6–8 cm (measured: hover 8.3 cm, figure-8
-/// 7.2 cm; a 0.05 px sensor would give ≈3 cm). 10 cm bounds the measured value; the 5 cm
-/// goal is asserted where position is observed (the motion-capture scenario).
+/// 7.28 s figure-8 lap. NOT the 5 cm, which this sensor set cannot reach:
+/// horizontal position is unobservable with flow, its error is the integral of the
+/// velocity error, and the velocity error is set by the flow noise (0.2 px per 10 ms,
+/// i.e. ≈0.4 m/s per sample at 1 m) while the filter learns the tilt from flow (tilt
+/// error → velocity error through gravity). Measured (example `sim_error_budget`):
+/// hover 8.3 cm, figure-8 7.4 cm; insensitive to the process noise (×0.25–×2: ±0.1 cm),
+/// the covariance floor (cov_min 1e-12: same), the IMU bias walk (off: same) and the
+/// initial error (none: 8.0/7.1 cm); it scales with the flow noise (0.1 px: 4.6/4.4 cm,
+/// 0.05 px: 2.8 cm) and with the horizon (half lap 5.6/4.9 cm, two laps 12.6/11.9 cm).
+/// Firmware default noise: 9.1/9.2 cm. 10 cm bounds all of these; the 5 cm goal is
+/// asserted where position is observed (the motion-capture scenario).
 pub const SIM_POSITION_FLOW_ONLY_M: f64 = 0.10;
+/// Simulated flight (flow + ToF) with the firmware's default noise parameters: mean
+/// velocity RMS over 20 seeds. Measured 7.6 cm/s (hover) and 7.5 cm/s (figure-8): the
+/// firmware's gyro process noise (0.1 rad/s, 20× the simulated BMI088's) lets the 0.2 px
+/// flow noise move the tilt estimate, and tilt error drives horizontal velocity error
+/// through gravity. 10 cm/s bounds it; the matched filter meets the 5 cm/s.
+pub const SIM_VELOCITY_FIRMWARE_NOISE_M_S: f64 = 0.10;
 /// fr00 replay (IMU + flow + ToF, firmware defaults and ToF cone) vs the on-board
 /// estimate, position RMS (m). Measured 0.069 m (the replay integrates flow with slightly
 /// different gains and from a fresh covariance). The flow mapping mistakes give 1.14 m

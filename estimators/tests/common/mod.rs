@@ -210,6 +210,10 @@ pub struct RunResult {
     pub fused: u32,
 }
 
+/// Initial error std of the simulated vehicle (position m, velocity m/s, attitude rad):
+/// at rest after its on-ground alignment (see [`sim_config`]).
+pub const SIM_INITIAL_ERROR_STD: (f64, f64, f64) = (0.01, 0.002, 0.003);
+
 /// The filter configuration used against the simulator: the firmware's structure with
 /// process noise matched to the simulated BMI088 (white noise plus bias drift:
 /// σ_acc = 0.0017 m/s²/√Hz / √(10 ms) ≈ 0.017 → 0.02; gyro 2.4e-4 rad/s/√Hz / √(10 ms)
@@ -219,23 +223,44 @@ pub struct RunResult {
 /// unobservable with flow + ToF: the firmware's 100 m prior would make NEES meaningless,
 /// and any initial velocity error integrates straight into the position error.
 pub fn sim_config() -> estimators::MekfConfig<f64> {
+    let (p, v, a) = SIM_INITIAL_ERROR_STD;
     estimators::MekfConfig {
         proc_noise_acc_xy: 0.02,
         proc_noise_acc_z: 0.02,
         meas_noise_gyro_roll_pitch: 0.005,
         meas_noise_gyro_yaw: 0.005,
-        init_std_xy: 0.01,
-        init_std_z: 0.01,
-        init_std_vel: 0.002,
-        init_std_roll_pitch: 0.003,
-        init_std_yaw: 0.003,
+        init_std_xy: p,
+        init_std_z: p,
+        init_std_vel: v,
+        init_std_roll_pitch: a,
+        init_std_yaw: a,
         ..Default::default()
     }
 }
 
-/// Flies the analytic trajectory for `duration` s with the simulator's IMU (1 kHz),
-/// flow (100 Hz, 2 px) and ToF (40 Hz) models; MEKF, Mahony and Madgwick on the same
-/// samples. The initial filter error is drawn from the initial covariance.
+/// What the simulated world looks like beside the trajectory: sensor noise and the
+/// initial error. [`Default`] is the Crazyflie: the BMI088 model of `sim`, 0.2 px flow,
+/// an initial error drawn from the filter's initial covariance.
+#[derive(Clone, Debug)]
+pub struct SimSetup {
+    pub imu: sim::sensors::ImuParams,
+    pub flow_noise_px: f64,
+    /// Initial error std (position, velocity, attitude) instead of the filter's own
+    /// initial std; `None`: drawn from the filter's initial covariance.
+    pub init_error_std: Option<(f64, f64, f64)>,
+}
+
+impl Default for SimSetup {
+    fn default() -> Self {
+        Self {
+            imu: sim::sensors::ImuParams::default(),
+            flow_noise_px: FLOW_NOISE_PX,
+            init_error_std: None,
+        }
+    }
+}
+
+/// [`run_sim_with`] in the default [`SimSetup`].
 pub fn run_sim(
     tr: Trajectory,
     seed: u64,
@@ -243,15 +268,29 @@ pub fn run_sim(
     duration: f64,
     with_mocap: bool,
 ) -> RunResult {
+    run_sim_with(tr, seed, config, duration, with_mocap, &SimSetup::default())
+}
+
+/// Flies the analytic trajectory for `duration` s with the simulator's IMU (1 kHz),
+/// flow (100 Hz) and ToF (40 Hz) models; MEKF, Mahony and Madgwick on the same
+/// samples. The initial filter error is drawn from the initial covariance (or
+/// `setup.init_error_std`).
+pub fn run_sim_with(
+    tr: Trajectory,
+    seed: u64,
+    config: estimators::MekfConfig<f64>,
+    duration: f64,
+    with_mocap: bool,
+    setup: &SimSetup,
+) -> RunResult {
     use sim::sensors::{
-        FlowParams, FlowSensor, Imu, ImuParams, Mocap, MocapParams, Rng, TofParams, TofReading,
-        TofSensor,
+        FlowParams, FlowSensor, Imu, Mocap, MocapParams, Rng, TofParams, TofReading, TofSensor,
     };
     let mocap_params = MocapParams::default();
     let mut mocap = Mocap::<f64>::new(&mocap_params, 3 * seed + 4).unwrap();
-    let mut imu = Imu::<f64>::new(&ImuParams::default(), 3 * seed + 1).unwrap();
+    let mut imu = Imu::<f64>::new(&setup.imu, 3 * seed + 1).unwrap();
     let flow_params = FlowParams {
-        noise_std: FLOW_NOISE_PX,
+        noise_std: setup.flow_noise_px,
         ..FlowParams::default()
     };
     let mut flow = FlowSensor::<f64>::new(&flow_params, 3 * seed + 2).unwrap();
@@ -259,17 +298,19 @@ pub fn run_sim(
     let mut rng = Rng::new(1000 + seed);
     let t0 = truth(tr, 0.0);
     let c = &config;
-    let ep = Vector3::new(
-        rng.gaussian(c.init_std_xy),
-        rng.gaussian(c.init_std_xy),
-        rng.gaussian(c.init_std_z),
-    );
-    let ev = rng.gaussian3(c.init_std_vel);
-    let ea = Vector3::new(
-        rng.gaussian(c.init_std_roll_pitch),
-        rng.gaussian(c.init_std_roll_pitch),
-        rng.gaussian(c.init_std_yaw),
-    );
+    let (sxy, sz, sv, srp, syaw) = match setup.init_error_std {
+        Some((p, v, a)) => (p, p, v, a, a),
+        None => (
+            c.init_std_xy,
+            c.init_std_z,
+            c.init_std_vel,
+            c.init_std_roll_pitch,
+            c.init_std_yaw,
+        ),
+    };
+    let ep = Vector3::new(rng.gaussian(sxy), rng.gaussian(sxy), rng.gaussian(sz));
+    let ev = rng.gaussian3(sv);
+    let ea = Vector3::new(rng.gaussian(srp), rng.gaussian(srp), rng.gaussian(syaw));
     let q0 = t0.q * Quaternion::exp(&(-ea));
     let mut f = Mekf::new(config, t0.p - ep, q0).unwrap();
     f.set_velocity_body(&(t0.velocity_body() - ev)).unwrap();
@@ -296,7 +337,7 @@ pub fn run_sim(
         madgwick.update(&s.gyro, &s.accel, dt).unwrap();
         let st = tr_k.sim_state();
         if let Some(r) = flow.poll(t, &st) {
-            f.update_flow(r.dpixel[0], r.dpixel[1], FLOW_NOISE_PX, r.dt);
+            f.update_flow(r.dpixel[0], r.dpixel[1], setup.flow_noise_px, r.dt);
         }
         if let Some(TofReading::Range { distance, std }) = tof.poll(t, &st) {
             f.update_tof(distance, std);
