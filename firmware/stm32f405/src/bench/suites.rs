@@ -1,0 +1,520 @@
+//! The benchmarked components, one [`Bench`] each, in report order. Names are
+//! `<area>/<impl>/<what>`; the report pairs rfr's entries with their peers by name.
+
+use crate::inputs::{self, Meas};
+use crate::Bench;
+use control::{Config, FeedForward, LeeController, LeeGains, Mixer, Params};
+use core::hint::black_box;
+use dense_mekf::DenseMekf;
+use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
+use firmware::abi::*;
+use firmware::app;
+use linalg::decomp::Cholesky;
+use linalg::{Matrix9, Quaternion, Real, Vector3, Vector9};
+use planning::generated::{qp_course, qp_slalom};
+use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
+use planning::{flat_state, Vehicle};
+
+type N9 = nalgebra::SMatrix<f32, 9, 9>;
+
+/// Runs every suite; false if a component failed on its inputs.
+pub fn run_all() -> bool {
+    let mut ok = true;
+    linalg_ops();
+    control_step();
+    complementary();
+    ok &= mekf_rfr();
+    mekf_dense();
+    planning_eval();
+    ok &= qp();
+    ok &= full_tick();
+    ok
+}
+
+fn nal(m: &Matrix9<f32>) -> N9 {
+    dense_mekf::to_nalgebra(m)
+}
+
+/// 9×9 products and the Cholesky solve, linalg and nalgebra, eight input sets each.
+fn linalg_ops() {
+    let sets: [(Matrix9<f32>, Matrix9<f32>, Matrix9<f32>); 8] = core::array::from_fn(|k| {
+        let k = k as u32;
+        (
+            inputs::matrix9(1 + 3 * k),
+            inputs::matrix9(2 + 3 * k),
+            inputs::spd9(7 + k),
+        )
+    });
+    let mut b = Bench::new("linalg/rfr/matmul9");
+    for (x, y, _) in &sets {
+        b.call(&mut || {
+            black_box(*black_box(x) * *black_box(y));
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("linalg/nalgebra/matmul9");
+    for (x, y, _) in &sets {
+        let (x, y) = (nal(x), nal(y));
+        b.call(&mut || {
+            black_box(black_box(&x) * black_box(&y));
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("linalg/rfr/sandwich9");
+    let mut out = Matrix9::zeros();
+    for (a, _, p) in &sets {
+        b.call(&mut || {
+            black_box(a).sandwich_into(black_box(p), &mut out);
+            black_box(&out);
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("linalg/nalgebra/sandwich9");
+    for (a, _, p) in &sets {
+        let (a, p) = (nal(a), nal(p));
+        b.call(&mut || {
+            let a = black_box(&a);
+            black_box(a * black_box(&p) * a.transpose());
+        });
+    }
+    b.finish(format_args!(""));
+    let rhs = Vector9::from_fn(|i, _| 0.1 * i as f32 - 0.3);
+    let mut b = Bench::new("linalg/rfr/cholesky_solve9");
+    for (_, _, p) in &sets {
+        b.call(&mut || {
+            if let Some(f) = Cholesky::new(black_box(p)) {
+                black_box(f.solve(black_box(&rhs)));
+            }
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("linalg/nalgebra/cholesky_solve9");
+    let nrhs = nalgebra::SVector::<f32, 9>::from_fn(|i, _| 0.1 * i as f32 - 0.3);
+    for (_, _, p) in &sets {
+        let p = nal(p);
+        b.call(&mut || {
+            if let Some(f) = black_box(p).cholesky() {
+                black_box(f.solve(black_box(&nrhs)));
+            }
+        });
+    }
+    b.finish(format_args!(""));
+}
+
+/// One Lee step (full feed-forward) plus the power distribution, 200 phases.
+fn control_step() {
+    let mut ctrl = LeeController::<f32>::new(
+        LeeGains::tuned(),
+        Params::crazyflie(0.0347),
+        Config {
+            feed_forward: FeedForward::Full,
+            ..Config::default()
+        },
+    );
+    let mixer = Mixer::<f32>::crazyflie();
+    let mut b = Bench::new("control/rfr/lee_step+power");
+    b.state(&ctrl);
+    b.state(&mixer);
+    for k in 0..200 {
+        let (x, sp) = inputs::lee_inputs(k);
+        b.call(&mut || {
+            let out = ctrl.step(black_box(&x), black_box(&sp), black_box(0.002));
+            black_box(mixer.distribute(out.command.thrust, &out.command.torque, None));
+        });
+    }
+    b.finish(format_args!(""));
+}
+
+/// Mahony and Madgwick on the recorded IMU (1 kHz).
+fn complementary() {
+    let mut m = Mahony::<f32>::default();
+    let mut b = Bench::new("estimators/rfr/mahony");
+    b.state(&m);
+    for i in 0..inputs::imu_len() {
+        let (g, a) = inputs::imu(i);
+        b.call(&mut || {
+            let _ = black_box(m.update(black_box(&g), black_box(&a), black_box(0.001)));
+        });
+    }
+    b.finish(format_args!(""));
+    let mut m = Madgwick::<f32>::default();
+    let mut b = Bench::new("estimators/rfr/madgwick");
+    b.state(&m);
+    for i in 0..inputs::imu_len() {
+        let (g, a) = inputs::imu(i);
+        b.call(&mut || {
+            let _ = black_box(m.update(black_box(&g), black_box(&a), black_box(0.001)));
+        });
+    }
+    b.finish(format_args!(""));
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Part {
+    Predict,
+    Flow,
+    Tof,
+    Position,
+}
+
+/// The filter a replay starts from: the recording's first position, level.
+fn rfr_filter() -> Option<Mekf<f32>> {
+    let mut f = Mekf::new(
+        MekfConfig::default(),
+        inputs::start_position(),
+        Quaternion::identity(),
+    )
+    .ok()?;
+    f.set_flying(true);
+    Some(f)
+}
+
+/// A prediction step: mean gyro, mean specific force, dt.
+type PredictFn<'a> = dyn FnMut(&Vector3<f32>, &Vector3<f32>, f32) + 'a;
+
+/// Replays the recording through `step_predict` (every 10 IMU samples, their mean over
+/// 10 ms — the firmware's 100 Hz prediction) and `step_meas` (each measurement at its
+/// tick); only the calls of `part` are measured.
+fn replay(
+    part: Part,
+    b: &mut Bench,
+    predict: &mut PredictFn,
+    meas: &mut dyn FnMut(Meas, &Vector3<f32>),
+) {
+    let (mut gs, mut as_) = (Vector3::zeros(), Vector3::zeros());
+    for i in 0..inputs::imu_len() {
+        let (g, a) = inputs::imu(i);
+        gs += g;
+        as_ += a;
+        let latest = g;
+        if (i + 1) % 10 == 0 {
+            let (gm, am) = (gs * 0.1, as_ * 0.1);
+            if part == Part::Predict {
+                b.call(&mut || predict(black_box(&gm), black_box(&am), black_box(0.01)));
+            } else {
+                predict(&gm, &am, 0.01);
+            }
+            gs = Vector3::zeros();
+            as_ = Vector3::zeros();
+        }
+        inputs::measurements(i as u32 + 1, &mut |m| {
+            let mine = matches!(
+                (part, m),
+                (Part::Flow, Meas::Flow(..))
+                    | (Part::Tof, Meas::Tof(..))
+                    | (Part::Position, Meas::Position(..))
+            );
+            if mine {
+                b.call(&mut || meas(black_box(m), black_box(&latest)));
+            } else {
+                meas(m, &latest);
+            }
+        });
+    }
+}
+
+const PARTS: [(Part, &str, &str); 4] = [
+    (
+        Part::Predict,
+        "estimators/rfr/mekf_predict",
+        "estimators/dense/mekf_predict",
+    ),
+    (
+        Part::Flow,
+        "estimators/rfr/mekf_flow",
+        "estimators/dense/mekf_flow",
+    ),
+    (
+        Part::Tof,
+        "estimators/rfr/mekf_tof",
+        "estimators/dense/mekf_tof",
+    ),
+    (
+        Part::Position,
+        "estimators/rfr/mekf_position",
+        "estimators/dense/mekf_position",
+    ),
+];
+
+/// rfr's MEKF: prediction and each measurement update along the recorded figure-8.
+fn mekf_rfr() -> bool {
+    let mut ok = true;
+    for (part, name, _) in PARTS {
+        let Some(mut f) = rfr_filter() else {
+            return false;
+        };
+        let mut b = Bench::new(name);
+        b.state(&f);
+        let fr = core::cell::RefCell::new(&mut f);
+        replay(
+            part,
+            &mut b,
+            &mut |g, a, dt| {
+                let _ = fr.borrow_mut().predict(g, a, dt);
+            },
+            &mut |m, _| {
+                let mut f = fr.borrow_mut();
+                match m {
+                    Meas::Flow(x, y, s, dt) => {
+                        black_box(f.update_flow(x, y, s, dt));
+                    }
+                    Meas::Tof(d, s) => {
+                        black_box(f.update_tof(d, s));
+                    }
+                    Meas::Position(p) => {
+                        black_box(f.update_position(&p, 0.001));
+                    }
+                }
+            },
+        );
+        let st = *f.stats();
+        ok &= f.position().is_finite();
+        b.finish(format_args!(
+            " fused={} gated={} rejected={}",
+            st.fused,
+            st.gated,
+            st.rejected_non_finite + st.rejected_out_of_range + st.rejected_numeric
+        ));
+    }
+    ok
+}
+
+/// The dense nalgebra reference on the same replay (thrust-only prediction as rfr's
+/// flying filter, the same models and noise).
+fn mekf_dense() {
+    for (part, _, name) in PARTS {
+        let Some(init) = rfr_filter() else {
+            return;
+        };
+        let mut d = DenseMekf::new(init.position(), init.attitude(), init.covariance());
+        let mut b = Bench::new(name);
+        b.state(&d);
+        let dr = core::cell::RefCell::new(&mut d);
+        replay(
+            part,
+            &mut b,
+            &mut |g, a, dt| {
+                dr.borrow_mut()
+                    .predict(g, &Vector3::new(0.0, 0.0, a[2]), dt);
+            },
+            &mut |m, w| {
+                let mut d = dr.borrow_mut();
+                match m {
+                    Meas::Flow(x, y, s, dt) => {
+                        black_box(d.update_flow(x, y, s, dt, w));
+                    }
+                    Meas::Tof(r, s) => {
+                        black_box(d.update_tof(r, s));
+                    }
+                    Meas::Position(p) => {
+                        black_box(d.update_position(&p, 0.001));
+                    }
+                }
+            },
+        );
+        b.finish(format_args!(""));
+    }
+}
+
+/// Trajectory evaluation and the flatness map (f32), 64 times along 7 s.
+fn planning_eval() {
+    let traj = inputs::trajectory();
+    let vehicle = Vehicle::<f32>::crazyflie21_logging();
+    let times: [f32; 64] = core::array::from_fn(|i| i as f32 * 0.1093);
+    let mut b = Bench::new("planning/rfr/eval");
+    b.state(&traj);
+    for t in times {
+        b.call(&mut || {
+            black_box(black_box(&traj).eval(black_box(t)));
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("planning/rfr/flatness");
+    for t in times {
+        let o = traj.eval(t);
+        b.call(&mut || {
+            black_box(flat_state(black_box(&vehicle), black_box(&o)));
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("planning/rfr/eval+flatness");
+    for t in times {
+        b.call(&mut || {
+            let o = black_box(&traj).eval(black_box(t));
+            black_box(flat_state(black_box(&vehicle), &o));
+        });
+    }
+    b.finish(format_args!(""));
+}
+
+/// The generated QP solvers: the equality-only course (pre-factored KKT re-solve for
+/// a moved gate) and the slalom corridor problem (3 gates; ADMM per axis, cold start).
+fn qp() -> bool {
+    let mut ok = true;
+    if let Ok(mut p) = qp_course::build::<f32>() {
+        let gate = p
+            .rows()
+            .iter()
+            .position(|r| matches!(r.kind, RowKind::Fixed { knot: 1, order: 0 }));
+        if let (Some(gate), Some(k)) = (gate, KktSolver::<f32, 46>::new(&p).ok()) {
+            let mut b = Bench::new("planning/rfr/qp_course_resolve");
+            b.state(&k);
+            b.state(&p);
+            for i in 0..16 {
+                let g = Vector3::new(0.0, 0.5 + 1e-3 * (i % 7) as f32, 0.0);
+                ok &= p.set_bounds(gate, g, g).is_ok();
+                b.call(&mut || {
+                    black_box(k.solve(black_box(&p)).ok());
+                });
+            }
+            b.finish(format_args!(""));
+        } else {
+            ok = false;
+        }
+    } else {
+        ok = false;
+    }
+    let Ok(p) = qp_slalom::build::<f32>() else {
+        return false;
+    };
+    let red = qp_slalom::reduction();
+    let data = qp_slalom::data();
+    type Slalom<'a> = ReducedSolver<
+        'a,
+        f32,
+        { qp_slalom::N },
+        { qp_slalom::NF },
+        { qp_slalom::NR },
+        { qp_slalom::MI },
+        { qp_slalom::K },
+    >;
+    let Ok(mut s) = Slalom::new(red, data) else {
+        return false;
+    };
+    let mut b = Bench::new("planning/rfr/qp_slalom_solve");
+    b.state(&s);
+    b.state(&p);
+    let mut iters = [0u32; 3];
+    let mut solved = true;
+    for _ in 0..4 {
+        s.cold_start();
+        b.call(&mut || {
+            solved &= black_box(s.solve(black_box(&p))).is_ok();
+        });
+        for (a, it) in iters.iter_mut().enumerate() {
+            *it += s.axis(a).iterations();
+        }
+    }
+    ok &= solved;
+    b.finish(format_args!(
+        " iterations={} iter_x={} iter_y={} iter_z={}",
+        iters.iter().sum::<u32>(),
+        iters[0],
+        iters[1],
+        iters[2]
+    ));
+    ok
+}
+
+/// The figure-8 setpoint at tick `t` (1 kHz), as the on-target replay test.
+fn setpoint(tick: u32) -> RfrSetpoint {
+    use rfr_stm32f405::cases::firmware_figure8 as rec;
+    let t = tick as f32 * 1e-3;
+    let (s1, c1) = Real::sin_cos(rec::W * t);
+    let (s2, c2) = Real::sin_cos(2.0 * rec::W * t);
+    let (a, w) = (rec::A, rec::W);
+    let v = |x, y, z| RfrVec3 {
+        timestamp: tick,
+        x,
+        y,
+        z,
+    };
+    RfrSetpoint {
+        timestamp: tick,
+        position: v(a * s1, 0.5 * a * s2, rec::Z),
+        velocity: v(a * w * c1, a * w * c2, 0.0),
+        acceleration: v(-a * w * w * s1, -2.0 * a * w * w * s2, 0.0),
+        mode: RfrSetpointMode {
+            x: MODE_ABS,
+            y: MODE_ABS,
+            z: MODE_ABS,
+            yaw: MODE_ABS,
+            ..RfrSetpointMode::default()
+        },
+        ..RfrSetpoint::default()
+    }
+}
+
+/// One full 1 kHz tick through the firmware ABI, as the Crazyflie's stabilizer task runs
+/// it: the tick's queue entries (IMU, then flow/ToF/mocap as recorded), the estimator
+/// step (MEKF, predicting at 100 Hz) and the controller step (Lee, at its rate).
+fn full_tick() -> bool {
+    use rfr_stm32f405::cases::firmware_figure8 as rec;
+    app::reset_all();
+    app::estimator_init();
+    app::controller_init();
+    app::estimator_set_flying(true);
+    let ax = |v: &[f32]| RfrAxis3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    };
+    let mut state = RfrState::default();
+    let mut control = RfrControl::default();
+    let mut sensors = RfrSensorData::default();
+    let mut b = Bench::new("firmware/rfr/tick_1khz");
+    for (i, row) in rec::IMU.iter().enumerate() {
+        let tick = i as u32 + 1;
+        let sp = setpoint(tick);
+        let (g, a) = row.split_at(3);
+        let flow = rec::FLOW
+            .iter()
+            .find(|m| m.0 == tick)
+            .map(|&(t, x, y, dt)| RfrFlow {
+                timestamp: t,
+                dpixelx: x,
+                dpixely: y,
+                std_dev_x: 2.0,
+                std_dev_y: 2.0,
+                dt,
+            });
+        let tof = rec::TOF.iter().find(|m| m.0 == tick).map(|&(t, d)| RfrTof {
+            timestamp: t,
+            distance: d,
+            std_dev: firmware::convert::tof_std(d),
+        });
+        let pos = rec::POSITION
+            .iter()
+            .find(|m| m.0 == tick)
+            .map(|&(_, x, y, z)| RfrPosition {
+                x,
+                y,
+                z,
+                std_dev: 0.001,
+                source: 0,
+            });
+        sensors.gyro = ax(g);
+        sensors.acc = ax(a);
+        b.call(&mut || {
+            app::push_gyro(&ax(g));
+            app::push_acc(&ax(a));
+            if let Some(f) = &flow {
+                app::push_flow(f);
+            }
+            if let Some(t) = &tof {
+                app::push_tof(t);
+            }
+            if let Some(p) = &pos {
+                app::push_position(p);
+            }
+            app::estimator_step(&mut state, tick);
+            app::controller_step(&mut control, &sp, &sensors, &state, tick);
+        });
+    }
+    let fin = state.position.x.is_finite() && control.thrust_si.is_finite();
+    b.finish(format_args!(
+        " final_x={:.3} final_y={:.3} final_z={:.3}",
+        state.position.x, state.position.y, state.position.z
+    ));
+    fin
+}

@@ -1,0 +1,245 @@
+//! On-target benchmark firmware (issue 9): every rfr component, and its peers, called many
+//! times on recorded inputs, one measured *region* per call.
+//!
+//! Each call runs inside `rfr_bench_begin()` … `rfr_bench_end()`; after the calls of one
+//! component `rfr_bench_flush()` runs, then one line is printed:
+//!
+//! ```text
+//! bench <name> calls=<n> stack=<bytes> state=<bytes> cycles=<sum|-> [key=value …]
+//! ```
+//!
+//! * **Instructions** (QEMU): the markers are seen by the TCG plugin
+//!   `scripts/bench-target/insncount.c`, which counts executed instructions per address
+//!   in every region and dumps the per-address mix at each flush
+//!   (`scripts/bench-target.sh` runs it; `scripts/bench_report.py` turns it into tables).
+//! * **Cycles** (real hardware): at start the DWT cycle counter is enabled (DEMCR.TRCENA,
+//!   DWT_CTRL.CYCCNTENA) and used only if it advances; the markers read `DWT_CYCCNT`, so
+//!   `cycles=` is the sum over the calls of (end − begin) minus nothing (the marker
+//!   overhead is the `overhead` component's figure). QEMU's DWT reads 0: `cycles=-`.
+//! * **Stack**: before every 16th call the 8 KB below the stack pointer are painted with a
+//!   pattern; afterwards the deepest overwritten word gives the peak depth of the call
+//!   (including the harness's own call frames; `overhead` measures those).
+//! * **State**: `size_of` the component's persistent object (filter, controller, solver).
+//!
+//! Inputs: the recorded simulated figure-8 of the on-target tests
+//! (`rfr_stm32f405::cases::firmware_figure8`: IMU at 1 kHz, flow, ToF, motion capture)
+//! replayed through the estimators and the firmware ABI, the host benchmarks' generators
+//! for the controller, trajectory and matrix inputs, and the generated QP problems.
+#![no_std]
+#![no_main]
+
+use core::fmt::Write as _;
+use core::hint::black_box;
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m::peripheral::DWT;
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hio};
+use panic_semihosting as _;
+
+#[path = "../bench/inputs.rs"]
+mod inputs;
+#[path = "../bench/suites.rs"]
+mod suites;
+
+static T_BEGIN: AtomicU32 = AtomicU32::new(0);
+static T_END: AtomicU32 = AtomicU32::new(0);
+static FLUSHES: AtomicU32 = AtomicU32::new(0);
+
+/// Opens a region (the plugin starts counting at this function's first instruction).
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_begin() {
+    T_BEGIN.store(DWT::cycle_count(), Ordering::SeqCst);
+}
+
+/// Closes a region (the plugin stops counting at this function's first instruction).
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_end() {
+    T_END.store(DWT::cycle_count(), Ordering::SeqCst);
+}
+
+/// Ends one component: the plugin writes the per-address counts of its regions.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_flush() {
+    FLUSHES.fetch_add(1, Ordering::SeqCst);
+}
+
+/// Words painted below the stack pointer (8 KB).
+const PAINT_WORDS: usize = 2048;
+const PATTERN: u32 = 0xA5C3_5A3C;
+
+extern "C" {
+    /// End of .bss/.uninit: the lowest address the stack may reach (cortex-m-rt).
+    static __sheap: u32;
+}
+
+/// Paints `PAINT_WORDS` words below the current stack pointer; returns that pointer.
+#[inline(always)]
+fn paint() -> usize {
+    let sp = cortex_m::register::msp::read() as usize;
+    let heap = core::ptr::addr_of!(__sheap) as usize;
+    let lo = sp - 4 * PAINT_WORDS;
+    if lo <= heap {
+        return 0;
+    }
+    for i in 1..=PAINT_WORDS {
+        // SAFETY: the words below the stack pointer down to `lo` are free RAM above .bss
+        // (checked against `__sheap`) and no interrupt is enabled that could use them.
+        unsafe { core::ptr::write_volatile((sp - 4 * i) as *mut u32, PATTERN) };
+    }
+    sp
+}
+
+/// Depth (bytes below `sp`) of the deepest word that no longer holds the pattern.
+#[inline(always)]
+fn scan(sp: usize) -> u32 {
+    if sp == 0 {
+        return 0;
+    }
+    for i in (1..=PAINT_WORDS).rev() {
+        // SAFETY: the same words `paint` wrote.
+        let w = unsafe { core::ptr::read_volatile((sp - 4 * i) as *const u32) };
+        if w != PATTERN {
+            return (4 * i) as u32;
+        }
+    }
+    0
+}
+
+/// One component's measurement: the calls, peak stack and (hardware) cycle sum.
+pub struct Bench {
+    name: &'static str,
+    calls: u32,
+    stack: u32,
+    cycles: u64,
+    hardware: bool,
+    state: usize,
+}
+
+impl Bench {
+    /// Starts a component (nothing is measured until [`Bench::call`]).
+    pub fn new(name: &'static str) -> Self {
+        Self {
+            name,
+            calls: 0,
+            stack: 0,
+            cycles: 0,
+            hardware: HARDWARE.load(Ordering::Relaxed) != 0,
+            state: 0,
+        }
+    }
+
+    /// Adds the size of one of the component's persistent objects (RAM besides the
+    /// stack) to its `state=` figure.
+    pub fn state<T>(&mut self, _: &T) {
+        self.state += core::mem::size_of::<T>();
+    }
+
+    /// Runs `f` once inside a measured region.
+    #[inline(never)]
+    pub fn call(&mut self, f: &mut dyn FnMut()) {
+        let sp = if self.calls % 16 == 0 { paint() } else { 0 };
+        rfr_bench_begin();
+        f();
+        rfr_bench_end();
+        if sp != 0 {
+            self.stack = self.stack.max(scan(sp));
+        }
+        let c = T_END
+            .load(Ordering::SeqCst)
+            .wrapping_sub(T_BEGIN.load(Ordering::SeqCst));
+        self.cycles += u64::from(c);
+        self.calls += 1;
+    }
+
+    /// Flushes the plugin's counts and prints the component's line.
+    pub fn finish(self, extra: core::fmt::Arguments) {
+        rfr_bench_flush();
+        let mut out = Out;
+        let _ = if self.hardware {
+            write!(
+                out,
+                "bench {} calls={} stack={} state={} cycles={}",
+                self.name, self.calls, self.stack, self.state, self.cycles
+            )
+        } else {
+            write!(
+                out,
+                "bench {} calls={} stack={} state={} cycles=-",
+                self.name, self.calls, self.stack, self.state
+            )
+        };
+        let _ = out.write_fmt(extra);
+        let _ = writeln!(out);
+    }
+}
+
+/// Semihosting stdout (opened per write; QEMU keeps it cheap).
+struct Out;
+
+impl core::fmt::Write for Out {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        match hio::hstdout() {
+            Ok(mut h) => h.write_all(s.as_bytes()).map_err(|_| core::fmt::Error),
+            Err(()) => Err(core::fmt::Error),
+        }
+    }
+}
+
+/// 1 when the DWT cycle counter advances (real hardware), 0 under QEMU.
+static HARDWARE: AtomicU32 = AtomicU32::new(0);
+
+/// Enables DWT_CYCCNT (ARMv7-M ARM C1.8: DEMCR.TRCENA, then DWT_CTRL.CYCCNTENA) and
+/// reports whether it counts.
+fn enable_cycle_counter() -> bool {
+    let Some(mut cp) = cortex_m::Peripherals::take() else {
+        return false;
+    };
+    cp.DCB.enable_trace();
+    if !DWT::has_cycle_counter() {
+        return false;
+    }
+    cp.DWT.enable_cycle_counter();
+    let a = DWT::cycle_count();
+    for _ in 0..64 {
+        cortex_m::asm::nop();
+    }
+    DWT::cycle_count() != a
+}
+
+#[entry]
+fn main() -> ! {
+    let hw = enable_cycle_counter();
+    HARDWARE.store(u32::from(hw), Ordering::Relaxed);
+    let mut out = Out;
+    let _ = writeln!(
+        out,
+        "bench-target: counter {}",
+        if hw {
+            "DWT_CYCCNT"
+        } else {
+            "none (QEMU: instructions from the plugin)"
+        }
+    );
+    // Calibration: an empty call through the same harness path.
+    let mut b = Bench::new("overhead");
+    for _ in 0..16 {
+        b.call(&mut || black_box(()));
+    }
+    b.finish(format_args!(""));
+    let ok = suites::run_all();
+    let _ = writeln!(
+        out,
+        "bench-target: done ({})",
+        if ok { "ok" } else { "FAILED" }
+    );
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    #[allow(clippy::empty_loop)]
+    loop {}
+}

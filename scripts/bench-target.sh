@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# On-target benchmarks (issue 9): builds the benchmark firmware and the QEMU
+# instruction-counting plugin, runs the firmware twice on QEMU's STM32F405
+# (netduinoplus2) and checks that every component was counted and that both runs gave
+# identical counts.
+#
+#   bash scripts/bench-target.sh [run dir]     # default: <firmware target dir>/bench-target
+#
+# Writes into the run dir: stdout.{1,2}, counts.{1,2}, bench.elf, objdump.txt, nm.txt,
+# machine.txt — the inputs of scripts/bench_report.py (which bench-report.sh calls).
+# RFR_BENCH_RUNS=1 runs once (no repeatability check). Counts are printed, never
+# compared with wall time.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+fw="$root/firmware/stm32f405"
+cd "$fw"
+tdir="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')"
+out="${1:-$tdir/bench-target}"
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+
+# The plugin: QEMU 7.2 loads it with -plugin; built against the API declared in the file.
+cc -O2 -Wall -Wextra -shared -fPIC -o "$out/libinsncount.so" "$root/scripts/bench-target/insncount.c"
+
+cargo build --release --bin bench
+elf="$tdir/thumbv7em-none-eabihf/release/bench"
+cp "$elf" "$out/bench.elf"
+arm-none-eabi-objdump -d -C --no-show-raw-insn "$out/bench.elf" >"$out/objdump.txt"
+arm-none-eabi-nm -S -C --size-sort "$out/bench.elf" >"$out/nm.txt"
+
+addr() {
+    local a
+    a="$(arm-none-eabi-nm "$out/bench.elf" | awk -v s="$1" '$3 == s { print $1 }')"
+    [ -n "$a" ] || { echo "bench-target: symbol $1 not found in the ELF" >&2; exit 1; }
+    echo "0x$a"
+}
+begin="$(addr rfr_bench_begin)"
+end="$(addr rfr_bench_end)"
+flush="$(addr rfr_bench_flush)"
+
+{
+    echo "date (UTC): $(date -u '+%Y-%m-%d %H:%M')"
+    echo "commit: $(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- linalg control estimators planning firmware benches/dense-mekf || echo ' (+ uncommitted changes)')"
+    echo "host: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) CPUs; $(uname -sr)"
+    echo "qemu: $(qemu-system-arm --version | head -1), machine netduinoplus2 (STM32F405, Cortex-M4F)"
+    echo "rustc: $(rustc --version)"
+    echo "binutils: $(arm-none-eabi-objdump --version | head -1)"
+    echo "firmware: thumbv7em-none-eabihf, release (opt-level 3, fat LTO, 1 codegen unit, panic abort), -C target-cpu=cortex-m4"
+    arm-none-eabi-size "$out/bench.elf" | tail -1 | awk '{ printf "bench.elf: text %d B, data %d B, bss %d B\n", $1, $2, $3 }'
+} >"$out/machine.txt"
+
+runs="${RFR_BENCH_RUNS:-2}"
+for k in $(seq 1 "$runs"); do
+    rm -f "$out/counts.$k"
+    t0=$(date +%s.%N)
+    timeout "${RFR_QEMU_TIMEOUT:-300}" qemu-system-arm \
+        -M netduinoplus2 -nographic -monitor none -serial none \
+        -semihosting-config enable=on,target=native \
+        -plugin "$out/libinsncount.so,begin=$begin,end=$end,flush=$flush,out=$out/counts.$k" \
+        -kernel "$out/bench.elf" >"$out/stdout.$k"
+    echo "bench-target: run $k: $(grep -c '^bench ' "$out/stdout.$k") components, $(grep -c '^r ' "$out/counts.$k") regions, $(awk -v t0="$t0" -v t1="$(date +%s.%N)" 'BEGIN { printf "%.1f", t1 - t0 }') s"
+done
+[ "$runs" -ge 2 ] || rm -f "$out/counts.2" "$out/stdout.2"
+cat "$out/stdout.1"
+python3 "$root/scripts/bench_report.py" check "$out"
+echo "bench-target: run dir $out"

@@ -1,0 +1,579 @@
+#!/usr/bin/env python3
+"""The on-target benchmark report (issue 9) from the output of scripts/bench-target.sh.
+
+    bench_report.py check  <run dir>                 # harness works: every component, 2 runs equal
+    bench_report.py table  <run dir>                 # print the Markdown of the target section
+    bench_report.py write  <run dir> BENCHMARKS.md [--criterion <dir>]
+
+<run dir> holds, per run k = 1, 2: stdout.k (the firmware's `bench …` lines), counts.k
+(the insncount plugin's region totals and per-address counts), plus bench.elf,
+objdump.txt (arm-none-eabi-objdump -d -C), nm.txt (arm-none-eabi-nm -S -C --size-sort)
+and machine.txt, all written by scripts/bench-target.sh.
+
+`write` replaces the text between the `bench-target` markers of BENCHMARKS.md (inserting
+them before the first `## ` section if missing) and, with --criterion, the text between
+the `bench-host-all` markers (appended at the end if missing) with every criterion
+estimate found; all other text of the file is kept as it is.
+
+Cycle estimate: each executed instruction is priced with the Cortex-M4 timing of the ARM
+Cortex-M4 Technical Reference Manual (ARM DDI 0439B, section 3.3.1, table 3-1) and the
+FPU timing of its section 7.2.3 (table 7-1); see CYCLE_MODEL below. It is an estimate:
+pipelining of neighbouring loads/stores, IT folding and the pipeline refill P (1–3) vary
+on the real core, and flash wait states are modelled as hidden by the ART accelerator
+(0 wait states) with a bound for every taken branch missing it.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+from collections import defaultdict
+
+CLOCK_HZ = 168_000_000
+BUDGET = CLOCK_HZ // 1000  # cycles per 1 kHz tick
+P_REFILL = 2  # pipeline refill after a taken branch, TRM: "P ... 1 to 3"; middle value
+FLASH_WS = 5  # RM0090 table 10: 5 wait states at 168 MHz, 2.7–3.6 V
+
+# Components the firmware must report (check mode); the report lists all it finds.
+REQUIRED = [
+    "overhead",
+    "linalg/rfr/matmul9",
+    "linalg/nalgebra/matmul9",
+    "linalg/rfr/sandwich9",
+    "linalg/nalgebra/sandwich9",
+    "linalg/rfr/cholesky_solve9",
+    "linalg/nalgebra/cholesky_solve9",
+    "control/rfr/lee_step+power",
+    "estimators/rfr/mahony",
+    "estimators/rfr/madgwick",
+    "estimators/rfr/mekf_predict",
+    "estimators/rfr/mekf_flow",
+    "estimators/rfr/mekf_tof",
+    "estimators/rfr/mekf_position",
+    "estimators/dense/mekf_predict",
+    "estimators/dense/mekf_flow",
+    "estimators/dense/mekf_tof",
+    "estimators/dense/mekf_position",
+    "planning/rfr/eval",
+    "planning/rfr/flatness",
+    "planning/rfr/eval+flatness",
+    "planning/rfr/qp_course_resolve",
+    "planning/rfr/qp_slalom_solve",
+    "firmware/rfr/tick_1khz",
+]
+
+DESCRIPTION = {
+    "linalg/rfr/matmul9": "9×9 matmul",
+    "linalg/rfr/sandwich9": "9×9 A P Aᵀ (`sandwich_into`)",
+    "linalg/rfr/cholesky_solve9": "9×9 Cholesky factor + solve",
+    "control/rfr/lee_step+power": "Lee step (full feed-forward) + power distribution",
+    "estimators/rfr/mahony": "Mahony update",
+    "estimators/rfr/madgwick": "Madgwick update",
+    "estimators/rfr/mekf_predict": "MEKF predict (F P Fᵀ + Q, mean)",
+    "estimators/rfr/mekf_flow": "MEKF flow update (x and y scalars + reset)",
+    "estimators/rfr/mekf_tof": "MEKF ToF update (1 scalar + reset)",
+    "estimators/rfr/mekf_position": "MEKF position update (3 scalars + reset)",
+    "planning/rfr/eval": "trajectory eval (10 pieces)",
+    "planning/rfr/flatness": "flatness map",
+    "planning/rfr/eval+flatness": "trajectory eval + flatness",
+    "planning/rfr/qp_course_resolve": "QP course: equality-only gate re-solve (KKT)",
+    "planning/rfr/qp_slalom_solve": "QP slalom: 3-gate corridor solve (ADMM, 3 axes, cold)",
+    "firmware/rfr/tick_1khz": "full 1 kHz tick (queue + estimator + controller, ABI)",
+}
+PEERS = {
+    "linalg/rfr/matmul9": "linalg/nalgebra/matmul9",
+    "linalg/rfr/sandwich9": "linalg/nalgebra/sandwich9",
+    "linalg/rfr/cholesky_solve9": "linalg/nalgebra/cholesky_solve9",
+    "estimators/rfr/mekf_predict": "estimators/dense/mekf_predict",
+    "estimators/rfr/mekf_flow": "estimators/dense/mekf_flow",
+    "estimators/rfr/mekf_tof": "estimators/dense/mekf_tof",
+    "estimators/rfr/mekf_position": "estimators/dense/mekf_position",
+}
+SCALARS = {"estimators/rfr/mekf_flow": 2, "estimators/rfr/mekf_tof": 1, "estimators/rfr/mekf_position": 3}
+
+CONDS = {"eq", "ne", "cs", "cc", "hs", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le", "al"}
+
+
+def strip_cond(m: str) -> str:
+    """Removes a trailing condition code (instructions inside IT blocks)."""
+    if len(m) > 2 and m[-2:] in CONDS:
+        base = m[:-2]
+        if base in {"b", "bl", "bx", "blx"} or base.startswith(("v", "ld", "st", "mov", "add", "sub", "it", "cmp", "and", "orr", "eor", "mul", "mvn", "lsl", "lsr", "asr")):
+            return base
+    return m
+
+
+def reg_count(ops: str) -> int:
+    """Registers in a {…} list, ranges counted (vpush {s16-s31} = 16)."""
+    m = re.search(r"\{([^}]*)\}", ops)
+    if not m:
+        return 1
+    n = 0
+    for part in m.group(1).split(","):
+        part = part.strip()
+        r = re.match(r"([rsd])(\d+)\s*-\s*[rsd](\d+)", part)
+        if r:
+            k = int(r.group(3)) - int(r.group(2)) + 1
+            n += 2 * k if r.group(1) == "d" else k
+        elif part:
+            n += 2 if part.startswith("d") else 1
+    return max(n, 1)
+
+
+def classify(mnem: str, ops: str) -> tuple[str, int, bool]:
+    """(class, base cycles, is_branch) of one instruction; taken branches add P_REFILL."""
+    m = mnem.lower().split(".")[0] if not mnem.lower().startswith("v") else mnem.lower()
+    m = m.replace(".w", "").replace(".n", "")
+    if m.startswith("v"):
+        v = strip_cond(m.split(".")[0])
+        if v in ("vdiv", "vsqrt"):
+            return "fpu div/sqrt", 14, False
+        if v in ("vmla", "vmls", "vnmla", "vnmls", "vfma", "vfms", "vfnma", "vfnms"):
+            return "fpu mac", 3, False
+        if v in ("vldr", "vstr"):
+            return "fpu load/store", 2, False
+        if v in ("vldm", "vldmia", "vldmdb", "vstm", "vstmia", "vstmdb", "vpush", "vpop"):
+            return "fpu load/store", 1 + reg_count(ops), False
+        if v == "vmov":
+            regs = re.findall(r"\b[rs]\d+\b", ops)
+            if len(regs) == 4:
+                return "fpu move", 2, False
+            return "fpu move", 1, False
+        return "fpu arith", 1, False
+    base = strip_cond(m)
+    if base in ("b", "bl", "blx", "bx") or (m.startswith("b") and m[1:] in CONDS):
+        return "branch", 1, True
+    if base in ("cbz", "cbnz"):
+        return "branch", 1, True
+    if base in ("tbb", "tbh"):
+        return "branch", 2, True
+    if base.startswith("pop") or base.startswith("ldm"):
+        is_pc = "pc" in ops
+        return ("load multiple", 1 + reg_count(ops), is_pc)
+    if base.startswith("push") or base.startswith("stm"):
+        return "store multiple", 1 + reg_count(ops), False
+    if base.startswith("ldrd") or base.startswith("strd"):
+        return ("load" if base.startswith("ld") else "store"), 3, False
+    if base.startswith("ldr"):
+        return "load", 2, ops.split(",")[0].strip() == "pc"
+    if base.startswith("str"):
+        return "store", 2, False
+    if base in ("sdiv", "udiv"):
+        return "int div", 7, False  # TRM: 2–12 cycles, data dependent; middle value
+    if base in ("mla", "mls"):
+        return "int mul", 2, False
+    if base.startswith(("mul", "smull", "umull", "smlal", "umlal", "smul", "smla")):
+        return "int mul", 1, False
+    if re.fullmatch(r"it[et]{0,3}", base):
+        return "it", 1, False
+    return "alu", 1, False
+
+
+CYCLE_MODEL = """| class | cycles | source |
+|---|---:|---|
+| ALU, move, compare, shift, `it` | 1 | TRM table 3-1 (IT may fold to 0) |
+| `mul` / `mla`, `mls` / `smull` family | 1 / 2 / 1 | TRM table 3-1 |
+| `sdiv`, `udiv` | 7 (2–12) | TRM table 3-1, data dependent |
+| `ldr*`, `str*` (single) | 2 | TRM table 3-1 (neighbours can pipeline to 1) |
+| `ldrd`, `strd` | 3 | TRM table 3-1 |
+| `ldm`/`pop`, `stm`/`push` (N registers) | 1 + N | TRM table 3-1 |
+| branch not taken / taken (`b`, `bl`, `bx`, `cbz`, `pop {pc}`) | 1 / 1 + P | TRM table 3-1, P = 2 (1–3) |
+| `tbb`, `tbh` | 2 + P | TRM table 3-1 |
+| `vadd`, `vsub`, `vmul`, `vnmul`, `vabs`, `vneg`, `vcmp`, `vcvt`, `vmrs` | 1 | TRM table 7-1 |
+| `vmla`, `vmls`, `vfma`, `vfms` (and negated forms) | 3 | TRM table 7-1 |
+| `vdiv.f32`, `vsqrt.f32` | 14 | TRM table 7-1 |
+| `vldr`, `vstr` / `vldm`, `vstm`, `vpush`, `vpop` (N words) | 2 / 1 + N | TRM table 7-1 |
+| `vmov` core ↔ FPU (one / two registers) | 1 / 2 | TRM table 7-1 |
+"""
+
+
+def parse_objdump(path: str):
+    """addr → (mnemonic, operands, function)."""
+    insns = {}
+    func = "?"
+    hdr = re.compile(r"^([0-9a-f]{8}) <(.*)>:$")
+    line_re = re.compile(r"^\s*([0-9a-f]+):\s+(?:[0-9a-f]{4}(?: [0-9a-f]{4})?\s+)?(\S+)\s*(.*)$")
+    with open(path) as f:
+        for line in f:
+            line = line.rstrip("\n")
+            h = hdr.match(line)
+            if h:
+                func = h.group(2)
+                continue
+            m = line_re.match(line)
+            if m:
+                ops = m.group(3).split(";")[0].strip()
+                insns[int(m.group(1), 16)] = (m.group(2), ops, func)
+    return insns
+
+
+def parse_nm(path: str):
+    """function name → size (text symbols)."""
+    sizes = {}
+    with open(path) as f:
+        for line in f:
+            parts = line.rstrip("\n").split(" ", 3)
+            if len(parts) == 4 and parts[2] in ("t", "T", "W", "w"):
+                sizes[parts[3]] = int(parts[1], 16)
+    return sizes
+
+
+def parse_run(stdout_path: str, counts_path: str):
+    """[(name, fields, region totals, {addr: (execs, taken)})] in firmware order."""
+    lines = []
+    with open(stdout_path) as f:
+        for line in f:
+            if line.startswith("bench "):
+                toks = line.split()
+                fields = dict(t.split("=", 1) for t in toks[2:] if "=" in t)
+                lines.append((toks[1], fields))
+    blocks = []
+    regions: list[int] = []
+    cur = None
+    with open(counts_path) as f:
+        for line in f:
+            t = line.split()
+            if not t:
+                continue
+            if t[0] == "r":
+                regions.append(int(t[1]))
+            elif t[0] == "flush":
+                cur = {}
+            elif t[0] == "end":
+                blocks.append((regions, cur))
+                regions, cur = [], None
+            elif t[0] == "outside":
+                if cur is not None:
+                    cur["outside"] = (int(t[1]), 0)
+            elif cur is not None and len(t) == 3:
+                cur[int(t[0], 16)] = (int(t[1]), int(t[2]))
+    if len(lines) != len(blocks):
+        raise SystemExit(f"bench_report: {len(lines)} bench lines but {len(blocks)} plugin flushes")
+    return [(n, fl, r, c) for (n, fl), (r, c) in zip(lines, blocks)]
+
+
+def analyse(run, insns, sizes):
+    """Per component: instructions/call (harness subtracted), cycles, mix, flash."""
+    over = next((c for c in run if c[0] == "overhead"), None)
+    if over is None:
+        raise SystemExit("bench_report: no overhead component")
+    o_calls = len(over[2])
+    o_per_addr = {a: e / o_calls for a, (e, _) in over[3].items()}
+    o_taken = {a: t / o_calls for a, (_, t) in over[3].items() if a != "outside"}
+    o_insn = sum(over[2]) / o_calls
+    o_stack = int(over[1].get("stack", 0))
+    harness_funcs = {insns[a][2] for a in over[3] if a in insns}
+    out = {}
+    for name, fields, regions, counts in run:
+        calls = len(regions)
+        if calls == 0:
+            continue
+        mix = defaultdict(float)
+        cycles = 0.0
+        worst = 0.0
+        funcs = set()
+        for a, (e, t) in counts.items():
+            if a == "outside":
+                mix["outside flash"] += e
+                cycles += e
+                continue
+            e = e - o_per_addr.get(a, 0.0) * calls
+            t = t - o_taken.get(a, 0.0) * calls
+            if e <= 0:
+                continue
+            mnem, ops, func = insns.get(a, ("?", "", "?"))
+            cls, base, br = classify(mnem, ops)
+            mix[cls] += e
+            c = e * base + (max(t, 0.0) * P_REFILL if br else 0.0)
+            cycles += c
+            worst += c + (max(t, 0.0) * FLASH_WS if br else 0.0)
+            if name != "overhead" and func not in harness_funcs:
+                funcs.add(func)
+        per = [r - o_insn for r in regions]
+        out[name] = {
+            "calls": calls,
+            "insn": sum(per) / calls,
+            "min": min(per),
+            "max": max(per),
+            "cycles": cycles / calls,
+            "worst": worst / calls,
+            "mix": {k: v / calls for k, v in mix.items()},
+            "stack": max(int(fields.get("stack", 0)) - o_stack, 0),
+            "state": int(fields.get("state", 0)),
+            "flash": sum(sizes.get(f, 0) for f in funcs),
+            "fields": fields,
+            "raw": sum(regions) / calls,
+        }
+    out["overhead"]["insn"] = o_insn
+    return out
+
+
+def fmt_int(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def pct(c: float) -> str:
+    return f"{100.0 * c / BUDGET:.2f} %"
+
+
+def goals(res) -> list[tuple[str, str, str, str]]:
+    """(goal, measured, verdict, by how much)."""
+    rows = []
+
+    def verdict(ok: bool, margin: str) -> tuple[str, str]:
+        return ("met" if ok else "**missed**", margin)
+
+    t = res.get("firmware/rfr/tick_1khz")
+    if t:
+        ok = t["cycles"] <= 0.05 * BUDGET
+        rows.append(("full 1 kHz tick ≤ 5 % of 168 MHz (≤ 8,400 cycles est.), mean tick",
+                     f"{fmt_int(t['cycles'])} cycles est. ({pct(t['cycles'])}); "
+                     f"{fmt_int(t['insn'])} instructions; heaviest tick {fmt_int(t['max'])} instructions",
+                     *verdict(ok, f"{t['cycles'] / 8400:.2f}× the limit")))
+    p = res.get("estimators/rfr/mekf_predict")
+    if p:
+        rows.append(("MEKF predict ≤ 1,500 instructions", f"{fmt_int(p['insn'])}",
+                     *verdict(p["insn"] <= 1500, f"{p['insn'] / 1500:.2f}× the limit")))
+    for n, k in SCALARS.items():
+        r = res.get(n)
+        if r:
+            per = r["insn"] / k
+            rows.append((f"each scalar update ≤ 600 instructions: {n.split('/')[-1]} "
+                         f"({k} scalar{'s' if k > 1 else ''} + reset, per scalar)",
+                         f"{fmt_int(per)} per scalar ({fmt_int(r['insn'])} per call)",
+                         *verdict(per <= 600, f"{per / 600:.2f}× the limit")))
+    # rfr vs dense over the recording (1 s: 100 predictions and the recorded updates).
+    tot_r = tot_d = 0.0
+    for n, d in PEERS.items():
+        if n.startswith("estimators/") and n in res and d in res:
+            tot_r += res[n]["insn"] * res[n]["calls"]
+            tot_d += res[d]["insn"] * res[d]["calls"]
+    if tot_r:
+        ratio = tot_d / tot_r
+        rows.append(("rfr MEKF ≥ 5× fewer instructions than the dense reference "
+                     "(whole recording: predictions + all updates)",
+                     f"{ratio:.2f}× fewer ({fmt_int(tot_r)} vs {fmt_int(tot_d)} instructions)",
+                     *verdict(ratio >= 5.0, f"{ratio / 5.0:.2f}× the target ratio")))
+    rows.append(("generated QP ≤ OSQP's generated C per iteration", "OSQP C not linked (not done)",
+                 "not measured", "—"))
+    s = res.get("planning/rfr/qp_slalom_solve")
+    if s:
+        ms = s["cycles"] / CLOCK_HZ * 1e3
+        rows.append(("3-gate solve ≤ 2 ms (slalom, cold start, 3 axes)",
+                     f"{ms:.2f} ms est. ({fmt_int(s['cycles'])} cycles, {fmt_int(s['insn'])} instructions)",
+                     *verdict(ms <= 2.0, f"{ms / 2.0:.2f}× the limit")))
+    return rows
+
+
+def target_markdown(res, machine: str, repeat: str) -> str:
+    o = []
+    o.append("## Target: Cortex-M4F (STM32F405) instruction counts and cycle estimates\n")
+    o.append("Regenerate (the whole file: `bash scripts/bench-report.sh`; this section only, in "
+             "about a minute):\n")
+    o.append("    bash scripts/bench-report.sh --target-only\n")
+    o.append("What runs: `firmware/stm32f405/src/bin/bench.rs` (release, fat LTO, "
+             "`-C target-cpu=cortex-m4`, thumbv7em-none-eabihf) on QEMU `-M netduinoplus2` "
+             "with the TCG plugin `scripts/bench-target/insncount.c`, which counts the "
+             "instructions executed per address between the firmware's `rfr_bench_begin` / "
+             "`rfr_bench_end` markers (one region per call). Inputs: the recorded simulated "
+             "figure-8 of the on-target tests (IMU 1 kHz, flow, ToF, motion capture) replayed "
+             "through the filters and the firmware ABI; the host benchmarks' generators for "
+             "controller, trajectory and matrix inputs; the generated QP problems. "
+             "The harness's own path (the empty call, "
+             f"{fmt_int(res['overhead']['insn'])} instructions) is subtracted from every call.\n")
+    o.append(f"Repeatability: {repeat}\n")
+    o.append("* **instructions**: exact count per call under QEMU (mean over the calls; min–max);\n"
+             "* **cycles est.**: each executed instruction priced with the Cortex-M4 timing table "
+             "below, taken branches from the plugin's branch trace — an **estimate**, not a "
+             "measurement; *bound* adds 5 flash wait states to every taken branch (the ART "
+             "cache missing every branch target);\n"
+             "* **µs** at 168 MHz and **% of the 1 kHz budget** (168,000 cycles) from the estimate;\n"
+             "* **stack**: peak depth of one call by stack painting (8 KB below SP, every 16th "
+             "call), harness frames subtracted; **state**: `size_of` the component's object; "
+             "**flash**: bytes of the functions executed by the component (from `nm -S`; "
+             "shared callees counted for each component that runs them, read-only tables "
+             "not included).\n")
+    o.append("| component | calls | instructions | min–max | cycles est. | bound | µs @168 MHz | % of 1 kHz | stack B | state B | flash B |")
+    o.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, r in res.items():
+        if name == "overhead":
+            continue
+        desc = DESCRIPTION.get(name, name)
+        if "/nalgebra/" in name or "/dense/" in name:
+            desc = name.replace("linalg/nalgebra/", "nalgebra ").replace("estimators/dense/", "dense nalgebra MEKF ")
+            desc = "↳ peer: " + desc
+        else:
+            desc = f"{desc} (`{name}`)"
+        o.append(f"| {desc} | {r['calls']} | {fmt_int(r['insn'])} | {fmt_int(r['min'])}–{fmt_int(r['max'])} | "
+                 f"{fmt_int(r['cycles'])} | {fmt_int(r['worst'])} | {r['cycles'] / 168:.1f} | {pct(r['cycles'])} | "
+                 f"{r['stack']} | {r['state'] or '—'} | {fmt_int(r['flash'])} |")
+    o.append("")
+    o.append("### Ratios to the peers (same firmware, same run, same counter)\n")
+    o.append("| rfr | peer | rfr instructions | peer instructions | peer / rfr | cycles est. peer / rfr | stack rfr / peer B | flash rfr / peer B |")
+    o.append("|---|---|---:|---:|---:|---:|---:|---:|")
+    for a, b in PEERS.items():
+        if a in res and b in res:
+            ra, rb = res[a], res[b]
+            o.append(f"| `{a}` | `{b}` | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | {rb['insn'] / ra['insn']:.2f}× | "
+                     f"{rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} | {fmt_int(ra['flash'])} / {fmt_int(rb['flash'])} |")
+    o.append("")
+    o.append("The dense peer (`benches/dense-mekf`) computes `F P Fᵀ + Q`, the scalar update "
+             "`(kH − I) P (kH − I)ᵀ + k r kᵀ` and the reset `G P Gᵀ` with dense nalgebra 9×9 "
+             "products, as the Crazyflie firmware's kalman core does with `arm_mat_mult_f32`; it "
+             "uses rfr's generated models (F, H, mean propagation), and its host tests check "
+             "that it gives rfr's covariance. No peer exists on the target for the "
+             "controller, the complementary filters or the planner (the `ahrs` crate needs "
+             "std; Clarabel allocates).\n")
+    s = res.get("planning/rfr/qp_slalom_solve")
+    if s:
+        it = int(s["fields"].get("iterations", 0))
+        if it:
+            per_it = s["insn"] * s["calls"] / it
+            o.append(f"QP slalom: {it} ADMM iterations over {s['calls']} cold solves "
+                     f"(x, y, z: {s['fields'].get('iter_x')}, {s['fields'].get('iter_y')}, "
+                     f"{s['fields'].get('iter_z')}), i.e. {fmt_int(per_it)} instructions and "
+                     f"{fmt_int(s['cycles'] * s['calls'] / it)} cycles est. per iteration "
+                     "including each solve's set-up and recovery share. The OSQP-generated C solver "
+                     "of the same QP is **not** linked into the firmware yet (issue 9 §2: not done).\n")
+    o.append("### Goals\n")
+    o.append("| goal | measured | verdict | measured / limit |")
+    o.append("|---|---|---|---|")
+    for g in goals(res):
+        o.append("| " + " | ".join(g) + " |")
+    o.append("")
+    o.append("### Instruction mix per call (instructions by class)\n")
+    classes = ["alu", "load", "store", "load multiple", "store multiple", "branch", "it", "int mul",
+               "int div", "fpu arith", "fpu mac", "fpu div/sqrt", "fpu load/store", "fpu move"]
+    o.append("| component | " + " | ".join(classes) + " |")
+    o.append("|---|" + "---:|" * len(classes))
+    for name, r in res.items():
+        if name == "overhead":
+            continue
+        o.append(f"| `{name}` | " + " | ".join(fmt_int(r["mix"].get(c, 0.0)) for c in classes) + " |")
+    o.append("")
+    o.append("### Cycle model (Cortex-M4 TRM, ARM DDI 0439B)\n")
+    o.append(CYCLE_MODEL)
+    o.append("Flash: 5 wait states at 168 MHz (RM0090 §3.5.1, table 10); the ART accelerator "
+             "(128-bit prefetch, 64-line instruction cache, 8-line data cache) hides them for "
+             "straight code and cached loops, which the estimate assumes; the *bound* column "
+             "charges them on every taken branch. Literal-pool loads from flash are priced as "
+             "ordinary loads. On a board the firmware reads `DWT_CYCCNT` instead (enabled at "
+             "start through DEMCR.TRCENA and DWT_CTRL.CYCCNTENA, used when it advances) and "
+             "prints measured cycles per component (`cycles=`); QEMU's DWT reads 0.\n")
+    o.append("### Target machine and tools\n")
+    o.append("```\n" + machine.strip() + "\n```\n")
+    return "\n".join(o)
+
+
+def criterion_markdown(root: str) -> str:
+    rows = []
+    for dirpath, _, files in os.walk(root):
+        if "estimates.json" in files and os.path.basename(dirpath) == "new":
+            bench = os.path.relpath(os.path.dirname(dirpath), root)
+            if bench.startswith("report") or "/report" in bench:
+                continue
+            with open(os.path.join(dirpath, "estimates.json")) as f:
+                est = json.load(f)
+            rows.append((bench, est["median"]["point_estimate"], est["mean"]["point_estimate"]))
+    rows.sort()
+    o = ["## Host: every criterion benchmark (one `cargo bench -p benches` run)\n",
+         "Regenerated by `bash scripts/bench-report.sh` (criterion's `new/estimates.json` of "
+         "each benchmark; median and mean ns per iteration; the machine is shared, so "
+         "compare rows of one run only). The per-crate sections above explain the peers.\n",
+         "| benchmark | median ns | mean ns |", "|---|---:|---:|"]
+    for b, med, mean in rows:
+        o.append(f"| `{b}` | {med:,.1f} | {mean:,.1f} |")
+    o.append("")
+    return "\n".join(o)
+
+
+def replace_between(text: str, begin: str, end: str, body: str, insert_before: str | None) -> str:
+    block = f"{begin}\n{body}\n{end}"
+    if begin in text and end in text:
+        a = text.index(begin)
+        b = text.index(end) + len(end)
+        return text[:a] + block + text[b:]
+    if insert_before and insert_before in text:
+        i = text.index(insert_before)
+        return text[:i] + block + "\n\n" + text[i:]
+    return text.rstrip("\n") + "\n\n" + block + "\n"
+
+
+def load(dirpath: str):
+    insns = parse_objdump(os.path.join(dirpath, "objdump.txt"))
+    sizes = parse_nm(os.path.join(dirpath, "nm.txt"))
+    run = parse_run(os.path.join(dirpath, "stdout.1"), os.path.join(dirpath, "counts.1"))
+    return analyse(run, insns, sizes)
+
+
+def repeatability(dirpath: str) -> tuple[bool, str]:
+    a, b = os.path.join(dirpath, "counts.1"), os.path.join(dirpath, "counts.2")
+    if not os.path.exists(b):
+        return True, "one run only (second run skipped)."
+    same = open(a, "rb").read() == open(b, "rb").read()
+    so = open(os.path.join(dirpath, "stdout.1")).read() == open(os.path.join(dirpath, "stdout.2")).read()
+    n = sum(1 for line in open(a) if line.startswith("r "))
+    if same and so:
+        return True, (f"two runs in this report gave byte-identical plugin output ({n} regions, every "
+                      "per-address count) and identical firmware output.")
+    return False, "the two runs DIFFER (plugin output identical: %s, firmware output identical: %s)." % (same, so)
+
+
+def check(dirpath: str) -> int:
+    run = parse_run(os.path.join(dirpath, "stdout.1"), os.path.join(dirpath, "counts.1"))
+    names = [c[0] for c in run]
+    bad = 0
+    for n in REQUIRED:
+        if n not in names:
+            print(f"bench-target: component {n} missing")
+            bad += 1
+    for n, fields, regions, counts in run:
+        if int(fields.get("calls", -1)) != len(regions) or not regions or min(regions) <= 0:
+            print(f"bench-target: {n}: {fields.get('calls')} calls but {len(regions)} counted regions")
+            bad += 1
+    ok, msg = repeatability(dirpath)
+    print("bench-target: repeatability:", msg)
+    if not ok:
+        bad += 1
+    res = load(dirpath)
+    for n, r in res.items():
+        print(f"  {n:40s} {r['calls']:5d} calls {r['insn']:12,.0f} instr/call {r['cycles']:12,.0f} cycles est.")
+    if bad:
+        print(f"bench-target: {bad} problem(s)")
+        return 1
+    print(f"bench-target: ok, {len(res)} components counted")
+    return 0
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 3 or argv[1] not in ("check", "table", "write"):
+        print(__doc__, file=sys.stderr)
+        return 2
+    mode, d = argv[1], argv[2]
+    if mode == "check":
+        return check(d)
+    res = load(d)
+    ok, rep = repeatability(d)
+    machine = open(os.path.join(d, "machine.txt")).read()
+    md = target_markdown(res, machine, rep)
+    if mode == "table":
+        print(md)
+        return 0 if ok else 1
+    path = argv[3]
+    crit = None
+    if "--criterion" in argv:
+        crit = argv[argv.index("--criterion") + 1]
+    text = open(path).read()
+    text = replace_between(text, "<!-- bench-target:begin -->", "<!-- bench-target:end -->", md, "\n## ")
+    if crit:
+        text = replace_between(text, "<!-- bench-host-all:begin -->", "<!-- bench-host-all:end -->",
+                               criterion_markdown(crit), None)
+    with open(path, "w") as f:
+        f.write(text)
+    print(f"bench_report: wrote {path}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
