@@ -150,23 +150,94 @@ fn fly(name: &str, traj: &CfTrajectory<f64>, gates: &[Gate]) {
     assert!(datt <= GATE_ATT_DEG, "{name}: gate attitude error {datt}°");
 }
 
-#[test]
-fn course_example_flies_through_the_60_degree_gate() {
-    let p = qp_course::build::<f64>().unwrap();
+/// What a trajectory asks of the vehicle, from flatness (Crazyflie 2.1, 34.7 g,
+/// f_max = 0.12 N per motor: thrust-to-weight 4·0.12 / (0.0347·9.81) = 1.41).
+#[derive(Debug)]
+struct Demand {
+    /// Largest collective thrust / weight.
+    thrust_to_weight: f64,
+    /// Largest single-motor force (N) through the mixer (thrust and torques).
+    motor_max: f64,
+    /// Smallest single-motor force (N).
+    motor_min: f64,
+    /// Largest ‖ω‖ (rad/s) and ‖ω̇‖ (rad/s²).
+    omega: f64,
+    omega_dot: f64,
+    /// Fraction of the samples whose motor forces leave [0, f_max].
+    saturated: f64,
+}
+
+fn demand(traj: &CfTrajectory<f64>) -> Demand {
+    let v = Vehicle::<f64>::crazyflie21_logging();
+    let weight = 0.0347 * 9.81;
+    let n = (traj.duration() / 1e-3) as usize;
+    let mut d = Demand {
+        thrust_to_weight: 0.0,
+        motor_max: f64::NEG_INFINITY,
+        motor_min: f64::INFINITY,
+        omega: 0.0,
+        omega_dot: 0.0,
+        saturated: 0.0,
+    };
+    let mut sat = 0usize;
+    for k in 0..=n {
+        let fs = flat_state(&v, &traj.eval(k as f64 * 1e-3));
+        d.thrust_to_weight = d.thrust_to_weight.max(fs.thrust / weight);
+        for f in fs.motor_forces {
+            d.motor_max = d.motor_max.max(f);
+            d.motor_min = d.motor_min.min(f);
+        }
+        d.omega = d.omega.max(fs.omega.norm());
+        d.omega_dot = d.omega_dot.max(fs.omega_dot.norm());
+        sat += usize::from(fs.flags.motor_limit);
+    }
+    d.saturated = sat as f64 / (n + 1) as f64;
+    d
+}
+
+/// The course example with its three pieces stretched to `scale` s each (same gate
+/// position and 60° acceleration, rest at the ends, continuity through snap), lifted to
+/// 1 m (the model has no ground; the harness hovers at the start first).
+fn course(scale: f64) -> CfTrajectory<f64> {
+    let mut p = Problem::<f64, 24, 40>::new(&[scale; 3]).unwrap();
+    p.add_continuity(4).unwrap();
+    p.rest(0, Vector3::new(0.0, 0.0, 0.0), 4).unwrap();
+    p.rest(3, Vector3::new(0.0, 1.0, 0.0), 4).unwrap();
+    p.fix(1, 0, Vector3::new(0.0, 0.5, 0.0)).unwrap();
+    p.fix(1, 2, Vector3::new(8.66025404, 0.0, -4.81)).unwrap();
     let s = KktSolver::<f64, 46>::new(&p).unwrap().solve(&p).unwrap();
-    // lift to 1 m (the model has no ground; the harness hovers at the start first)
-    let traj = s
-        .to_trajectory::<31>()
+    s.to_trajectory::<31>()
         .unwrap()
         .translated(&Vector3::new(0.0, 0.0, 1.0), 0.0)
-        .unwrap();
-    let acc = Vector3::new(8.66025404, 0.0, -4.81);
-    let gates = [Gate {
-        t: 1.0,
+        .unwrap()
+}
+
+fn course_gate(t: f64) -> Gate {
+    Gate {
+        t,
         pos: Vector3::new(0.0, 0.5, 1.0),
-        b3: thrust_dir(acc),
+        b3: thrust_dir(Vector3::new(8.66025404, 0.0, -4.81)),
         roll_deg: None,
-    }];
+    }
+}
+
+/// Fraction of f_max the planner may use in the stretched course: the rest is headroom
+/// for the feedback of the Lee controller.
+const COURSE_MOTOR_MARGIN: f64 = 0.8;
+
+#[test]
+fn course_example_as_specified_exceeds_the_crazyflie_motors() {
+    // The generated course (3 × 1 s) equals this builder's.
+    let p = qp_course::build::<f64>().unwrap();
+    let s = KktSolver::<f64, 46>::new(&p).unwrap().solve(&p).unwrap();
+    let a = s.to_trajectory::<31>().unwrap();
+    let b = course(1.0);
+    for k in 0..=30 {
+        let t = k as f64 * 0.1;
+        let d = a.eval(t).pos + Vector3::new(0.0, 0.0, 1.0) - b.eval(t).pos;
+        assert!(d.norm() < 1e-9);
+    }
+    let traj = course(1.0);
     let vehicle = Vehicle::<f64>::crazyflie21_logging();
     let fs = flat_state(&vehicle, &traj.eval(1.0));
     let tilt = body_z(&Quaternion::from_rotation_matrix(&fs.rotation))
@@ -177,7 +248,83 @@ fn course_example_flies_through_the_60_degree_gate() {
         "reference tilt {}",
         tilt.to_degrees()
     );
-    fly("course", &traj, &gates);
+    let d = demand(&traj);
+    println!("course 3×1 s: {d:?}");
+    // the gate itself is flyable (‖a + g‖ = 10.0 m/s² → 1.02 × weight) …
+    println!(
+        "course 3×1 s at the gate: thrust/weight {:.2}, motors {:.3?} N",
+        fs.thrust / (0.0347 * 9.81),
+        fs.motor_forces
+    );
+    // … but the trajectory as a whole asks for more than the motors give
+    assert!(d.motor_max > 0.12, "{d:?}");
+    // open loop and closed loop of the specified course (reference plots; not asserted
+    // beyond the gate, which is reached before the motors saturate)
+    let _ = openloop_report("course", &traj, &[course_gate(1.0)]);
+    let run = fly_trajectory::<f64>(
+        &traj,
+        &nominal_plant(),
+        tuned_gains(),
+        Config::default(),
+        PRELUDE,
+        1.0,
+    );
+    println!(
+        "course 3×1 s closed loop: RMS {:.1} mm, max {:.1} mm",
+        run.rms * 1e3,
+        run.max * 1e3
+    );
+    let (dp, datt) = check_gates("course 3×1 s", &run, &[course_gate(1.0)]);
+    println!("course 3×1 s gate: {:.1} mm, {:.2}°", dp * 1e3, datt);
+    if std::env::var_os("RFR_PLOTS").is_some() {
+        plots::write("course", &traj, &run);
+    }
+}
+
+#[test]
+fn course_example_is_not_flyable_at_any_piece_duration() {
+    // Re-planning with longer pieces keeps the gate acceleration (the 60° tilt) and only
+    // relaxes the position constraints: the acceleration after the gate converges to a
+    // fixed multiple of the gate's (a_x swings from +8.66 to ≈ −9.6 m/s² while a_z rises
+    // to ≈ +5.3 m/s²), so the thrust demand tends to ≈ 1.83 × weight, not to 1.
+    for scale in [1.0, 1.5, 2.0, 3.0] {
+        let d = demand(&course(scale));
+        println!("course re-planned with pieces of {scale:.1} s: {d:?}");
+        assert!(
+            d.thrust_to_weight > 1.8 && d.motor_max > 0.15,
+            "{scale}: {d:?}"
+        );
+    }
+}
+
+#[test]
+fn course_example_time_scaled_until_flyable_passes_the_gate() {
+    // Uniform time scaling t → s·t of the specified course divides every acceleration by
+    // s², so the gate tilt drops below 60°; the smallest s on a 0.05 grid whose motor
+    // forces stay within COURSE_MOTOR_MARGIN · f_max is flown.
+    let base = course(1.0);
+    let acc = Vector3::new(8.66025404, 0.0, -4.81);
+    let mut s = 1.0;
+    let traj = loop {
+        let traj = base.time_scaled(s).unwrap();
+        let d = demand(&traj);
+        if d.motor_max <= COURSE_MOTOR_MARGIN * 0.12 && d.motor_min >= 0.0 {
+            println!("course ×{s:.2}: {d:?}");
+            break traj;
+        }
+        s += 0.05;
+        assert!(s < 3.0, "no flyable time scale found");
+    };
+    let a = acc * (1.0 / (s * s));
+    let tilt = (a[0].atan2(a[2] + 9.81)).to_degrees();
+    println!("course time-scaled ×{s:.2}: gate at t = {s:.2} s, tilt {tilt:.1}° (60° unscaled)");
+    let gate = Gate {
+        t: s,
+        pos: Vector3::new(0.0, 0.5, 1.0),
+        b3: thrust_dir(a),
+        roll_deg: None,
+    };
+    fly("course_scaled", &traj, &[gate]);
 }
 
 #[test]
@@ -270,10 +417,29 @@ fn figure8_replanned_through_its_own_knots() {
 }
 
 mod plots {
-    //! SVG figures: position, velocity, Euler angles, ω and ω̇ of reference / open loop /
-    //! closed loop.
+    //! SVG figures: position, velocity, Euler angles, ω and ω̇ of reference (solid),
+    //! open loop (dashed: the flatness motor forces fed to the model without feedback)
+    //! and closed loop (thin, translucent: Lee controller, perfect state).
     use super::*;
     use plotters::prelude::*;
+
+    type Series = Vec<(f64, [f64; 3])>;
+
+    fn euler(q: &Quaternion<f64>) -> [f64; 3] {
+        let (r, p, y) = q.to_euler();
+        [r.to_degrees(), p.to_degrees(), y.to_degrees()]
+    }
+
+    /// ω̇ by central differences of (t, ω) samples.
+    fn diff(w: &[(f64, [f64; 3])]) -> Series {
+        w.windows(3)
+            .map(|k| {
+                let dt = k[2].0 - k[0].0;
+                let d = [0, 1, 2].map(|i| (k[2].1[i] - k[0].1[i]) / dt);
+                (k[1].0, d)
+            })
+            .collect()
+    }
 
     pub fn write(name: &str, traj: &CfTrajectory<f64>, run: &harness::TrackRun) {
         let vehicle = Vehicle::<f64>::crazyflie21_logging();
@@ -291,7 +457,6 @@ mod plots {
         let root = SVGBackend::new(&file, (1200, 1500)).into_drawing_area();
         root.fill(&WHITE).unwrap();
         let panels = root.split_evenly((5, 1));
-        // reference series
         let ts: Vec<f64> = (0..=((dur / 0.005) as usize))
             .map(|k| k as f64 * 0.005)
             .collect();
@@ -304,65 +469,52 @@ mod plots {
             .iter()
             .filter(|s| s.t >= 0.0 && s.t <= dur)
             .collect();
-        let euler = |q: &Quaternion<f64>| {
-            let (r, p, y) = q.to_euler();
-            [r.to_degrees(), p.to_degrees(), y.to_degrees()]
+        // open loop every 5th step (5 ms) for the plot
+        let olt: Vec<&openloop::Trace> = ol.trace.iter().step_by(5).collect();
+        let olq = |s: &openloop::Trace| {
+            let [w, x, y, z] = s.attitude;
+            Quaternion::new(w, x, y, z)
         };
-        type Series = Vec<(f64, [f64; 3])>;
-        let mut sets: Vec<(&str, Series, Series, Series)> = vec![];
-        let ref_pos: Series = ts
-            .iter()
-            .zip(&refs)
-            .map(|(t, r)| (*t, r.output.pos.to_array()))
-            .collect();
-        let cl_pos: Series = cl.iter().map(|s| (s.t, s.x.position.to_array())).collect();
-        let ol_pos: Series = ol
-            .samples
-            .iter()
-            .zip(ts.iter().cycle())
-            .map(|(s, _)| (s.t, [s.pos, 0.0, 0.0]))
-            .collect();
-        let _ = ol_pos;
-        sets.push(("position (m)", ref_pos, cl_pos, vec![]));
-        let ref_vel: Series = ts
-            .iter()
-            .zip(&refs)
-            .map(|(t, r)| (*t, r.output.vel.to_array()))
-            .collect();
-        let cl_vel: Series = cl.iter().map(|s| (s.t, s.x.velocity.to_array())).collect();
-        sets.push(("velocity (m/s)", ref_vel, cl_vel, vec![]));
-        let ref_eul: Series = ts
-            .iter()
-            .zip(&refs)
-            .map(|(t, r)| (*t, euler(&Quaternion::from_rotation_matrix(&r.rotation))))
-            .collect();
-        let cl_eul: Series = cl.iter().map(|s| (s.t, euler(&s.x.attitude))).collect();
-        sets.push(("roll / pitch / yaw (deg)", ref_eul, cl_eul, vec![]));
-        let ref_w: Series = ts
-            .iter()
-            .zip(&refs)
-            .map(|(t, r)| (*t, r.omega.to_array()))
-            .collect();
+        let reference = |f: &dyn Fn(&planning::FlatState<f64>) -> [f64; 3]| -> Series {
+            ts.iter().zip(&refs).map(|(t, r)| (*t, f(r))).collect()
+        };
         let cl_w: Series = cl.iter().map(|s| (s.t, s.x.omega.to_array())).collect();
-        sets.push(("ω body (rad/s)", ref_w, cl_w, vec![]));
-        let ref_wd: Series = ts
-            .iter()
-            .zip(&refs)
-            .map(|(t, r)| (*t, r.omega_dot.to_array()))
-            .collect();
-        // closed-loop ω̇ by finite differences of the logged ω
-        let cl_wd: Series = cl
-            .windows(2)
-            .map(|w| {
-                let dt = w[1].t - w[0].t;
-                let d = (w[1].x.omega - w[0].x.omega) * (1.0 / dt);
-                (w[1].t, d.to_array())
-            })
-            .collect();
-        sets.push(("ω̇ body (rad/s²)", ref_wd, cl_wd, vec![]));
-        // open-loop errors on the position panel title
+        let ol_w: Series = olt.iter().map(|s| (s.t, s.omega)).collect();
+        let sets: Vec<(&str, Series, Series, Series)> = vec![
+            (
+                "position (m)",
+                reference(&|r| r.output.pos.to_array()),
+                olt.iter().map(|s| (s.t, s.pos)).collect(),
+                cl.iter().map(|s| (s.t, s.x.position.to_array())).collect(),
+            ),
+            (
+                "velocity (m/s)",
+                reference(&|r| r.output.vel.to_array()),
+                olt.iter().map(|s| (s.t, s.vel)).collect(),
+                cl.iter().map(|s| (s.t, s.x.velocity.to_array())).collect(),
+            ),
+            (
+                "roll / pitch / yaw (deg)",
+                reference(&|r| euler(&Quaternion::from_rotation_matrix(&r.rotation))),
+                olt.iter().map(|s| (s.t, euler(&olq(s)))).collect(),
+                cl.iter().map(|s| (s.t, euler(&s.x.attitude))).collect(),
+            ),
+            (
+                "ω body (rad/s)",
+                reference(&|r| r.omega.to_array()),
+                ol_w.clone(),
+                cl_w.clone(),
+            ),
+            (
+                "ω̇ body (rad/s², open/closed loop by central differences)",
+                reference(&|r| r.omega_dot.to_array()),
+                diff(&ol_w),
+                diff(&cl_w),
+            ),
+        ];
         let ol_max = ol.samples.iter().fold(0.0f64, |m, s| m.max(s.pos));
-        for (panel, (title, r, c, _)) in panels.iter().zip(sets.iter()) {
+        for (panel, (title, r, o, c)) in panels.iter().zip(sets.iter()) {
+            // axis range from reference and closed loop; a diverging open loop is clipped
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for (_, v) in r.iter().chain(c.iter()) {
                 for x in v {
@@ -370,9 +522,12 @@ mod plots {
                     hi = hi.max(*x);
                 }
             }
-            let pad = 0.05 * (hi - lo).max(1e-6);
+            let pad = 0.1 * (hi - lo).max(1e-6);
+            let (lo, hi) = (lo - pad, hi + pad);
             let caption = if title.starts_with("position") {
-                format!("{name}: {title} — solid reference, dashed closed loop (open-loop max |Δp| {ol_max:.1e} m)")
+                format!(
+                    "{name}: {title} — solid reference, dashed open loop (max |Δp| {ol_max:.1e} m), thin closed loop"
+                )
             } else {
                 format!("{name}: {title}")
             };
@@ -381,10 +536,11 @@ mod plots {
                 .margin(8)
                 .x_label_area_size(25)
                 .y_label_area_size(55)
-                .build_cartesian_2d(0.0..dur, (lo - pad)..(hi + pad))
+                .build_cartesian_2d(0.0..dur, lo..hi)
                 .unwrap();
             chart.configure_mesh().disable_mesh().draw().unwrap();
             let colors = [RED, GREEN, BLUE];
+            let clip = |v: f64| v.clamp(lo, hi);
             for k in 0..3 {
                 let col = colors[k];
                 chart
@@ -394,9 +550,17 @@ mod plots {
                     ))
                     .unwrap();
                 chart
+                    .draw_series(DashedLineSeries::new(
+                        o.iter().map(|(t, v)| (*t, clip(v[k]))),
+                        6,
+                        4,
+                        col.mix(0.9).stroke_width(1),
+                    ))
+                    .unwrap();
+                chart
                     .draw_series(LineSeries::new(
-                        c.iter().step_by(4).map(|(t, v)| (*t, v[k])),
-                        col.mix(0.5).stroke_width(1),
+                        c.iter().step_by(2).map(|(t, v)| (*t, clip(v[k]))),
+                        col.mix(0.45).stroke_width(1),
                     ))
                     .unwrap();
             }

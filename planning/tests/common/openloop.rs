@@ -62,11 +62,26 @@ pub struct Sample {
     pub omega: f64,
 }
 
+/// The simulated state at one step (f64, for plots).
+#[derive(Clone, Copy, Debug)]
+pub struct Trace {
+    /// Time (s).
+    pub t: f64,
+    /// Position (m), velocity (m/s), body rates (rad/s).
+    pub pos: [f64; 3],
+    pub vel: [f64; 3],
+    pub omega: [f64; 3],
+    /// Attitude (w, x, y, z).
+    pub attitude: [f64; 4],
+}
+
 /// Result of one open-loop run.
 #[derive(Clone, Debug)]
 pub struct Run {
     /// Error samples, one per step (including t = 0).
     pub samples: Vec<Sample>,
+    /// The simulated states, one per step.
+    pub trace: Vec<Trace>,
     /// Number of steps whose reference needed a motor force outside [0, f_max]
     /// (the simulator clamps those, so the open loop cannot follow exactly).
     pub saturated_steps: usize,
@@ -94,12 +109,22 @@ pub fn run<T: Real, const MAXP: usize>(
     }
     let h = T::from_f64(dt);
     let mut samples = Vec::with_capacity(n + 1);
+    let mut trace = Vec::with_capacity(n + 1);
     let mut saturated_steps = 0;
     let mut force_range = (f64::NEG_INFINITY, f64::INFINITY);
     for k in 0..=n {
         let t = k as f64 * dt;
         let r = reference(t);
         samples.push(error(t, &x, &r));
+        let v3 = |v: &Vector3<T>| [v[0].to_f64(), v[1].to_f64(), v[2].to_f64()];
+        let q = x.attitude;
+        trace.push(Trace {
+            t,
+            pos: v3(&x.position),
+            vel: v3(&x.velocity),
+            omega: v3(&x.omega),
+            attitude: [q.w.to_f64(), q.x.to_f64(), q.y.to_f64(), q.z.to_f64()],
+        });
         for f in r.motor_forces {
             force_range.0 = force_range.0.max(f.to_f64());
             force_range.1 = force_range.1.min(f.to_f64());
@@ -135,6 +160,7 @@ pub fn run<T: Real, const MAXP: usize>(
     }
     Run {
         samples,
+        trace,
         saturated_steps,
         force_range,
     }
