@@ -233,8 +233,16 @@ check_qemu() {
     return "$rc"
 }
 
+check_bench_target() {
+    # The on-target benchmark harness (issue 9): builds the benchmark firmware, runs it
+    # twice on QEMU with the instruction-counting plugin, and fails unless every
+    # component was counted and both runs gave identical counts. Counts are printed,
+    # never compared with wall time or limits (BENCHMARKS.md reports against the goals).
+    RFR_BENCH_RUNS=2 bash scripts/bench-target.sh
+}
+
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt clippy test codegen nostd asm target-host qemu"
+STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -256,6 +264,7 @@ step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std
 step asm "target asm (vsqrt/vfma)" check_target_asm
 step target-host "on-target runner: host side" check_on_target_host_side
 step qemu "QEMU on-target tests" check_qemu
+step bench-target "on-target benchmark harness (QEMU)" check_bench_target
 step c-abi "C program linking the firmware staticlib (QEMU)" check_c_abi
 summary
 echo
