@@ -5,5 +5,7 @@
 
 pub mod mission;
 pub mod plan;
+pub mod raster;
 pub mod report;
 pub mod scenario;
+pub mod sweep;

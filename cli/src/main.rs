@@ -37,12 +37,19 @@ enum Command {
     /// k-step prediction errors of the simulator on the real flights of a data folder,
     /// against a constant-velocity predictor and the naive rigid-body model.
     Validate(ValidateArgs),
+    /// Monte Carlo: many simulated flights over seeds and perturbations (mass, inertia,
+    /// motor constant, noise, IMU bias, initial tilt, flow dropout, ToF outliers, a weak
+    /// motor) in parallel; statistics, worst cases with their replay flags, runs.csv.
+    Sweep(SweepArgs),
 }
 
 #[derive(Args)]
 struct PlanArgs {
     /// The plan file (TOML; format in `rfr plan --help` and cli/src/plan.rs).
     file: PathBuf,
+    /// Also write each plot as PNG.
+    #[arg(long)]
+    png: bool,
     /// Output folder (trajectory.csv, report.html).
     #[arg(long, short, default_value = "out/plan")]
     out: PathBuf,
@@ -102,8 +109,123 @@ struct FlyArgs {
     /// Mission length [s] (default: the scenario's).
     #[arg(long)]
     duration: Option<f64>,
+    #[command(flatten)]
+    faults: FaultArgs,
+    /// Also write each plot as PNG (2× pixel size, for papers).
+    #[arg(long)]
+    png: bool,
     /// Output folder.
     #[arg(long, short, default_value = "out/fly")]
+    out: PathBuf,
+}
+
+/// Faults and off-nominal conditions of one flight (the `rfr sweep` perturbations).
+#[derive(Args, Clone)]
+struct FaultArgs {
+    /// Constant IMU bias `gx,gy,gz,ax,ay,az` (gyro rad/s, accelerometer m/s², body axes).
+    #[arg(long, value_parser = parse_bias, allow_hyphen_values = true)]
+    imu_bias: Option<[f64; 6]>,
+    /// Initial tilt [deg] (the estimators start at the true attitude).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_tilt_deg: f64,
+    /// Horizontal axis of the initial tilt, azimuth from x [deg].
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_tilt_azimuth_deg: f64,
+    /// Start [s] of a 0.5 s optical-flow dropout (repeat or comma-separate for more).
+    #[arg(long, value_delimiter = ',')]
+    flow_dropout: Vec<f64>,
+    /// Probability that a ToF reading is an outlier (uniform in 0..max range).
+    #[arg(long, default_value_t = 0.0)]
+    tof_outliers: f64,
+    /// Motor constant error: thrust delivered / commanded, all motors.
+    #[arg(long, default_value_t = 1.0)]
+    motor_constant_scale: f64,
+    /// A weak motor `M:S`: motor M (1–4) delivers S × its thrust (e.g. 3:0.8).
+    #[arg(long, value_parser = parse_motor_fault)]
+    motor_fault: Option<(usize, f64)>,
+}
+
+fn parse_bias(s: &str) -> Result<[f64; 6], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e}"))?;
+    v.try_into()
+        .map_err(|v: Vec<f64>| format!("expected 6 comma-separated numbers, got {}", v.len()))
+}
+
+fn parse_motor_fault(s: &str) -> Result<(usize, f64), String> {
+    let (m, k) = s
+        .split_once(':')
+        .ok_or_else(|| format!("`{s}`: expected MOTOR:SCALE, e.g. 3:0.8"))?;
+    let m: usize = m.trim().parse().map_err(|e| format!("`{s}`: {e}"))?;
+    let k: f64 = k.trim().parse().map_err(|e| format!("`{s}`: {e}"))?;
+    if !(1..=4).contains(&m) {
+        return Err(format!("`{s}`: motor must be 1–4"));
+    }
+    Ok((m, k))
+}
+
+impl FaultArgs {
+    fn faults(&self) -> mission::Faults {
+        let mut motor_scale = [self.motor_constant_scale; 4];
+        if let Some((m, k)) = self.motor_fault {
+            motor_scale[m - 1] *= k;
+        }
+        mission::Faults {
+            imu_bias: self.imu_bias.unwrap_or([0.0; 6]),
+            init_tilt_deg: [self.init_tilt_deg, self.init_tilt_azimuth_deg],
+            flow_dropouts: self.flow_dropout.clone(),
+            tof_outlier_rate: self.tof_outliers,
+            motor_scale,
+        }
+    }
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// hover, step, figure8, gates, or a poly4d CSV file.
+    #[arg(long, default_value = "figure8")]
+    scenario: scenario::Scenario,
+    /// Estimator feeding the controller.
+    #[arg(long, value_enum, default_value_t = EstimatorKind::Mekf)]
+    estimator: EstimatorKind,
+    /// Vehicle parameter file (TOML); default: Crazyflie 2.1 stock.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Controller gains.
+    #[arg(long, value_enum, default_value_t = Gains::Tuned)]
+    gains: Gains,
+    /// Trajectory time scale (>1 slower, <1 faster).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
+    /// Mission length [s] (default: the scenario's).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Number of flights.
+    #[arg(long, short = 'n', default_value_t = 100)]
+    runs: u64,
+    /// Seed of the first run (run i has seed SEED + i).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Perturbations drawn per run: all, none, or a comma-separated list of mass,
+    /// inertia, motor-constant, noise, imu-bias, init-tilt, flow-dropout, tof-outliers,
+    /// motor-fault.
+    #[arg(long, default_value = "all", value_parser = rfr::sweep::Perturbations::parse)]
+    perturb: rfr::sweep::Perturbations,
+    /// Tracking bound [mm RMS]; default 50 mm, the controller's limit for the figure-8
+    /// with model mismatch (docs/control.md).
+    #[arg(long, default_value_t = 50.0)]
+    tracking_bound_mm: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    jobs: Option<usize>,
+    /// Also write each plot as PNG.
+    #[arg(long)]
+    png: bool,
+    /// Output folder (runs.csv, report.html).
+    #[arg(long, short, default_value = "out/sweep")]
     out: PathBuf,
 }
 
@@ -125,11 +247,7 @@ struct Log2CsvArgs {
 }
 
 fn fly(a: &FlyArgs) -> Result<bool> {
-    let params = match &a.params {
-        Some(p) => sim::QuadrotorParams::load(p)
-            .with_context(|| format!("cannot load parameters from {}", p.display()))?,
-        None => sim::QuadrotorParams::crazyflie21_stock(),
-    };
+    let params = load_params(&a.params)?;
     let m = scenario::build(&a.scenario, a.time_scale, a.duration)?;
     let cfg = FlightConfig {
         params,
@@ -139,10 +257,8 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         noise_scale: a.noise_scale,
         estimator: a.estimator,
         seed: a.seed,
-        gains: match a.gains {
-            Gains::Tuned => control::LeeGains::tuned(),
-            Gains::Firmware => control::LeeGains::firmware(),
-        },
+        gains: gains(a.gains),
+        faults: a.faults.faults(),
     };
     let flight = mission::fly(&m, &cfg)?;
     std::fs::create_dir_all(&a.out)
@@ -195,11 +311,173 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     ];
     let plots = report::flight_plots(&flight)?;
     report::write_html(&a.out.join("report.html"), "rfr fly", &table, &plots)?;
+    if a.png {
+        let files = report::write_pngs(&a.out, &plots)?;
+        println!("wrote {} PNG plots", files.len());
+    }
     for (k, v) in &table {
         println!("{k:<28} {v}");
     }
     println!("wrote {}/flight.csv and report.html", a.out.display());
     Ok(s.crash.is_none())
+}
+
+fn gains(g: Gains) -> control::LeeGains<f32> {
+    match g {
+        Gains::Tuned => control::LeeGains::tuned(),
+        Gains::Firmware => control::LeeGains::firmware(),
+    }
+}
+
+fn load_params(p: &Option<PathBuf>) -> Result<sim::QuadrotorParams> {
+    Ok(match p {
+        Some(p) => sim::QuadrotorParams::load(p)
+            .with_context(|| format!("cannot load parameters from {}", p.display()))?,
+        None => sim::QuadrotorParams::crazyflie21_stock(),
+    })
+}
+
+fn sweep(a: &SweepArgs) -> Result<()> {
+    use rfr::sweep;
+    use std::io::IsTerminal as _;
+    sweep::check_runs(a.runs)?;
+    if !(a.tracking_bound_mm.is_finite() && a.tracking_bound_mm > 0.0) {
+        anyhow::bail!(
+            "tracking bound must be positive, got {}",
+            a.tracking_bound_mm
+        );
+    }
+    let m = scenario::build(&a.scenario, a.time_scale, a.duration)?;
+    let base = FlightConfig {
+        params: load_params(&a.params)?,
+        mass_scale: 1.0,
+        inertia_scale: 1.0,
+        motor_tau: None,
+        noise_scale: 1.0,
+        estimator: a.estimator,
+        seed: a.seed,
+        gains: gains(a.gains),
+        faults: mission::Faults::default(),
+    };
+    // Fail early on a configuration no run could fly.
+    sweep::draw(a.seed, &a.perturb, m.duration)
+        .faults
+        .validate()?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let pb = indicatif::ProgressBar::new(a.runs);
+    if std::io::stderr().is_terminal() {
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} flights, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+    } else {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let started = std::time::Instant::now();
+    let runs = pool.install(|| sweep::run(&m, &base, &a.perturb, a.seed, a.runs, &|| pb.inc(1)));
+    pb.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let st = sweep::stats(&runs, a.tracking_bound_mm * 1e-3);
+    sweep::write_csv(&a.out.join("runs.csv"), &runs)?;
+
+    let pct = |k: usize| 100.0 * k as f64 / st.runs.max(1) as f64;
+    let mut table = vec![
+        ("scenario".to_string(), format!("{:?}", a.scenario)),
+        ("estimator".to_string(), format!("{:?}", a.estimator)),
+        ("perturbations".to_string(), a.perturb.describe()),
+        (
+            "runs (seeds)".to_string(),
+            format!(
+                "{} ({}..={})",
+                st.runs,
+                a.seed,
+                a.seed.wrapping_add(a.runs - 1)
+            ),
+        ),
+        (
+            "NaN motor commands".to_string(),
+            st.nan_commands.to_string(),
+        ),
+        (
+            "crashed".to_string(),
+            format!("{} ({:.1} %)", st.crashes, pct(st.crashes)),
+        ),
+        (
+            format!("within {:.0} mm RMS, no crash", a.tracking_bound_mm),
+            format!("{} ({:.1} %)", st.within_bound, pct(st.within_bound)),
+        ),
+        (
+            "tracking RMS median / p95 (no crash)".to_string(),
+            format!(
+                "{:.1} / {:.1} mm",
+                st.tracking_rms_p50_p95.0 * 1e3,
+                st.tracking_rms_p50_p95.1 * 1e3
+            ),
+        ),
+    ];
+    if st.failed_to_start > 0 {
+        table.push((
+            "failed to start".to_string(),
+            st.failed_to_start.to_string(),
+        ));
+    }
+    if let Some((n, mean, med, p95)) = st.nees {
+        table.push((
+            "MEKF NEES per run (9 dof; consistent ≈ 9)".to_string(),
+            format!("mean {mean:.2}, median {med:.2}, p95 {p95:.2} over {n} runs"),
+        ));
+    }
+    if st.nees_undefined_runs > 0 {
+        table.push((
+            "runs with NEES undefined (P not pos. def.)".to_string(),
+            st.nees_undefined_runs.to_string(),
+        ));
+    }
+    table.push((
+        "wall time".to_string(),
+        format!("{wall:.1} s on {} threads", pool.current_num_threads()),
+    ));
+    let base_flags = format!(
+        "--scenario {} --estimator {}{}",
+        a.scenario.arg(),
+        format!("{:?}", a.estimator).to_lowercase(),
+        if let Some(d) = a.duration {
+            format!(" --duration {d}")
+        } else {
+            String::new()
+        }
+    );
+    let worst = sweep::worst(&runs, 5);
+    for (i, r) in worst.iter().enumerate() {
+        let outcome = match &r.summary {
+            Ok(s) => match &s.crash {
+                Some(c) => c.clone(),
+                None => format!("tracking RMS {:.1} mm", s.tracking_rms * 1e3),
+            },
+            Err(e) => format!("failed to start: {e}"),
+        };
+        table.push((
+            format!("worst #{} (seed {})", i + 1, r.draw.seed),
+            format!("{outcome}; rfr fly {base_flags} {}", r.draw.fly_flags()),
+        ));
+    }
+    let plots = report::sweep_plots(&runs, st.bound)?;
+    report::write_html(&a.out.join("report.html"), "rfr sweep", &table, &plots)?;
+    if a.png {
+        report::write_pngs(&a.out, &plots)?;
+    }
+    for (k, v) in &table {
+        println!("{k:<42} {v}");
+    }
+    println!("wrote {}/runs.csv and report.html", a.out.display());
+    Ok(())
 }
 
 fn log2csv(a: &Log2CsvArgs) -> Result<()> {
@@ -239,6 +517,9 @@ fn plan(a: &PlanArgs) -> Result<()> {
         ("duration".to_string(), format!("{:.3} s", traj.duration())),
     ];
     report::write_html(&a.out.join("report.html"), "rfr plan", &table, &plots)?;
+    if a.png {
+        report::write_pngs(&a.out, &plots)?;
+    }
     println!("{} pieces, {:.3} s", traj.len(), traj.duration());
     println!("wrote {} and report.html", csv.display());
     Ok(())
@@ -311,6 +592,7 @@ fn main() -> ExitCode {
         Command::Plan(a) => plan(a).map(|()| ExitCode::SUCCESS),
         Command::Sysid(a) => sysid(a).map(|()| ExitCode::SUCCESS),
         Command::Validate(a) => validate(a).map(|()| ExitCode::SUCCESS),
+        Command::Sweep(a) => sweep(a).map(|()| ExitCode::SUCCESS),
     };
     match r {
         Ok(c) => c,

@@ -56,6 +56,86 @@ pub struct FlightConfig {
     pub seed: u64,
     /// Controller gains.
     pub gains: LeeGains<f32>,
+    /// Injected faults and off-nominal conditions (all off by default).
+    pub faults: Faults,
+}
+
+/// Length of one optical-flow dropout [s] (issue #11 §3).
+pub const FLOW_DROPOUT_S: f64 = 0.5;
+
+/// Faults and off-nominal conditions of one flight (issue #11 §3), all off by default.
+/// Random parts (which ToF readings are outliers) draw from the flight's seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Faults {
+    /// Constant IMU bias: gyro x, y, z [rad/s], then accelerometer x, y, z [m/s²] (body).
+    pub imu_bias: [f64; 6],
+    /// Initial attitude: tilt [deg] about the horizontal axis at azimuth [deg] from x.
+    /// The estimators start at the true attitude (as after a tracked throw): this tests
+    /// the controller's recovery, not the filter's alignment.
+    pub init_tilt_deg: [f64; 2],
+    /// Start times [s] of optical-flow dropouts of [`FLOW_DROPOUT_S`] each.
+    pub flow_dropouts: Vec<f64>,
+    /// Probability that a ToF reading is replaced by an outlier, uniform in
+    /// [0, max range].
+    pub tof_outlier_rate: f64,
+    /// Thrust each motor delivers per commanded thrust (motor-constant error, a weak
+    /// motor: 0.8 = 80 % thrust).
+    pub motor_scale: [f64; 4],
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Self {
+            imu_bias: [0.0; 6],
+            init_tilt_deg: [0.0; 2],
+            flow_dropouts: Vec::new(),
+            tof_outlier_rate: 0.0,
+            motor_scale: [1.0; 4],
+        }
+    }
+}
+
+impl Faults {
+    /// Checks every value is finite and in range.
+    ///
+    /// # Errors
+    /// A message naming the bad value.
+    pub fn validate(&self) -> Result<()> {
+        if !self.imu_bias.iter().all(|v| v.is_finite()) {
+            bail!("IMU bias must be finite");
+        }
+        let [tilt, az] = self.init_tilt_deg;
+        if !(tilt.is_finite() && (0.0..=89.0).contains(&tilt.abs()) && az.is_finite()) {
+            bail!("initial tilt must be within ±89 deg, got {tilt}");
+        }
+        if !self
+            .flow_dropouts
+            .iter()
+            .all(|t| t.is_finite() && *t >= 0.0)
+        {
+            bail!("flow dropout start times must be ≥ 0 s");
+        }
+        if !(0.0..=1.0).contains(&self.tof_outlier_rate) {
+            bail!(
+                "ToF outlier rate must be in [0, 1], got {}",
+                self.tof_outlier_rate
+            );
+        }
+        if !self
+            .motor_scale
+            .iter()
+            .all(|k| k.is_finite() && (0.0..=2.0).contains(k))
+        {
+            bail!("motor thrust scales must be in [0, 2]");
+        }
+        Ok(())
+    }
+
+    fn flow_lost(&self, t: f64) -> bool {
+        self.flow_dropouts
+            .iter()
+            .any(|&s| t >= s && t < s + FLOW_DROPOUT_S)
+    }
 }
 
 /// One recorded controller tick (500 Hz), SI units.
@@ -117,6 +197,12 @@ pub struct Summary {
     pub nan_motor_commands: u32,
     /// Why the flight counts as crashed, if it does.
     pub crash: Option<String>,
+    /// Time-averaged NEES of the MEKF's 9-dof error state (p, v_body, δ) against the
+    /// truth, sampled at 100 Hz (consistent filter: ≈ 9); `None` for other estimators
+    /// or when the covariance was not positive definite at a sample.
+    pub nees_mean: Option<f64>,
+    /// Estimator samples whose covariance was not positive definite (NEES undefined).
+    pub nees_undefined: u32,
 }
 
 enum Estimator {
@@ -214,6 +300,8 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
     let nominal = Quadrotor::<f64>::new(&config.params).context("invalid vehicle parameters")?;
     let ns = config.noise_scale;
     let seed = config.seed;
+    let faults = &config.faults;
+    faults.validate()?;
 
     // Sensors.
     let mut imu_p = ImuParams::default();
@@ -221,6 +309,10 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
     imu_p.accel_noise_density *= ns;
     imu_p.gyro_bias_random_walk *= ns;
     imu_p.accel_bias_random_walk *= ns;
+    for i in 0..3 {
+        imu_p.gyro_initial_bias[i] += faults.imu_bias[i];
+        imu_p.accel_initial_bias[i] += faults.imu_bias[3 + i];
+    }
     let mut imu = Imu::<f64>::new(&imu_p, seed.wrapping_mul(4).wrapping_add(1))?;
     let mut flow_p = FlowParams::default();
     flow_p.noise_std *= ns;
@@ -230,6 +322,8 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
     let mut tof_p = TofParams::default();
     tof_p.std_a *= ns;
     let mut tof = TofSensor::<f64>::new(&tof_p, seed.wrapping_mul(4).wrapping_add(3))?;
+    // A separate stream, so that enabling outliers does not change the other noise.
+    let mut outlier_rng = sim::sensors::Rng::new(seed ^ 0x0075_7469_6C65_7273);
     let mut mocap_p = MocapParams::default();
     mocap_p.position_std *= ns;
     mocap_p.attitude_std *= ns;
@@ -239,16 +333,33 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
     let r0 = mission.reference(0.0);
     let mut x = plant.hover_state(r0.pos);
     x.motor_rpm = [plant.force_to_rpm(nominal.hover_force().min(plant.max_motor_force())); 4];
+    let [tilt, az] = faults.init_tilt_deg.map(f64::to_radians);
+    if tilt != 0.0 {
+        x.attitude =
+            Quaternion::from_axis_angle(&Vector3::new(az.cos(), az.sin(), 0.0), tilt) * x.attitude;
+    }
+    let q0 = f32q(&x.attitude);
 
     let mut est = match config.estimator {
         EstimatorKind::Truth => Estimator::Truth,
-        EstimatorKind::Mahony => Estimator::Mahony(Mahony::new(0.8, 0.002)),
-        EstimatorKind::Madgwick => Estimator::Madgwick(Madgwick::new(0.01)),
+        EstimatorKind::Mahony => {
+            let mut m = Mahony::new(0.8, 0.002);
+            m.set_attitude(q0)
+                .map_err(|e| anyhow::anyhow!("cannot start Mahony: {e:?}"))?;
+            Estimator::Mahony(m)
+        }
+        EstimatorKind::Madgwick => {
+            let mut m = Madgwick::new(0.01);
+            m.set_attitude(q0)
+                .map_err(|e| anyhow::anyhow!("cannot start Madgwick: {e:?}"))?;
+            Estimator::Madgwick(m)
+        }
         EstimatorKind::Mekf => Estimator::Mekf(Box::new(
-            Mekf::new(mekf_config(), f32v(&r0.pos), Quaternion::identity())
+            Mekf::new(mekf_config(), f32v(&r0.pos), q0)
                 .map_err(|e| anyhow::anyhow!("cannot start the MEKF: {e:?}"))?,
         )),
     };
+    let mut nees = (0.0f64, 0u32);
 
     let mut ctrl = LeeController::new(
         config.gains,
@@ -292,7 +403,8 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
                 let dt = t - prev_flow_t;
                 prev_flow_t = t;
                 if dt > 0.0 {
-                    if let Some(r) = flow.sample(&x, dt) {
+                    let reading = flow.sample(&x, dt);
+                    if let Some(r) = reading.filter(|_| !faults.flow_lost(t)) {
                         let _ = m.update_flow(
                             r.dpixel[0] as f32,
                             r.dpixel[1] as f32,
@@ -303,7 +415,23 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
                 }
             }
             if let Some(TofReading::Range { distance, std }) = tof.poll(t, &x) {
-                let _ = m.update_tof(distance as f32, (std as f32).max(1e-3));
+                let d = if faults.tof_outlier_rate > 0.0
+                    && outlier_rng.uniform() < faults.tof_outlier_rate
+                {
+                    outlier_rng.uniform() * tof_p.max_range
+                } else {
+                    distance
+                };
+                let _ = m.update_tof(d as f32, (std as f32).max(1e-3));
+            }
+            if k % 10 == 0 {
+                match mekf_nees(m, &x) {
+                    Some(v) => {
+                        nees.0 += v;
+                        nees.1 += 1;
+                    }
+                    None => summary.nees_undefined += 1,
+                }
             }
         } else if !matches!(est, Estimator::Truth) {
             // Attitude-only filters: position and velocity from a second-order
@@ -353,7 +481,9 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
             if !cmd.forces.iter().all(|f| f.is_finite()) {
                 summary.nan_motor_commands += 1;
             }
-            forces = cmd.pwm.map(|p| p as f64 / 65535.0 * THRUST_MAX);
+            forces = core::array::from_fn(|i| {
+                f64::from(cmd.pwm[i]) / 65535.0 * THRUST_MAX * faults.motor_scale[i]
+            });
             let last_cmd = (
                 out.command.thrust as f64,
                 f64v(&out.command.torque),
@@ -410,9 +540,32 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
             + u64::from(s.rejected_non_finite)
             + u64::from(s.rejected_out_of_range)
             + u64::from(s.rejected_numeric);
+        if nees.1 > 0 && summary.nees_undefined == 0 {
+            summary.nees_mean = Some(nees.0 / f64::from(nees.1));
+        }
     }
     finish_summary(&mut summary, &samples);
     Ok(Flight { samples, summary })
+}
+
+/// NEES `eᵀ P⁻¹ e` of the MEKF's error state (p, v_body, δ) with `q_true = q̂ ⊗ exp(δ)`,
+/// in f64 from the filter's f32 state; `None` if P is not positive definite.
+fn mekf_nees(m: &Mekf<f32>, x: &QuadrotorState<f64>) -> Option<f64> {
+    let q = f64q(&m.attitude());
+    let mut e = linalg::Vector9::<f64>::zeros();
+    let p_err = x.position - f64v(&m.position());
+    let v_err = x.attitude.conjugate().rotate(&x.velocity) - f64v(&m.velocity_body());
+    let d = (q.conjugate() * x.attitude).log();
+    for i in 0..3 {
+        e[i] = p_err[i];
+        e[3 + i] = v_err[i];
+        e[6 + i] = d[i];
+    }
+    let c = m.covariance();
+    let p = linalg::Matrix9::<f64>::from_fn(|i, j| f64::from(c[(i, j)]));
+    let ch = linalg::decomp::Cholesky::new(&p)?;
+    let v = e.dot(&ch.solve(&e));
+    v.is_finite().then_some(v)
 }
 
 fn finish_summary(s: &mut Summary, samples: &[Sample]) {

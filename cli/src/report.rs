@@ -91,211 +91,302 @@ pub fn write_csv(path: &Path, flight: &Flight) -> Result<()> {
 }
 
 /// One line series of a plot.
-#[derive(Debug)]
-pub struct Series<'a> {
+#[derive(Debug, Clone)]
+pub struct Series {
     /// Legend label.
-    pub label: &'a str,
+    pub label: &'static str,
     /// Colour.
     pub color: RGBColor,
     /// Points (x, y).
     pub points: Vec<(f64, f64)>,
 }
 
-/// A time-series plot as an SVG string.
-pub fn line_plot(title: &str, y_label: &str, series: &[Series]) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 260)).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for s in series {
-            for &(x, y) in &s.points {
-                if x.is_finite() && y.is_finite() {
-                    x0 = x0.min(x);
-                    x1 = x1.max(x);
-                    y0 = y0.min(y);
-                    y1 = y1.max(y);
-                }
+/// What a plot shows; rendered to SVG (report) or PNG (`--png`) by the same code.
+#[derive(Debug, Clone)]
+pub enum Spec {
+    /// Line (or, with `dots`, point) series over a common x axis.
+    Lines {
+        /// x-axis label.
+        x_label: &'static str,
+        /// y-axis label.
+        y_label: &'static str,
+        /// The series.
+        series: Vec<Series>,
+        /// Draw points instead of lines.
+        dots: bool,
+    },
+    /// 3D path: reference and actual positions.
+    Path3d {
+        /// Reference positions.
+        reference: Vec<[f64; 3]>,
+        /// Actual positions.
+        actual: Vec<[f64; 3]>,
+    },
+}
+
+/// A plot: file stem (for PNG export), title, content.
+#[derive(Debug, Clone)]
+pub struct Plot {
+    /// File stem.
+    pub stem: String,
+    /// Title.
+    pub title: String,
+    /// Content.
+    pub spec: Spec,
+}
+
+/// Pixel size of a plot.
+fn size(spec: &Spec) -> (u32, u32) {
+    match spec {
+        Spec::Lines { .. } => (720, 260),
+        Spec::Path3d { .. } => (720, 480),
+    }
+}
+
+fn perr<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("plot: {e:?}")
+}
+
+/// Draws `plot` on any plotters backend.
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    plot: &Plot,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(perr)?;
+    match &plot.spec {
+        Spec::Lines {
+            x_label,
+            y_label,
+            series,
+            dots,
+        } => draw_lines(&root, &plot.title, x_label, y_label, series, *dots)?,
+        Spec::Path3d { reference, actual } => draw_path3d(&root, reference, actual)?,
+    }
+    root.present().map_err(perr)?;
+    Ok(())
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    dots: bool,
+) -> Result<()> {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for s in series {
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
             }
         }
-        if x0 >= x1 {
-            (x0, x1) = (0.0, 1.0);
-        }
-        if y0 >= y1 {
-            (y0, y1) = (y0.min(0.0) - 1.0, y1.max(0.0) + 1.0);
-        }
-        let pad = 0.05 * (y1 - y0);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(y_label)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        for s in series {
-            let c = s.color;
-            chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("plot: {e}"))?
-                .label(s.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
+    if x0 >= x1 {
+        (x0, x1) = (x0.min(0.0) - 1.0, x1.max(0.0) + 1.0);
+    }
+    if y0 >= y1 {
+        (y0, y1) = (y0.min(0.0) - 1.0, y1.max(0.0) + 1.0);
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 16))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(perr)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(perr)?;
+    for s in series {
+        let c = s.color;
+        let finite = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        let anno = if dots {
+            chart
+                .draw_series(finite.map(|p| Circle::new(p, 2, c.filled())))
+                .map_err(perr)?
+        } else {
+            chart
+                .draw_series(LineSeries::new(finite, c.stroke_width(2)))
+                .map_err(perr)?
+        };
+        anno.label(s.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(perr)?;
+    Ok(())
+}
+
+fn draw_path3d<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    reference: &[[f64; 3]],
+    actual: &[[f64; 3]],
+) -> Result<()> {
+    let bounds = |i: usize| {
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for p in reference.iter().chain(actual) {
+            if p[i].is_finite() {
+                lo = lo.min(p[i]);
+                hi = hi.max(p[i]);
+            }
+        }
+        if lo >= hi {
+            (lo.min(0.0) - 0.5, hi.max(0.0) + 0.5)
+        } else {
+            (lo - 0.1, hi + 0.1)
+        }
+    };
+    let ((xl, xh), (yl, yh), (zl, zh)) = (bounds(0), bounds(1), bounds(2));
+    let mut chart = ChartBuilder::on(root)
+        .caption("3D path", ("sans-serif", 16))
+        .margin(10)
+        .build_cartesian_3d(xl..xh, zl.min(0.0)..zh, yl..yh)
+        .map_err(perr)?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.5;
+        p.yaw = 0.6;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart.configure_axes().draw().map_err(perr)?;
+    for (label, color, pts) in [("reference", REF, reference), ("actual", TRUE, actual)] {
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p[0], p[2], p[1])),
+                color.stroke_width(2),
+            ))
+            .map_err(perr)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .draw()
+        .map_err(perr)?;
+    Ok(())
+}
+
+/// Renders a plot as an SVG string.
+pub fn to_svg(plot: &Plot) -> Result<String> {
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, size(&plot.spec)).into_drawing_area(),
+        plot,
+    )?;
     Ok(svg)
 }
 
-/// A 3D path plot (reference vs actual) as an SVG string.
-pub fn path3d(samples: &[Sample]) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        let b = |f: &dyn Fn(&Sample) -> f64| {
-            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-            for s in samples {
-                lo = lo.min(f(s));
-                hi = hi.max(f(s));
-            }
-            if lo >= hi || !lo.is_finite() {
-                (lo - 0.5, hi + 0.5)
-            } else {
-                (lo - 0.1, hi + 0.1)
-            }
-        };
-        let (xl, xh) = b(&|s| s.x.position[0].min(s.p_ref[0]));
-        let (yl, yh) = b(&|s| s.x.position[1].min(s.p_ref[1]));
-        let (zl, zh) = b(&|s| s.x.position[2]);
-        let (xh, yh) = (
-            xh.max(b(&|s| s.p_ref[0].max(s.x.position[0])).1),
-            yh.max(b(&|s| s.p_ref[1].max(s.x.position[1])).1),
-        );
-        let mut chart = ChartBuilder::on(&root)
-            .caption("3D path", ("sans-serif", 16))
-            .margin(10)
-            .build_cartesian_3d(xl..xh, zl.min(0.0)..zh, yl..yh)
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        chart.with_projection(|mut p| {
-            p.pitch = 0.5;
-            p.yaw = 0.6;
-            p.scale = 0.85;
-            p.into_matrix()
-        });
-        chart
-            .configure_axes()
-            .draw()
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        let blue = RGBColor(30, 100, 200);
-        let red = RGBColor(220, 60, 40);
-        chart
-            .draw_series(LineSeries::new(
-                samples.iter().map(|s| (s.p_ref[0], s.p_ref[2], s.p_ref[1])),
-                blue.stroke_width(2),
-            ))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?
-            .label("reference")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], blue));
-        chart
-            .draw_series(LineSeries::new(
-                samples
-                    .iter()
-                    .map(|s| (s.x.position[0], s.x.position[2], s.x.position[1])),
-                red.stroke_width(2),
-            ))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?
-            .label("actual")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], red));
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+/// Renders a plot as a PNG file at 2× the SVG's pixel size (`crate::raster`).
+pub fn to_png(plot: &Plot, font: &ab_glyph::FontVec, path: &Path) -> Result<()> {
+    let (w, h) = size(&plot.spec);
+    let s = crate::raster::SCALE as u32;
+    let mut buf = vec![255u8; (w * s * h * s * 3) as usize];
+    draw(
+        crate::raster::Scaled::new(&mut buf, (w, h), font).into_drawing_area(),
+        plot,
+    )?;
+    crate::raster::write_png(path, &buf, (w * s, h * s))
+}
+
+/// Writes `<stem>.png` for every plot into `dir`.
+pub fn write_pngs(dir: &Path, plots: &[Plot]) -> Result<Vec<std::path::PathBuf>> {
+    let font = crate::raster::load_font()?;
+    let mut out = Vec::new();
+    for p in plots {
+        let f = dir.join(format!("{}.png", p.stem));
+        to_png(p, &font, &f)?;
+        out.push(f);
     }
-    Ok(svg)
+    Ok(out)
+}
+
+fn lines(stem: &str, title: &str, y_label: &'static str, series: Vec<Series>) -> Plot {
+    Plot {
+        stem: stem.into(),
+        title: title.into(),
+        spec: Spec::Lines {
+            x_label: "t [s]",
+            y_label,
+            series,
+            dots: false,
+        },
+    }
 }
 
 const REF: RGBColor = RGBColor(30, 100, 200);
 const TRUE: RGBColor = RGBColor(220, 60, 40);
 const EST: RGBColor = RGBColor(40, 160, 70);
 const EXTRA: RGBColor = RGBColor(150, 80, 180);
+const BLACK_RGB: RGBColor = RGBColor(0, 0, 0);
 
 fn pts(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
     samples.iter().map(|s| (s.t, f(s))).collect()
 }
 
-/// All plots of a flight: (file stem, title, SVG).
-pub fn flight_plots(flight: &Flight) -> Result<Vec<(String, String, String)>> {
+/// All plots of a flight.
+pub fn flight_plots(flight: &Flight) -> Result<Vec<Plot>> {
     let s = &flight.samples;
     let mut out = Vec::new();
     let axes = ["x", "y", "z"];
+    let trio = |r: Vec<(f64, f64)>, a: Vec<(f64, f64)>, e: Vec<(f64, f64)>| {
+        vec![
+            Series {
+                label: "reference",
+                color: REF,
+                points: r,
+            },
+            Series {
+                label: "actual",
+                color: TRUE,
+                points: a,
+            },
+            Series {
+                label: "estimate",
+                color: EST,
+                points: e,
+            },
+        ]
+    };
     for (i, a) in axes.iter().enumerate() {
-        out.push((
-            format!("position_{a}"),
-            format!("Position {a}"),
-            line_plot(
-                &format!("Position {a}"),
-                "m",
-                &[
-                    Series {
-                        label: "reference",
-                        color: REF,
-                        points: pts(s, |x| x.p_ref[i]),
-                    },
-                    Series {
-                        label: "actual",
-                        color: TRUE,
-                        points: pts(s, |x| x.x.position[i]),
-                    },
-                    Series {
-                        label: "estimate",
-                        color: EST,
-                        points: pts(s, |x| x.p_est[i]),
-                    },
-                ],
-            )?,
+        out.push(lines(
+            &format!("position_{a}"),
+            &format!("Position {a}"),
+            "m",
+            trio(
+                pts(s, |x| x.p_ref[i]),
+                pts(s, |x| x.x.position[i]),
+                pts(s, |x| x.p_est[i]),
+            ),
         ));
     }
     for (i, a) in axes.iter().enumerate() {
-        out.push((
-            format!("velocity_{a}"),
-            format!("Velocity {a}"),
-            line_plot(
-                &format!("Velocity {a}"),
-                "m/s",
-                &[
-                    Series {
-                        label: "reference",
-                        color: REF,
-                        points: pts(s, |x| x.v_ref[i]),
-                    },
-                    Series {
-                        label: "actual",
-                        color: TRUE,
-                        points: pts(s, |x| x.x.velocity[i]),
-                    },
-                    Series {
-                        label: "estimate",
-                        color: EST,
-                        points: pts(s, |x| x.v_est[i]),
-                    },
-                ],
-            )?,
+        out.push(lines(
+            &format!("velocity_{a}"),
+            &format!("Velocity {a}"),
+            "m/s",
+            trio(
+                pts(s, |x| x.v_ref[i]),
+                pts(s, |x| x.x.velocity[i]),
+                pts(s, |x| x.v_est[i]),
+            ),
         ));
     }
     let euler = |q: &linalg::Quaternion<f64>, i: usize| {
@@ -303,92 +394,81 @@ pub fn flight_plots(flight: &Flight) -> Result<Vec<(String, String, String)>> {
         [r, p, y][i].to_degrees()
     };
     for (i, a) in ["roll", "pitch", "yaw"].iter().enumerate() {
-        out.push((
-            format!("attitude_{a}"),
-            format!("Attitude {a}"),
-            line_plot(
-                &format!("Attitude {a}"),
-                "deg",
-                &[
-                    Series {
-                        label: "actual",
-                        color: TRUE,
-                        points: pts(s, |x| euler(&x.x.attitude, i)),
-                    },
-                    Series {
-                        label: "estimate",
-                        color: EST,
-                        points: pts(s, |x| euler(&x.q_est, i)),
-                    },
-                ],
-            )?,
+        out.push(lines(
+            &format!("attitude_{a}"),
+            &format!("Attitude {a}"),
+            "deg",
+            vec![
+                Series {
+                    label: "actual",
+                    color: TRUE,
+                    points: pts(s, |x| euler(&x.x.attitude, i)),
+                },
+                Series {
+                    label: "estimate",
+                    color: EST,
+                    points: pts(s, |x| euler(&x.q_est, i)),
+                },
+            ],
         ));
     }
-    out.push((
-        "angular_velocity".into(),
-        "Angular velocity (body)".into(),
-        line_plot(
-            "Angular velocity (body)",
-            "rad/s",
-            &[
-                Series {
-                    label: "ωx",
-                    color: REF,
-                    points: pts(s, |x| x.x.omega[0]),
-                },
-                Series {
-                    label: "ωy",
-                    color: TRUE,
-                    points: pts(s, |x| x.x.omega[1]),
-                },
-                Series {
-                    label: "ωz",
-                    color: EST,
-                    points: pts(s, |x| x.x.omega[2]),
-                },
-            ],
-        )?,
-    ));
-    out.push((
-        "errors".into(),
-        "Errors".into(),
-        line_plot(
-            "Errors",
-            "m",
-            &[
-                Series {
-                    label: "tracking |p − p_ref|",
-                    color: TRUE,
-                    points: pts(s, |x| (x.x.position - x.p_ref).norm()),
-                },
-                Series {
-                    label: "estimation |p̂ − p|",
-                    color: EST,
-                    points: pts(s, |x| (x.p_est - x.x.position).norm()),
-                },
-            ],
-        )?,
-    ));
     let colors = [REF, TRUE, EST, EXTRA];
-    let motors: Vec<Series> = (0..4)
-        .map(|m| Series {
-            label: ["M1", "M2", "M3", "M4"][m],
-            color: colors[m],
-            points: pts(s, |x| f64::from(x.pwm[m])),
-        })
-        .collect();
-    out.push((
-        "motors".into(),
-        "Motor commands".into(),
-        line_plot("Motor commands", "PWM", &motors)?,
+    out.push(lines(
+        "angular_velocity",
+        "Angular velocity (body)",
+        "rad/s",
+        (0..3)
+            .map(|i| Series {
+                label: ["ωx", "ωy", "ωz"][i],
+                color: colors[i],
+                points: pts(s, |x| x.x.omega[i]),
+            })
+            .collect(),
     ));
-    out.push(("path3d".into(), "3D path".into(), path3d(s)?));
+    out.push(lines(
+        "errors",
+        "Errors",
+        "m",
+        vec![
+            Series {
+                label: "tracking |p − p_ref|",
+                color: TRUE,
+                points: pts(s, |x| (x.x.position - x.p_ref).norm()),
+            },
+            Series {
+                label: "estimation |p̂ − p|",
+                color: EST,
+                points: pts(s, |x| (x.p_est - x.x.position).norm()),
+            },
+        ],
+    ));
+    out.push(lines(
+        "motors",
+        "Motor commands",
+        "PWM",
+        (0..4)
+            .map(|m| Series {
+                label: ["M1", "M2", "M3", "M4"][m],
+                color: colors[m],
+                points: pts(s, |x| f64::from(x.pwm[m])),
+            })
+            .collect(),
+    ));
+    let v3 = |v: &linalg::Vector3<f64>| [v[0], v[1], v[2]];
+    out.push(Plot {
+        stem: "path3d".into(),
+        title: "3D path".into(),
+        spec: Spec::Path3d {
+            reference: s.iter().map(|x| v3(&x.p_ref)).collect(),
+            actual: s.iter().map(|x| v3(&x.x.position)).collect(),
+        },
+    });
     Ok(out)
 }
 
 /// Plots of a reference trajectory: position, velocity, acceleration per axis, and the
 /// tilt the flatness map implies (angle between thrust and vertical).
-pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<(String, String, String)>> {
+pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<Plot>> {
     let n = 600;
     let ts: Vec<f64> = (0..=n).map(|i| m.duration * i as f64 / n as f64).collect();
     let refs: Vec<_> = ts.iter().map(|&t| (t, m.reference(t))).collect();
@@ -409,11 +489,7 @@ pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<(String, Stri
                     .collect(),
             })
             .collect();
-        out.push((
-            stem.to_string(),
-            title.to_string(),
-            line_plot(title, unit, &series)?,
-        ));
+        out.push(lines(stem, title, unit, series));
     }
     let tilt: Vec<(f64, f64)> = refs
         .iter()
@@ -428,19 +504,120 @@ pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<(String, Stri
         })
         .map(|(t, elev)| (t, 90.0 - elev))
         .collect();
-    out.push((
-        "tilt".into(),
-        "Tilt from flatness".into(),
-        line_plot(
-            "Tilt from flatness",
-            "deg",
-            &[Series {
-                label: "tilt",
-                color: TRUE,
-                points: tilt,
-            }],
-        )?,
+    out.push(lines(
+        "tilt",
+        "Tilt from flatness",
+        "deg",
+        vec![Series {
+            label: "tilt",
+            color: TRUE,
+            points: tilt,
+        }],
     ));
+    Ok(out)
+}
+
+/// Plots of a sweep: tracking RMS per seed (crashes at the top edge), its empirical CDF
+/// against the bound, and the CDF of the MEKF's per-run mean NEES.
+pub fn sweep_plots(runs: &[crate::sweep::Run], bound: f64) -> Result<Vec<Plot>> {
+    let ok: Vec<(f64, f64, Option<f64>)> = runs
+        .iter()
+        .filter_map(|r| r.summary.as_ref().ok().map(|s| (r.draw.seed as f64, s)))
+        .filter(|(_, s)| s.crash.is_none())
+        .map(|(seed, s)| (seed, s.tracking_rms * 1e3, s.nees_mean))
+        .collect();
+    let crashed: Vec<f64> = runs
+        .iter()
+        .filter(|r| r.summary.as_ref().map_or(true, |s| s.crash.is_some()))
+        .map(|r| r.draw.seed as f64)
+        .collect();
+    let top = ok.iter().map(|x| x.1).fold(bound * 1e3, f64::max) * 1.05;
+    let seeds: Vec<f64> = runs.iter().map(|r| r.draw.seed as f64).collect();
+    let (s0, s1) = seeds
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &s| (a.min(s), b.max(s)));
+    let mut out = vec![Plot {
+        stem: "tracking_per_seed".into(),
+        title: "Tracking RMS per run".into(),
+        spec: Spec::Lines {
+            x_label: "seed",
+            y_label: "mm",
+            series: vec![
+                Series {
+                    label: "flown",
+                    color: REF,
+                    points: ok.iter().map(|x| (x.0, x.1)).collect(),
+                },
+                Series {
+                    label: "crashed",
+                    color: TRUE,
+                    points: crashed.iter().map(|&s| (s, top)).collect(),
+                },
+                Series {
+                    label: "bound",
+                    color: BLACK_RGB,
+                    points: vec![(s0, bound * 1e3), (s1, bound * 1e3)],
+                },
+            ],
+            dots: true,
+        },
+    }];
+    let cdf = |mut v: Vec<f64>| -> Vec<(f64, f64)> {
+        v.sort_by(f64::total_cmp);
+        let n = runs.len().max(1) as f64;
+        v.iter()
+            .enumerate()
+            .map(|(i, &x)| (x, (i + 1) as f64 / n))
+            .collect()
+    };
+    out.push(Plot {
+        stem: "tracking_cdf".into(),
+        title: "Share of all runs with tracking RMS below x (crashes never are)".into(),
+        spec: Spec::Lines {
+            x_label: "tracking RMS [mm]",
+            y_label: "share of runs",
+            series: vec![
+                Series {
+                    label: "runs",
+                    color: REF,
+                    points: cdf(ok.iter().map(|x| x.1).collect()),
+                },
+                Series {
+                    label: "bound",
+                    color: TRUE,
+                    points: vec![(bound * 1e3, 0.0), (bound * 1e3, 1.0)],
+                },
+            ],
+            dots: false,
+        },
+    });
+    let nees: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.summary.as_ref().ok().and_then(|s| s.nees_mean))
+        .collect();
+    if !nees.is_empty() {
+        out.push(Plot {
+            stem: "nees_cdf".into(),
+            title: "MEKF per-run mean NEES (9 dof; consistent ≈ 9)".into(),
+            spec: Spec::Lines {
+                x_label: "mean NEES",
+                y_label: "share of runs",
+                series: vec![
+                    Series {
+                        label: "runs",
+                        color: EST,
+                        points: cdf(nees),
+                    },
+                    Series {
+                        label: "9 (dof)",
+                        color: TRUE,
+                        points: vec![(9.0, 0.0), (9.0, 1.0)],
+                    },
+                ],
+                dots: false,
+            },
+        });
+    }
     Ok(out)
 }
 
@@ -457,7 +634,7 @@ pub fn write_html(
     path: &Path,
     title: &str,
     table: &[(String, String)],
-    plots: &[(String, String, String)],
+    plots: &[Plot],
 ) -> Result<()> {
     let mut h = String::new();
     let _ = write!(
@@ -472,13 +649,13 @@ pub fn write_html(
         let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(v));
     }
     h.push_str("</table>\n");
-    for (stem, title, svg) in plots {
+    for p in plots {
         let _ = write!(
             h,
             "<figure id=\"{}\"><figcaption>{}</figcaption>\n{}\n</figure>\n",
-            esc(stem),
-            esc(title),
-            svg
+            esc(&p.stem),
+            esc(&p.title),
+            to_svg(p)?
         );
     }
     h.push_str("</body></html>\n");

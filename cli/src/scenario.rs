@@ -42,10 +42,25 @@ impl std::str::FromStr for Scenario {
             "figure8" => Scenario::Figure8,
             "gates" => Scenario::Gates,
             p if p.ends_with(".csv") => Scenario::Csv(p.into()),
-            other => return Err(format!(
+            other => {
+                return Err(format!(
                 "unknown scenario `{other}` (expected hover, step, figure8, gates or a .csv file)"
-            )),
+            ))
+            }
         })
+    }
+}
+
+impl Scenario {
+    /// The command-line spelling (`--scenario` value).
+    pub fn arg(&self) -> String {
+        match self {
+            Scenario::Hover => "hover".into(),
+            Scenario::Step => "step".into(),
+            Scenario::Figure8 => "figure8".into(),
+            Scenario::Gates => "gates".into(),
+            Scenario::Csv(p) => p.display().to_string(),
+        }
     }
 }
 

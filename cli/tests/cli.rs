@@ -89,3 +89,199 @@ fn a_crash_exits_1_and_a_good_flight_0() {
     assert_eq!(csv.lines().count(), 2501);
     assert!(!csv.contains("NaN"));
 }
+
+fn field<'a>(header: &'a str, row: &'a [String], name: &str) -> &'a str {
+    let i = header
+        .split(',')
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    &row[i]
+}
+
+/// Splits a CSV line (quoted fields allowed, no escaped quotes inside).
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(String::new()),
+            c => out.last_mut().unwrap().push(c),
+        }
+    }
+    out
+}
+
+#[test]
+fn sweep_is_deterministic_across_threads_and_every_run_replays_with_fly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let base = [
+        "sweep",
+        "--scenario",
+        "hover",
+        "--duration",
+        "2",
+        "-n",
+        "6",
+        "--seed",
+        "40",
+        "--perturb",
+        "all",
+    ];
+    let run = |out: &std::path::Path, jobs: &str| {
+        let mut args = base.to_vec();
+        let o = out.display().to_string();
+        args.extend(["-j", jobs, "--out", &o]);
+        let r = rfr(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        (
+            String::from_utf8_lossy(&r.stdout).into_owned(),
+            std::fs::read_to_string(out.join("runs.csv")).unwrap(),
+        )
+    };
+    let (stdout, csv_a) = run(&a, "2");
+    let (_, csv_b) = run(&b, "1");
+    assert_eq!(csv_a, csv_b, "results depend on the thread count");
+    for key in [
+        "NaN motor commands",
+        "crashed",
+        "within 50 mm",
+        "MEKF NEES",
+        "worst #1",
+    ] {
+        assert!(stdout.contains(key), "summary lacks {key}: {stdout}");
+    }
+    let lines: Vec<&str> = csv_a.lines().collect();
+    assert_eq!(lines.len(), 7, "header + 6 runs");
+    let seeds: Vec<String> = lines[1..]
+        .iter()
+        .map(|l| csv_fields(l)[0].clone())
+        .collect();
+    assert_eq!(seeds, ["40", "41", "42", "43", "44", "45"]);
+    let html = std::fs::read_to_string(a.join("report.html")).unwrap();
+    assert!(
+        html.matches("<svg").count() >= 3,
+        "sweep report lacks plots"
+    );
+
+    // The first run, replayed by `rfr fly` from its replay column, gives the same flight.
+    let row = csv_fields(lines[1]);
+    let header = lines[0];
+    let flags = field(header, &row, "replay").to_string();
+    assert!(flags.contains("--mass-scale") && flags.contains("--motor-fault"));
+    let f = dir.path().join("f").display().to_string();
+    let mut args = vec![
+        "fly",
+        "--scenario",
+        "hover",
+        "--duration",
+        "2",
+        "--estimator",
+        "mekf",
+        "--out",
+        &f,
+    ];
+    args.extend(flags.split_whitespace());
+    let fly = rfr(&args);
+    let out = String::from_utf8_lossy(&fly.stdout);
+    let mm = |name: &str| field(header, &row, name).parse::<f64>().unwrap() * 1e3;
+    let expect = format!("{:.1} / {:.1} mm", mm("tracking_rms"), mm("tracking_max"));
+    assert!(
+        out.contains(&expect),
+        "replay differs: want {expect}, got {out}"
+    );
+    let crashed = field(header, &row, "crashed") == "1";
+    assert_eq!(
+        fly.status.code(),
+        Some(if crashed { 1 } else { 0 }),
+        "{out}"
+    );
+}
+
+#[test]
+fn sweep_and_fault_flags_reject_bad_input_in_one_line() {
+    for args in [
+        vec!["sweep", "--perturb", "mass,wind"],
+        vec!["sweep", "-n", "0"],
+        vec!["sweep", "--tracking-bound-mm", "-1"],
+        vec!["fly", "--motor-fault", "5:0.8"],
+        vec!["fly", "--imu-bias", "1,2,3"],
+        vec!["fly", "--init-tilt-deg", "120"],
+        vec!["fly", "--tof-outliers", "2"],
+        vec!["fly", "--motor-constant-scale", "NaN"],
+    ] {
+        let out = rfr(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("rfr: "), "{args:?}: {err}");
+    }
+}
+
+/// Fraction of pixels that are not (near) white, and the image size.
+fn png_ink(path: &std::path::Path) -> (f64, (u32, u32)) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    let px = &buf[..info.buffer_size()];
+    let dark = px
+        .chunks(ch)
+        .filter(|p| p.iter().take(3).any(|&c| c < 200))
+        .count();
+    (
+        dark as f64 / (px.len() / ch) as f64,
+        (info.width, info.height),
+    )
+}
+
+#[test]
+fn png_export_writes_every_plot_with_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("gate.toml");
+    std::fs::write(
+        &plan,
+        "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n[[waypoint]]\nposition = [1.0, 0.5, 1.0]\n\
+         duration = 1.5\n[[waypoint]]\nposition = [2.0, 0.0, 1.0]\nduration = 1.5\n",
+    )
+    .unwrap();
+    let out = dir.path().join("p");
+    let o = out.display().to_string();
+    let r = rfr(&["plan", &plan.display().to_string(), "--png", "--out", &o]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    if err.contains("found none") && std::env::var_os("CI").is_none() {
+        eprintln!("skipped: no TrueType font installed ({err})");
+        return;
+    }
+    assert!(r.status.success(), "{err}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let n_svg = html.matches("<svg").count();
+    let pngs: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    assert_eq!(pngs.len(), n_svg, "one PNG per plot");
+    for p in &pngs {
+        let (ink, size) = png_ink(p);
+        assert_eq!(size, (1440, 520), "{}", p.display());
+        // Axes, grid, three curves and the labels: a few % of the pixels; a blank or
+        // text-less image would be far below.
+        assert!(ink > 0.02 && ink < 0.5, "{}: ink {ink:.4}", p.display());
+    }
+    let w = 1440usize;
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(out.join("position.png")).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    reader.next_frame(&mut buf).unwrap();
+    // The caption sits in the top 40 px (20 px at 1×): there must be dark pixels there.
+    let title_ink = buf[..w * 3 * 40]
+        .chunks(3)
+        .filter(|p| p.iter().any(|&c| c < 128))
+        .count();
+    assert!(title_ink > 100, "no title text drawn ({title_ink} dark px)");
+}
