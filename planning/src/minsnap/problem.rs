@@ -529,10 +529,24 @@ impl<T: Real, const NV: usize, const M: usize> Problem<T, NV, M> {
 /// between consecutive waypoints (rest-to-rest time under a bang-bang acceleration
 /// profile scales as √d), scaled so the total is `total` seconds; a floor of 10 % of the
 /// mean keeps coincident waypoints from producing zero-length pieces.
+///
+/// Returns the number of pieces written, `min(waypoints − 1, out.len())`. A non-finite
+/// waypoint or a `total` that is not finite and > 0 writes NaN durations, which
+/// [`Problem::new`] refuses with [`PlanError::BadDuration`] (never a plausible plan).
 pub fn allocate_durations<T: Real>(waypoints: &[Vector3<T>], total: T, out: &mut [T]) -> usize {
     let n = waypoints.len().saturating_sub(1).min(out.len());
     if n == 0 {
         return 0;
+    }
+    let bad_point = waypoints
+        .iter()
+        .take(n + 1)
+        .any(|w| !(w[0].is_finite() && w[1].is_finite() && w[2].is_finite()));
+    if bad_point || !(total.is_finite() && total > T::ZERO) {
+        for v in out.iter_mut().take(n) {
+            *v = T::NAN;
+        }
+        return n;
     }
     let mut sum = T::ZERO;
     for i in 0..n {

@@ -116,4 +116,12 @@ pub mod minsnap {
     pub const CORRIDOR_SLACK: f64 = 5e-4;
     /// Same in f32.
     pub const CORRIDOR_SLACK_F32: f64 = 2e-3;
+    /// Time allocation vs its closed form (s): a handful of f64 operations on O(1)
+    /// values, rounding ≈ 1e-15; 1e-12 leaves room and still catches any wrong share.
+    pub const ALLOC: f64 = 1e-12;
+    /// Refined durations vs the best point of a grid over the durations (relative cost):
+    /// the gradient method stops when an Armijo step no longer decreases the cost, which
+    /// near the (flat, quadratic) optimum leaves ≲ 1e-4 relative; 1e-3 still separates
+    /// "converged" from the heuristic's ≥ 5 % excess.
+    pub const REFINE_VS_GRID: f64 = 1e-3;
 }
