@@ -521,6 +521,10 @@ fn admm_f32_converges_on_perturbed_corridor_problems() {
     let mut p32 = qp_slalom::build::<f32>().expect("build");
     let mut solver =
         SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let mut cold =
+        SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let mut s64 =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
     let mut seed = 0x1234_5678_u64;
     let mut rnd = move || {
         seed ^= seed << 13;
@@ -548,22 +552,34 @@ fn admm_f32_converges_on_perturbed_corridor_problems() {
             let f = |v: Vector3<f64>| Vector3::new(v[0] as f32, v[1] as f32, v[2] as f32);
             p32.set_bounds(i, f(lo), f(hi)).expect("f32 bounds");
         }
-        let s = solver.solve(&p32).expect("f32 solve");
+        // f64 reference iterations (cold start)
+        s64.cold_start();
+        let _ = s64.solve(&p64).expect("f64 solve");
+        // f32 warm (the re-plan case: previous solution) and cold (from ξ = 0)
+        let warm = solver.solve(&p32).expect("f32 warm solve");
+        let it_warm: Vec<u32> = (0..3).map(|a| solver.axis(a).iterations()).collect();
+        cold.cold_start();
+        let cs = cold.solve(&p32).expect("f32 cold solve");
         for a in 0..2 {
-            let it = solver.axis(a).iterations();
-            worst_iter = worst_iter.max(it);
-            let x: Vec<f64> = s.coef[a].iter().map(|v| *v as f64).collect();
             let (_, c_ref) = clarabel_axis(&p64, a);
-            let c = p64.cost(&x);
-            println!("case {case} axis {a}: {it} iterations, cost {c:.3} vs {c_ref:.3}");
-            assert!(
-                it <= tol::MAX_ITER_F32,
-                "case {case} axis {a}: {it} iterations"
-            );
-            assert!(
-                rel(c, c_ref) < tol::COST_F32,
-                "case {case} axis {a}: {c} vs {c_ref}"
-            );
+            let it_cold = cold.axis(a).iterations();
+            let it64 = s64.axis(a).iterations();
+            for (name, s, it) in [("warm", &warm, it_warm[a]), ("cold", &cs, it_cold)] {
+                worst_iter = worst_iter.max(it);
+                let x: Vec<f64> = s.coef[a].iter().map(|v| *v as f64).collect();
+                let c = p64.cost(&x);
+                println!(
+                    "case {case} axis {a}: f32 {name} {it} iterations (f64 cold {it64}), cost {c:.3} vs {c_ref:.3}"
+                );
+                assert!(
+                    it <= tol::MAX_ITER_F32,
+                    "case {case} axis {a} {name}: {it} iterations"
+                );
+                assert!(
+                    rel(c, c_ref) < tol::COST_F32,
+                    "case {case} axis {a} {name}: {c} vs {c_ref}"
+                );
+            }
         }
     }
     println!("worst f32 iterations over the perturbed cases: {worst_iter}");
