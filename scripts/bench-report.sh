@@ -8,9 +8,9 @@
 # Target: scripts/bench-target.sh (benchmark firmware on QEMU with the instruction-counting
 # plugin, run twice) → scripts/bench_report.py writes the section between the
 # `bench-target` markers. Host: `cargo bench -p benches` (all criterion benchmarks with
-# their peers) → the `bench-host-all` section (every estimates.json) and the linalg table
-# between the `bench-host` markers (scripts/bench_table.py). The hand-written text of the
-# per-crate host sections is kept.
+# their peers) → the `bench-host-all` section (every estimates.json). The per-crate host
+# sections (hand-written readings of earlier runs) are kept as they are; the linalg table
+# in them is rewritten by its own scripts/bench-host.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -36,5 +36,4 @@ lscpu | grep -E '^(Model name|CPU\(s\)|Thread|Core)' || true
 uptime
 cargo bench -p benches -- "${args[@]}"
 crit="${CARGO_TARGET_DIR:-$root/target}/criterion"
-python3 scripts/bench_table.py "$crit" BENCHMARKS.md
 python3 scripts/bench_report.py write "$run" BENCHMARKS.md --criterion "$crit"

@@ -8,8 +8,9 @@
 #
 # Writes into the run dir: stdout.{1,2}, counts.{1,2}, bench.elf, objdump.txt, nm.txt,
 # machine.txt — the inputs of scripts/bench_report.py (which bench-report.sh calls).
-# RFR_BENCH_RUNS=1 runs once (no repeatability check). Counts are printed, never
-# compared with wall time.
+# RFR_BENCH_RUNS=1 runs once (no repeatability check); RFR_BENCH_OSQP=0 leaves out the
+# OSQP C peer (needs .venv with osqp, see scripts/bench_osqp_c.py). Counts are printed,
+# never compared with wall time.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 fw="$root/firmware/stm32f405"
@@ -22,7 +23,19 @@ out="$(cd "$out" && pwd)"
 # The plugin: QEMU 7.2 loads it with -plugin; built against the API declared in the file.
 cc -O2 -Wall -Wextra -shared -fPIC -o "$out/libinsncount.so" "$root/scripts/bench-target/insncount.c"
 
-cargo build --release --bin bench
+# The OSQP-generated C solver of the slalom QP (issue 9 §2), generated and cross-compiled
+# now into the run dir (never committed); RFR_BENCH_OSQP=0 leaves it out.
+osqp_note="OSQP C: not built (RFR_BENCH_OSQP=0)"
+if [ "${RFR_BENCH_OSQP:-1}" != 0 ]; then
+    py="$root/.venv/bin/python"
+    [ -x "$py" ] || { echo "bench-target: $py missing (scripts/test.sh sets up .venv; RFR_BENCH_OSQP=0 skips OSQP)" >&2; exit 1; }
+    "$py" "$root/scripts/bench_osqp_c.py" "$out/osqp"
+    cargo rustc --release --bin bench --features osqp-c -- \
+        -C link-arg=-L"$out/osqp" -C link-arg=-lrfrosqp
+    osqp_note="OSQP C: $(cat "$out/osqp/osqp.txt")"
+else
+    cargo build --release --bin bench
+fi
 elf="$tdir/thumbv7em-none-eabihf/release/bench"
 cp "$elf" "$out/bench.elf"
 arm-none-eabi-objdump -d -C --no-show-raw-insn "$out/bench.elf" >"$out/objdump.txt"
@@ -46,6 +59,8 @@ flush="$(addr rfr_bench_flush)"
     echo "rustc: $(rustc --version)"
     echo "binutils: $(arm-none-eabi-objdump --version | head -1)"
     echo "firmware: thumbv7em-none-eabihf, release (opt-level 3, fat LTO, 1 codegen unit, panic abort), -C target-cpu=cortex-m4"
+    echo "$osqp_note"
+    echo "arm-none-eabi-gcc: $(arm-none-eabi-gcc --version | head -1)"
     arm-none-eabi-size "$out/bench.elf" | tail -1 | awk '{ printf "bench.elf: text %d B, data %d B, bss %d B\n", $1, $2, $3 }'
 } >"$out/machine.txt"
 

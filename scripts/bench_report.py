@@ -60,8 +60,10 @@ REQUIRED = [
     "planning/rfr/eval+flatness",
     "planning/rfr/qp_course_resolve",
     "planning/rfr/qp_slalom_solve",
+    "planning/rfr/qp_slalom_admm",
     "firmware/rfr/tick_1khz",
 ]
+OSQP = "planning/osqp-c/qp_slalom_solve"  # required unless the run says it was not built
 
 DESCRIPTION = {
     "linalg/rfr/matmul9": "9×9 matmul",
@@ -79,6 +81,7 @@ DESCRIPTION = {
     "planning/rfr/eval+flatness": "trajectory eval + flatness",
     "planning/rfr/qp_course_resolve": "QP course: equality-only gate re-solve (KKT)",
     "planning/rfr/qp_slalom_solve": "QP slalom: 3-gate corridor solve (ADMM, 3 axes, cold)",
+    "planning/rfr/qp_slalom_admm": "QP slalom: ADMM only on the reduced QP (3 axes, cold)",
     "firmware/rfr/tick_1khz": "full 1 kHz tick (queue + estimator + controller, ABI)",
 }
 PEERS = {
@@ -89,6 +92,7 @@ PEERS = {
     "estimators/rfr/mekf_flow": "estimators/dense/mekf_flow",
     "estimators/rfr/mekf_tof": "estimators/dense/mekf_tof",
     "estimators/rfr/mekf_position": "estimators/dense/mekf_position",
+    "planning/rfr/qp_slalom_admm": OSQP,
 }
 SCALARS = {"estimators/rfr/mekf_flow": 2, "estimators/rfr/mekf_tof": 1, "estimators/rfr/mekf_position": 3}
 
@@ -217,6 +221,17 @@ def parse_nm(path: str):
             if len(parts) == 4 and parts[2] in ("t", "T", "W", "w"):
                 sizes[parts[3]] = int(parts[1], 16)
     return sizes
+
+
+def parse_nm_all(path: str):
+    """[(name, size, type letter)] of every sized symbol."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            parts = line.rstrip("\n").split(" ", 3)
+            if len(parts) == 4:
+                out.append((parts[3], int(parts[1], 16), parts[2]))
+    return out
 
 
 def parse_run(stdout_path: str, counts_path: str):
@@ -353,10 +368,21 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         ratio = tot_d / tot_r
         rows.append(("rfr MEKF ≥ 5× fewer instructions than the dense reference "
                      "(whole recording: predictions + all updates)",
-                     f"{ratio:.2f}× fewer ({fmt_int(tot_r)} vs {fmt_int(tot_d)} instructions)",
-                     *verdict(ratio >= 5.0, f"{ratio / 5.0:.2f}× the target ratio")))
-    rows.append(("generated QP ≤ OSQP's generated C per iteration", "OSQP C not linked (not done)",
-                 "not measured", "—"))
+                     f"{ratio:.3f}× fewer ({fmt_int(tot_r)} vs {fmt_int(tot_d)} instructions)",
+                     *verdict(ratio >= 5.0, f"{ratio / 5.0:.3f}× the target ratio")))
+    r, o = res.get("planning/rfr/qp_slalom_admm"), res.get(OSQP)
+    if r and o and int(o["fields"].get("iterations", 0)) > 0:
+        ri = r["insn"] * r["calls"] / int(r["fields"]["iterations"])
+        oi = o["insn"] * o["calls"] / int(o["fields"]["iterations"])
+        rc = r["cycles"] * r["calls"] / int(r["fields"]["iterations"])
+        oc = o["cycles"] * o["calls"] / int(o["fields"]["iterations"])
+        rows.append(("generated QP ≤ OSQP's generated C per iteration (slalom, reduced QP, f32)",
+                     f"{fmt_int(ri)} vs {fmt_int(oi)} instructions per iteration "
+                     f"({fmt_int(rc)} vs {fmt_int(oc)} cycles est.)",
+                     *verdict(ri <= oi, f"{ri / oi:.2f}× OSQP C")))
+    else:
+        rows.append(("generated QP ≤ OSQP's generated C per iteration", "OSQP C not built in this run",
+                     "not measured", "—"))
     s = res.get("planning/rfr/qp_slalom_solve")
     if s:
         ms = s["cycles"] / CLOCK_HZ * 1e3
@@ -366,7 +392,27 @@ def goals(res) -> list[tuple[str, str, str, str]]:
     return rows
 
 
-def target_markdown(res, machine: str, repeat: str) -> str:
+def memory_note(nm_all, res) -> str:
+    rfr_tab = sum(sz for n, sz, t in nm_all if n.startswith("planning::generated::qp_slalom::") and t in "rR")
+    osqp_d = sum(sz for n, sz, t in nm_all if n.startswith("qp_") and t in "dD")
+    osqp_b = sum(sz for n, sz, t in nm_all if n.startswith("qp_") and t in "bB")
+    st = res.get("planning/rfr/qp_slalom_solve", {}).get("state", 0)
+    sa = res.get("planning/rfr/qp_slalom_admm", {}).get("state", 0)
+    fw = sum(sz for n, sz, t in nm_all if n.startswith("firmware::app::") and t in "dDbB")
+    out = (f"rfr keeps its generated tables in flash (`planning::generated::qp_slalom::*`, "
+           f"{fmt_int(rfr_tab)} B read-only, shared by both rfr rows) and its iterates in the "
+           f"solver object ({fmt_int(sa)} B for one `Admm`, {fmt_int(st)} B for the 3-axis "
+           f"`ReducedSolver` and the `Problem`); ")
+    if osqp_d or osqp_b:
+        out += (f"OSQP's generated workspace lives in RAM: {fmt_int(osqp_d)} B initialised data "
+                f"(`qp_*` in .data, also stored in flash as the initialiser) + {fmt_int(osqp_b)} B "
+                f".bss, one axis at a time. ")
+    if fw:
+        out += f"The firmware ABI's state (estimator + controller statics, the 1 kHz tick's RAM): {fmt_int(fw)} B."
+    return out
+
+
+def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
     o = []
     o.append("## Target: Cortex-M4F (STM32F405) instruction counts and cycle estimates\n")
     o.append("Regenerate (the whole file: `bash scripts/bench-report.sh`; this section only, in "
@@ -423,19 +469,37 @@ def target_markdown(res, machine: str, repeat: str) -> str:
              "products, as the Crazyflie firmware's kalman core does with `arm_mat_mult_f32`; it "
              "uses rfr's generated models (F, H, mean propagation), and its host tests check "
              "that it gives rfr's covariance. No peer exists on the target for the "
-             "controller, the complementary filters or the planner (the `ahrs` crate needs "
-             "std; Clarabel allocates).\n")
-    s = res.get("planning/rfr/qp_slalom_solve")
-    if s:
-        it = int(s["fields"].get("iterations", 0))
-        if it:
-            per_it = s["insn"] * s["calls"] / it
-            o.append(f"QP slalom: {it} ADMM iterations over {s['calls']} cold solves "
-                     f"(x, y, z: {s['fields'].get('iter_x')}, {s['fields'].get('iter_y')}, "
-                     f"{s['fields'].get('iter_z')}), i.e. {fmt_int(per_it)} instructions and "
-                     f"{fmt_int(s['cycles'] * s['calls'] / it)} cycles est. per iteration "
-                     "including each solve's set-up and recovery share. The OSQP-generated C solver "
-                     "of the same QP is **not** linked into the firmware yet (issue 9 §2: not done).\n")
+             "controller, the complementary filters or the trajectory code (the `ahrs` crate "
+             "needs std); the QP's peer is OSQP's generated C (below).\n")
+    qrows = []
+    for n, label in (("planning/rfr/qp_slalom_solve", "rfr `ReducedSolver::solve` (bounds G·b, ADMM, recovery X·b + Z·ξ)"),
+                     ("planning/rfr/qp_slalom_admm", "rfr `Admm` only (reduced bounds given)"),
+                     (OSQP, "OSQP 1.1.3 generated C (`osqp_update_data_vec` + `osqp_cold_start` + `osqp_solve`)")):
+        q = res.get(n)
+        if not q:
+            continue
+        it = int(q["fields"].get("iterations", 0))
+        if it <= 0:
+            continue
+        per_it = q["insn"] * q["calls"] / it
+        qrows.append(f"| {label} | {q['fields'].get('iter_x')}, {q['fields'].get('iter_y')}, {q['fields'].get('iter_z')} | "
+                     f"{fmt_int(q['insn'])} | {fmt_int(q['cycles'])} | {q['cycles'] / 168:.0f} | {fmt_int(per_it)} | "
+                     f"{fmt_int(q['cycles'] * q['calls'] / it)} | {q['stack']} | {fmt_int(q['flash'])} |")
+    if qrows:
+        o.append("### QP: rfr's generated solver vs OSQP's generated C (slalom, 3 gates, f32, cold start)\n")
+        o.append("Both solve the same reduced QP (13 variables, 48 rows per axis, equalities "
+                 "eliminated by rfr's generator) with the same ρ, σ, α, ε = 1e-4 and termination "
+                 "check every 5 iterations. Per iteration = per solve / iterations, so it includes "
+                 "each solve's set-up share. OSQP's C is generated and cross-compiled at benchmark "
+                 "time by `scripts/bench_osqp_c.py` (osqp `codegen()`, embedded mode 1, float; "
+                 "arm-none-eabi-gcc -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard "
+                 "-mfpu=fpv4-sp-d16) and linked into the same firmware; nothing of it is committed.\n")
+        o.append("| solver | iterations x, y, z (4 solves) | instructions / solve | cycles est. / solve | µs | instructions / iteration | cycles est. / iteration | stack B | flash (code) B |")
+        o.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+        o.extend(qrows)
+        o.append("")
+        if mem:
+            o.append("Memory of the two solvers (from `nm -S` of the benchmark ELF): " + mem + "\n")
     o.append("### Goals\n")
     o.append("| goal | measured | verdict | measured / limit |")
     o.append("|---|---|---|---|")
@@ -524,7 +588,9 @@ def check(dirpath: str) -> int:
     run = parse_run(os.path.join(dirpath, "stdout.1"), os.path.join(dirpath, "counts.1"))
     names = [c[0] for c in run]
     bad = 0
-    for n in REQUIRED:
+    machine = open(os.path.join(dirpath, "machine.txt")).read()
+    required = REQUIRED + ([] if "OSQP C: not built" in machine else [OSQP])
+    for n in required:
         if n not in names:
             print(f"bench-target: component {n} missing")
             bad += 1
@@ -556,7 +622,7 @@ def main(argv: list[str]) -> int:
     res = load(d)
     ok, rep = repeatability(d)
     machine = open(os.path.join(d, "machine.txt")).read()
-    md = target_markdown(res, machine, rep)
+    md = target_markdown(res, machine, rep, memory_note(parse_nm_all(os.path.join(d, "nm.txt")), res))
     if mode == "table":
         print(md)
         return 0 if ok else 1
