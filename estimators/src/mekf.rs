@@ -11,11 +11,16 @@
 //!   of the IMU samples accumulated since the last prediction; process noise as the
 //!   firmware: `(σ_acc dt² + σ_vel dt + σ_pos)²` on position, `(σ_acc dt + σ_vel)²` on
 //!   velocity, `(σ_gyro dt + σ_att)²` on attitude, added after `F P Fᵀ`.
-//! * **Updates** are scalar, Joseph form `P ← (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ`
-//!   (O(n²), exploiting the zeros of `h`; no 9×9 temporary), followed by
-//!   symmetrisation (upper triangle mirrored) and bounds: off-diagonals clamped to
-//!   `±cov_max`, the diagonal to `[cov_min, cov_max]` = [1e-6, 100] (firmware values; a
-//!   NaN becomes `cov_max`). Scalars of one measurement are fused one after the other; the
+//! * **Updates** are scalar, Joseph form `P ← (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ`,
+//!   evaluated as `P − (k phᵀ + ph kᵀ) + s k kᵀ` (`ph = P h`, `s = hᵀ P h + r`; the
+//!   exact expansion for any gain, no 9×9 temporary). Each entry rounds identically to
+//!   its mirror, so P stays exactly symmetric (the firmware's symmetrisation is a no-op
+//!   here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
+//!   [1e-6, 100] after every scalar and every reset; off-diagonals are checked against
+//!   `±cov_max` in the same pass and, only if one is out of range or NaN, the full pass
+//!   runs (NaN → `cov_max`, clamp to `±cov_max`, entries below `cov_min · ε²` flushed to
+//!   zero against subnormals). The full pass also runs after every prediction. Scalars
+//!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
 //!   error not yet reset. After each measurement the attitude error is moved into `q`
 //!   (`q ← q ⊗ exp(δ)`) and `P ← G P Gᵀ` with the right Jacobian of SO(3)
@@ -34,8 +39,9 @@
 //! accelerometer (thrust) enters the prediction (`thrust_only_when_flying`); while not
 //! flying, roll/pitch/yaw are pulled towards the initial attitude by
 //! `attitude_reversion` (0.001 per prediction) — the firmware's guard against drift on
-//! the ground. Not modelled: accelerometer/gyro biases, ground effect, the firmware's
-//! ToF field-of-view correction (`z / cos(α − 7.5°)`; here `z / R22`).
+//! the ground. Not modelled: accelerometer/gyro biases, ground effect. The firmware's ToF
+//! field-of-view correction (`z / cos(α − 7.5°)`) is optional
+//! ([`MekfConfig::tof_cone_half_angle`]); the default is the generated `z / R22`.
 
 // `!(a <= b)` is used on purpose: it is also true when a comparison involves NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -678,12 +684,13 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_non_finite);
             return UpdateOutcome::Rejected(RejectReason::NonFinite);
         }
+        // P h as a sum of the rows of P for the non-zero h_j (P is exactly symmetric,
+        // so row j is column j): contiguous 9-wide rows, no work for the zeros of h.
         let mut ph = [T::ZERO; 9];
-        for j in 0..9 {
-            let hj = h[j];
-            if hj != T::ZERO {
-                for i in 0..9 {
-                    ph[i] += self.p.data[i][j] * hj;
+        for (hj, row) in h.iter().zip(&self.p.data) {
+            if *hj != T::ZERO {
+                for (a, p) in ph.iter_mut().zip(row) {
+                    *a += *p * *hj;
                 }
             }
         }
@@ -705,27 +712,27 @@ impl<T: Real> Mekf<T> {
         for i in 0..9 {
             k[i] = ph[i] * inv;
         }
-        // Joseph form with A = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric), never stored:
-        // (A h)_i sums A_ij h_j over the non-zero h_j only, then
-        // P ← A − (A h) kᵀ + r k kᵀ on the upper triangle.
-        let mut ah = [T::ZERO; 9];
-        for j in 0..9 {
-            let hj = h[j];
-            if hj != T::ZERO {
-                let phj = ph[j];
-                for i in 0..9 {
-                    ah[i] += (self.p.data[i][j] - k[i] * phj) * hj;
-                }
+        // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ, expanded with P h = ph and
+        // hᵀ P h + r = s: P ← P − (k phᵀ + ph kᵀ) + s k kᵀ. The expansion holds for any
+        // gain k (it is not the short form P − k phᵀ, which needs k = ph / s exactly),
+        // and each entry is written so that (i, j) and (j, i) round identically
+        // (k_i ph_j + ph_i k_j and k_i k_j are symmetric under the swap): P stays
+        // exactly symmetric without a mirror pass, and full 9-wide rows vectorise.
+        let (lo, hi, _) = self.bounds();
+        let mut in_bounds = true;
+        for (i, row) in self.p.data.iter_mut().enumerate() {
+            let (ki, phi) = (k[i], ph[i]);
+            for ((p, kj), phj) in row.iter_mut().zip(&k).zip(&ph) {
+                let v = *p - (ki * *phj + phi * *kj) + (ki * *kj) * s;
+                // False for NaN too.
+                in_bounds &= v.abs() <= hi;
+                *p = v;
             }
+            row[i] = bound_diag(row[i], lo, hi);
         }
-        for i in 0..9 {
-            let (ki, ahi) = (k[i], ah[i]);
-            let rki = r * ki;
-            for j in i..9 {
-                self.p.data[i][j] = self.p.data[i][j] - ki * ph[j] - ahi * k[j] + rki * k[j];
-            }
+        if !in_bounds {
+            self.bound_covariance();
         }
-        self.mirror_and_bound();
         for i in 0..9 {
             self.x[i] += k[i] * y;
         }
@@ -742,7 +749,21 @@ impl<T: Real> Mekf<T> {
         self.q = (self.q * Quaternion::exp(&d)).normalize();
         self.r = self.q.to_rotation_matrix();
         mekf_reset::reset_covariance(&d, &mut self.p);
-        self.mirror_and_bound();
+        // Only the attitude columns (upper triangle, j ≥ 6) changed: mirror those and
+        // bound them as in `fuse`.
+        let (lo, hi, _) = self.bounds();
+        let mut in_bounds = true;
+        for j in 6..9 {
+            for i in 0..j {
+                let v = self.p.data[i][j];
+                in_bounds &= v.abs() <= hi;
+                self.p.data[j][i] = v;
+            }
+            self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
+        }
+        if !in_bounds {
+            self.bound_covariance();
+        }
         self.x.set_fixed_rows::<3, 6>(&Vector3::zeros());
     }
 
@@ -752,43 +773,60 @@ impl<T: Real> Mekf<T> {
         self.bound_covariance();
     }
 
-    /// Bounds (see the module docs). Off-diagonal entries below `cov_min · ε²` are set to
-    /// zero: their correlation coefficient is below ε², and left alone they decay into
-    /// subnormal numbers, which are 10–100× slower on most FPUs.
-    fn bound_covariance(&mut self) {
+    /// `(cov_min, cov_max, tiny)`: the bounds of the module docs; off-diagonal entries
+    /// below `tiny = cov_min · ε²` are set to zero: their correlation coefficient is
+    /// below ε², and left alone they decay into subnormal numbers, which are 10–100×
+    /// slower on most FPUs.
+    #[inline]
+    fn bounds(&self) -> (T, T, T) {
         let (lo, hi) = (self.config.cov_min, self.config.cov_max);
-        let tiny = lo * T::EPSILON * T::EPSILON;
+        (lo, hi, lo * T::EPSILON * T::EPSILON)
+    }
+
+    /// Bounds (see the module docs) on the whole matrix.
+    fn bound_covariance(&mut self) {
+        let (lo, hi, tiny) = self.bounds();
         for i in 0..9 {
-            // Common case first: two comparisons; NaN fails every comparison and ends in
-            // the last branch (→ hi).
-            let d = self.p.data[i][i];
-            self.p.data[i][i] = if d >= lo && d <= hi {
-                d
-            } else if d > hi {
-                hi
-            } else if d < lo {
-                lo
-            } else {
-                hi
-            };
+            self.p.data[i][i] = bound_diag(self.p.data[i][i], lo, hi);
             for j in (i + 1)..9 {
-                let v = self.p.data[i][j];
-                let a = v.abs();
-                let b = if a <= hi && a >= tiny {
-                    v
-                } else if a < tiny {
-                    T::ZERO
-                } else if v > T::ZERO {
-                    hi
-                } else if v < T::ZERO {
-                    -hi
-                } else {
-                    hi
-                };
+                let b = bound_off(self.p.data[i][j], hi, tiny);
                 self.p.data[i][j] = b;
                 self.p.data[j][i] = b;
             }
         }
+    }
+}
+
+/// A diagonal entry bounded to `[lo, hi]`; NaN becomes `hi` (the firmware's rule).
+/// Common case first: two comparisons; NaN fails every comparison and ends in the
+/// last branch.
+#[inline(always)]
+fn bound_diag<T: Real>(d: T, lo: T, hi: T) -> T {
+    if d >= lo && d <= hi {
+        d
+    } else if d > hi {
+        hi
+    } else if d < lo {
+        lo
+    } else {
+        hi
+    }
+}
+
+/// An off-diagonal entry clamped to `±hi` (NaN → `hi`), zero below `tiny` in magnitude.
+#[inline(always)]
+fn bound_off<T: Real>(v: T, hi: T, tiny: T) -> T {
+    let a = v.abs();
+    if a <= hi && a >= tiny {
+        v
+    } else if a < tiny {
+        T::ZERO
+    } else if v > T::ZERO {
+        hi
+    } else if v < T::ZERO {
+        -hi
+    } else {
+        hi
     }
 }
 
@@ -923,5 +961,80 @@ mod tests {
             Err(FilterError::NonFinite)
         );
         assert_eq!(snapshot(&f), before);
+    }
+
+    /// A symmetric positive definite 9×9 with correlations (deterministic).
+    fn correlated_covariance() -> Matrix9<f64> {
+        let a = Matrix9::from_fn(|i, j| (((i * 7 + j * 3) % 11) as f64 - 5.0) * 0.02);
+        a * a.transpose() + Matrix9::identity() * 0.01
+    }
+
+    #[test]
+    fn scalar_update_is_the_joseph_form_and_exactly_symmetric() {
+        let mut f = Mekf::new(
+            MekfConfig::<f64>::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        let p0 = correlated_covariance();
+        f.set_covariance(&p0);
+        let h = [0.0, 0.3, 1.2, 0.0, 0.0, 0.0, -0.4, 0.0, 0.0];
+        let (y, r) = (0.05, 0.01);
+        assert_eq!(f.fuse(&h, y, r), UpdateOutcome::Fused);
+        // Dense reference: k = P h / s, (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ.
+        let hv = Vector9::from_fn(|i, _| h[i]);
+        let ph = p0 * hv;
+        let s = hv.dot(&ph) + r;
+        let k = ph * (1.0 / s);
+        let a = Matrix9::from_fn(|i, j| f64::from(u8::from(i == j)) - k[i] * h[j]);
+        let reference = a.sandwich(&p0) + (k * k.transpose()) * r;
+        let p = f.covariance();
+        for i in 0..9 {
+            assert!(
+                (f.state()[i] - k[i] * y).abs() < crate::tolerances::JOSEPH_VS_DENSE,
+                "x{i}"
+            );
+            for j in 0..9 {
+                assert!(
+                    (p[(i, j)] - reference[(i, j)]).abs() < crate::tolerances::JOSEPH_VS_DENSE,
+                    "P({i},{j}) {} vs {}",
+                    p[(i, j)],
+                    reference[(i, j)]
+                );
+                assert_eq!(p.data[i][j].to_bits(), p.data[j][i].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn scalar_update_falls_back_to_the_full_bound_pass() {
+        let mut f = Mekf::new(
+            MekfConfig::<f64>::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        f.set_covariance(&correlated_covariance());
+        // A corrupted P (as after a bit flip): NaN and an out-of-range off-diagonal in
+        // entries that a ToF-like row (h = e_z) leaves alone.
+        f.p.data[3][4] = f64::NAN;
+        f.p.data[4][3] = f64::NAN;
+        f.p.data[0][1] = -1e3;
+        f.p.data[1][0] = -1e3;
+        f.p.data[5][5] = 1e-9;
+        let mut h = [0.0; 9];
+        h[2] = 1.0;
+        assert_eq!(f.fuse(&h, 0.01, 1e-4), UpdateOutcome::Fused);
+        let (lo, hi) = (f.config.cov_min, f.config.cov_max);
+        let p = f.covariance();
+        assert_eq!(p.data[3][4], hi, "NaN becomes cov_max");
+        assert_eq!(p.data[0][1], -hi, "clamped to −cov_max");
+        assert_eq!(p.data[5][5], lo, "diagonal floor");
+        for i in 0..9 {
+            for j in 0..9 {
+                assert_eq!(p.data[i][j].to_bits(), p.data[j][i].to_bits());
+            }
+        }
     }
 }

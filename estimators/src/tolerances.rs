@@ -14,6 +14,9 @@ pub const TRANSITION_FD: f64 = 1e-6;
 /// Sequential scalar updates vs the Cholesky vector update on independent measurements
 /// (f64): identical in exact arithmetic; rounding over 3 updates on P entries ≤ 100.
 pub const SEQUENTIAL_VS_VECTOR: f64 = 1e-9;
+/// Scalar Joseph update (symmetric expansion) vs the dense
+/// (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ (f64): summation order only, entries O(0.1).
+pub const JOSEPH_VS_DENSE: f64 = 1e-14;
 /// Reset covariance correction vs the dense G P Gᵀ (f64): summation order only.
 pub const RESET_PRODUCT: f64 = 1e-12;
 /// f32 vs f64 MEKF over 60 s of simulated figure-8 laps (flow + ToF + 1 Hz yaw, 1 kHz
