@@ -304,6 +304,23 @@ fn course_example_time_scaled_until_flyable_passes_the_gate() {
     // forces stay within COURSE_MOTOR_MARGIN · f_max is flown.
     let base = course(1.0);
     let acc = Vector3::new(8.66025404, 0.0, -4.81);
+    let tilt_of = |s: f64| {
+        let a = acc * (1.0 / (s * s));
+        a[0].atan2(a[2] + 9.81).to_degrees()
+    };
+    for s in [1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.25] {
+        let d = demand(&base.time_scaled(s).unwrap());
+        println!(
+            "course ×{s:.2}: gate tilt {:.1}°, thrust/weight {:.2}, motors {:.3}…{:.3} N, |ω| ≤ {:.2} rad/s, |ω̇| ≤ {:.1} rad/s², saturated {:.1} %",
+            tilt_of(s),
+            d.thrust_to_weight,
+            d.motor_min,
+            d.motor_max,
+            d.omega,
+            d.omega_dot,
+            100.0 * d.saturated
+        );
+    }
     let mut s = 1.0;
     let traj = loop {
         let traj = base.time_scaled(s).unwrap();
@@ -316,7 +333,7 @@ fn course_example_time_scaled_until_flyable_passes_the_gate() {
         assert!(s < 3.0, "no flyable time scale found");
     };
     let a = acc * (1.0 / (s * s));
-    let tilt = (a[0].atan2(a[2] + 9.81)).to_degrees();
+    let tilt = tilt_of(s);
     println!("course time-scaled ×{s:.2}: gate at t = {s:.2} s, tilt {tilt:.1}° (60° unscaled)");
     let gate = Gate {
         t: s,
@@ -325,6 +342,17 @@ fn course_example_time_scaled_until_flyable_passes_the_gate() {
         roll_deg: None,
     };
     fly("course_scaled", &traj, &[gate]);
+    // The fastest scale on the 0.2 grid above with every motor force below f_max (no
+    // headroom for feedback: 0.117 of 0.12 N): 31° at the gate.
+    let s = 1.4;
+    let a = acc * (1.0 / (s * s));
+    let gate = Gate {
+        t: s,
+        pos: Vector3::new(0.0, 0.5, 1.0),
+        b3: thrust_dir(a),
+        roll_deg: None,
+    };
+    fly("course_x1.4", &base.time_scaled(s).unwrap(), &[gate]);
 }
 
 #[test]
