@@ -9,7 +9,8 @@
 //! `ω_x = −y_b·ż_b`, `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`, and once more for `ω̇`, with
 //! `ż_b = (j − (z_b·j) z_b)/‖t‖` (jerk j) and `z̈_b` from the snap.
 //!
-//! Cannot do: free fall (`‖t‖ ≈ 0`) or `z_b ∥ x_c` (heading undefined): returns `None`.
+//! Cannot do: free fall (`‖t‖ ≈ 0`) or `z_b ∥ x_c` (heading undefined): returns `None`;
+//! so do non-finite inputs and finite ones whose products overflow.
 
 use linalg::{Matrix3, Real, Vector3};
 
@@ -102,6 +103,11 @@ pub(crate) fn flat_attitude_sc<T: Real>(
     } else {
         zero
     };
+    // NaN/∞ inputs, or finite ones whose products overflow, would otherwise come back
+    // inside a `Some` (issue #11: control/tests/faults.rs).
+    if !(x.is_finite() && y.is_finite() && z.is_finite() && w.is_finite() && dw.is_finite()) {
+        return None;
+    }
     let mut r = Matrix3::zeros();
     r.set_col(0, &x);
     r.set_col(1, &y);
