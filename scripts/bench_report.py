@@ -38,6 +38,8 @@ FLASH_WS = 5  # RM0090 table 10: 5 wait states at 168 MHz, 2.7–3.6 V
 # Components the firmware must report (check mode); the report lists all it finds.
 REQUIRED = [
     "overhead",
+    "calibration/nop100",
+    "calibration/vdiv10",
     "linalg/rfr/matmul9",
     "linalg/nalgebra/matmul9",
     "linalg/rfr/sandwich9",
@@ -268,59 +270,71 @@ def parse_run(stdout_path: str, counts_path: str):
     return [(n, fl, r, c) for (n, fl), (r, c) in zip(lines, blocks)]
 
 
+def _price(counts, insns):
+    """(cycles, bound, mix, functions) summed over per-address counts."""
+    mix = defaultdict(float)
+    cycles = worst = 0.0
+    funcs = set()
+    for a, (e, t) in counts.items():
+        if a == "outside":
+            mix["outside flash"] += e
+            cycles += e
+            worst += e
+            continue
+        mnem, ops, func = insns.get(a, ("?", "", "?"))
+        cls, base, br = classify(mnem, ops)
+        mix[cls] += e
+        c = e * base + (t * P_REFILL if br else 0.0)
+        cycles += c
+        worst += c + (t * FLASH_WS if br else 0.0)
+        funcs.add(func)
+    return cycles, worst, mix, funcs
+
+
 def analyse(run, insns, sizes):
-    """Per component: instructions/call (harness subtracted), cycles, mix, flash."""
+    """Per component: instructions/call, cycles, mix, flash — minus the harness path.
+
+    The harness path (the `overhead` component: an empty call through `Bench::call`) is
+    subtracted per call from the region totals, from the priced cycles and from the mix,
+    so a component's figures are those of its closure (the component and its inputs'
+    loads) and everything it calls."""
     over = next((c for c in run if c[0] == "overhead"), None)
     if over is None:
         raise SystemExit("bench_report: no overhead component")
     o_calls = len(over[2])
-    o_per_addr = {a: e / o_calls for a, (e, _) in over[3].items()}
-    o_taken = {a: t / o_calls for a, (_, t) in over[3].items() if a != "outside"}
     o_insn = sum(over[2]) / o_calls
+    o_cyc, o_worst, o_mix, harness_funcs = _price(over[3], insns)
+    o_cyc, o_worst = o_cyc / o_calls, o_worst / o_calls
+    o_mix = {k: v / o_calls for k, v in o_mix.items()}
     o_stack = int(over[1].get("stack", 0))
-    harness_funcs = {insns[a][2] for a in over[3] if a in insns}
+    # the empty closure itself is not harness code shared with the components
+    harness_funcs = {f for f in harness_funcs if "{{closure}}" not in f}
     out = {}
     for name, fields, regions, counts in run:
         calls = len(regions)
         if calls == 0:
             continue
-        mix = defaultdict(float)
-        cycles = 0.0
-        worst = 0.0
-        funcs = set()
-        for a, (e, t) in counts.items():
-            if a == "outside":
-                mix["outside flash"] += e
-                cycles += e
-                continue
-            e = e - o_per_addr.get(a, 0.0) * calls
-            t = t - o_taken.get(a, 0.0) * calls
-            if e <= 0:
-                continue
-            mnem, ops, func = insns.get(a, ("?", "", "?"))
-            cls, base, br = classify(mnem, ops)
-            mix[cls] += e
-            c = e * base + (max(t, 0.0) * P_REFILL if br else 0.0)
-            cycles += c
-            worst += c + (max(t, 0.0) * FLASH_WS if br else 0.0)
-            if name != "overhead" and func not in harness_funcs:
-                funcs.add(func)
+        cycles, worst, mix, funcs = _price(counts, insns)
         per = [r - o_insn for r in regions]
+        dwt = fields.get("cycles", "-")
         out[name] = {
             "calls": calls,
             "insn": sum(per) / calls,
             "min": min(per),
             "max": max(per),
-            "cycles": cycles / calls,
-            "worst": worst / calls,
-            "mix": {k: v / calls for k, v in mix.items()},
+            "cycles": cycles / calls - o_cyc,
+            "worst": worst / calls - o_worst,
+            "mix": {k: v / calls - o_mix.get(k, 0.0) for k, v in mix.items()},
             "stack": max(int(fields.get("stack", 0)) - o_stack, 0),
             "state": int(fields.get("state", 0)),
-            "flash": sum(sizes.get(f, 0) for f in funcs),
+            "flash": sum(sizes.get(f, 0) for f in funcs - harness_funcs),
             "fields": fields,
-            "raw": sum(regions) / calls,
+            "dwt": (int(dwt) / calls) if dwt.isdigit() else None,
         }
-    out["overhead"]["insn"] = o_insn
+    out["overhead"]["harness"] = o_insn
+    if out["overhead"]["dwt"] is not None:
+        for r in out.values():
+            r["dwt"] -= out["overhead"]["dwt"] if r is not out["overhead"] else 0.0
     return out
 
 
@@ -427,7 +441,9 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
              "through the filters and the firmware ABI; the host benchmarks' generators for "
              "controller, trajectory and matrix inputs; the generated QP problems. "
              "The harness's own path (the empty call, "
-             f"{fmt_int(res['overhead']['insn'])} instructions) is subtracted from every call.\n")
+             f"{fmt_int(res['overhead']['harness'])} instructions) is subtracted from every call; "
+             "`calibration/*` are known sequences (100 `nop`, 10 `vdiv.f32`) that the CI check "
+             "requires to come out at exactly 100 / 10 instructions and 100 / 140 cycles est.\n")
     o.append(f"Repeatability: {repeat}\n")
     o.append("* **instructions**: exact count per call under QEMU (mean over the calls; min–max);\n"
              "* **cycles est.**: each executed instruction priced with the Cortex-M4 timing table "
@@ -440,8 +456,10 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
              "**flash**: bytes of the functions executed by the component (from `nm -S`; "
              "shared callees counted for each component that runs them, read-only tables "
              "not included).\n")
-    o.append("| component | calls | instructions | min–max | cycles est. | bound | µs @168 MHz | % of 1 kHz | stack B | state B | flash B |")
-    o.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    has_dwt = any(r.get("dwt") is not None for r in res.values())
+    o.append("| component | calls | instructions | min–max | cycles est. | bound | µs @168 MHz | % of 1 kHz | stack B | state B | flash B |"
+             + (" DWT cycles |" if has_dwt else ""))
+    o.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|" + ("---:|" if has_dwt else ""))
     for name, r in res.items():
         if name == "overhead":
             continue
@@ -453,7 +471,8 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
             desc = f"{desc} (`{name}`)"
         o.append(f"| {desc} | {r['calls']} | {fmt_int(r['insn'])} | {fmt_int(r['min'])}–{fmt_int(r['max'])} | "
                  f"{fmt_int(r['cycles'])} | {fmt_int(r['worst'])} | {r['cycles'] / 168:.1f} | {pct(r['cycles'])} | "
-                 f"{r['stack']} | {r['state'] or '—'} | {fmt_int(r['flash'])} |")
+                 f"{r['stack']} | {r['state'] or '—'} | {fmt_int(r['flash'])} |"
+                 + (f" {fmt_int(r['dwt'])} |" if has_dwt else ""))
     o.append("")
     o.append("### Ratios to the peers (same firmware, same run, same counter)\n")
     o.append("| rfr | peer | rfr instructions | peer instructions | peer / rfr | cycles est. peer / rfr | stack rfr / peer B | flash rfr / peer B |")
@@ -603,6 +622,13 @@ def check(dirpath: str) -> int:
     if not ok:
         bad += 1
     res = load(dirpath)
+    # Known sequences: exact counts and the cycle model's prices.
+    for n, want_i, want_c in (("calibration/nop100", 100, 100), ("calibration/vdiv10", 10, 140)):
+        r = res.get(n)
+        if r is None or r["insn"] != want_i or r["min"] != r["max"] or abs(r["cycles"] - want_c) > 1e-9:
+            got = "missing" if r is None else f"{r['insn']} instructions, {r['cycles']} cycles est."
+            print(f"bench-target: {n}: want {want_i} instructions and {want_c} cycles est., got {got}")
+            bad += 1
     for n, r in res.items():
         print(f"  {n:40s} {r['calls']:5d} calls {r['insn']:12,.0f} instr/call {r['cycles']:12,.0f} cycles est.")
     if bad:

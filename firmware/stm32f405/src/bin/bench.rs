@@ -209,6 +209,40 @@ fn enable_cycle_counter() -> bool {
     DWT::cycle_count() != a
 }
 
+/// Known instruction sequences: the check (scripts/bench_report.py) requires exactly 100
+/// instructions / 100 estimated cycles for 100 `nop`s and 10 instructions / 140 cycles for
+/// 10 `vdiv.f32` — a test of the plugin, the harness subtraction and the cycle model.
+fn calibration() {
+    let mut b = Bench::new("calibration/nop100");
+    for _ in 0..4 {
+        // SAFETY: `nop`s only.
+        b.call(&mut || unsafe {
+            core::arch::asm!(
+                ".rept 100",
+                "nop",
+                ".endr",
+                options(nomem, nostack, preserves_flags)
+            )
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("calibration/vdiv10");
+    for _ in 0..4 {
+        // SAFETY: arithmetic on two caller-saved FPU registers declared as clobbered.
+        b.call(&mut || unsafe {
+            core::arch::asm!(
+                ".rept 10",
+                "vdiv.f32 s0, s0, s1",
+                ".endr",
+                out("s0") _,
+                out("s1") _,
+                options(nomem, nostack, preserves_flags)
+            )
+        });
+    }
+    b.finish(format_args!(""));
+}
+
 #[entry]
 fn main() -> ! {
     let hw = enable_cycle_counter();
@@ -229,6 +263,7 @@ fn main() -> ! {
         b.call(&mut || black_box(()));
     }
     b.finish(format_args!(""));
+    calibration();
     let ok = suites::run_all();
     let _ = writeln!(
         out,
