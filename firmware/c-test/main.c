@@ -56,6 +56,13 @@ static uint32_t used(uint32_t *top) {
   return i * 4u;
 }
 
+/* The stack budget of every call (issue 8): 1 KB of the stabilizer task's 1.8 KB. */
+#define STACK_BUDGET 1024u
+/* The one call known to exceed it (README, "Memory"): the very first estimator init,
+ * where Mekf::new returns the filter by value. It must still fit the stabilizer task. */
+#define FIRST_INIT "rfr_estimator_init (first: builds the filter)"
+#define STABILIZER_STACK 1800u
+
 struct stack_max {
   const char *name;
   uint32_t bytes;
@@ -185,13 +192,67 @@ static int glue_tests(void) {
   check(st.position.z > 0.29f && st.position.z < 0.31f, "glue: state_t written (z = 0.3 m)");
   check(ctl.controlMode == controlModeForceTorque && ctl.thrustSi > 0.28f && ctl.thrustSi < 0.29f,
         "glue: control_t force/torque, hover thrust");
+
+  /* A full queue of 20 mixed entries in one tick, bad ones among them, then a tick with
+   * an empty queue: every entry consumed, bad ones refused and counted, finite output. */
+  uint32_t faults0 = rfr_log.est_faults, ignored0 = rfr_log.est_ignored;
+  uint32_t rejected0 = rfr_log.est_rejected;
+  float nan = __builtin_nanf(""), inf = __builtin_inff();
+  for (int i = 0; i < QUEUE_LEN; ++i) {
+    measurement_t m;
+    memset(&m, 0, sizeof m);
+    switch (i % 5) {
+      case 0:
+        m.type = MeasurementTypeGyroscope;
+        m.data.gyroscope.gyro.x = (i == 5) ? nan : 1.0f;
+        m.data.gyroscope.gyro.y = (i == 10) ? 1e9f : 0.0f;
+        break;
+      case 1:
+        m.type = MeasurementTypeAcceleration;
+        m.data.acceleration.acc.z = (i == 6) ? inf : 1.0f;
+        break;
+      case 2:
+        m.type = MeasurementTypeFlow;
+        m.data.flow.dpixelx = (i == 7) ? nan : 0.5f;
+        m.data.flow.stdDevX = m.data.flow.stdDevY = 2.0f;
+        m.data.flow.dt = (i == 12) ? -1.0f : 0.01f;
+        break;
+      case 3:
+        m.type = MeasurementTypeTOF;
+        m.data.tof.distance = (i == 8) ? -inf : 0.3f;
+        m.data.tof.stdDev = 0.01f;
+        break;
+      default:
+        m.type = (i == 4) ? MeasurementTypeBarometer : MeasurementTypePosition;
+        m.data.position.z = 0.3f;
+        m.data.position.stdDev = (i == 9) ? nan : 0.01f;
+        break;
+    }
+    enqueue(&m);
+  }
+  int burst_full = q_len == QUEUE_LEN;
+  MEASURE("estimatorOutOfTree (glue)", estimatorOutOfTree(&st, 501));
+  int burst_drained = q_len == 0;
+  MEASURE("controllerOutOfTree (glue)", controllerOutOfTree(&ctl, &sp, &se, &st, 502));
+  MEASURE("estimatorOutOfTree (glue)", estimatorOutOfTree(&st, 502)); /* empty queue */
+  MEASURE("controllerOutOfTree (glue)", controllerOutOfTree(&ctl, &sp, &se, &st, 504));
+  check(burst_full && burst_drained, "glue: 20 mixed entries in one tick drained, none next tick");
+  /* 3 IMU entries refused at the ABI (NaN, 1e9 deg/s, inf); NaN flow, negative flow dt,
+   * -inf range and NaN position std refused by the MEKF; the barometer entry ignored. */
+  check(rfr_log.est_faults == faults0 + 3 && rfr_log.est_rejected >= rejected0 + 4 &&
+            rfr_log.est_ignored == ignored0 + 1,
+        "glue: bad entries refused and counted, unused type ignored");
+  check(is_fin(st.position.z) && st.position.z > 0.25f && st.position.z < 0.35f &&
+            is_fin(ctl.thrustSi) && ctl.thrustSi > 0.0f,
+        "glue: estimate and command finite after the burst");
   return 0;
 }
 
 int main(void) {
   semihost_puts("rfr C ABI test (arm-none-eabi-gcc, -mcpu=cortex-m4 -mfloat-abi=hard)\n");
 
-  MEASURE("rfr_estimator_init", rfr_estimator_init());
+  MEASURE(FIRST_INIT, rfr_estimator_init());
+  MEASURE("rfr_estimator_init", rfr_estimator_init()); /* in place from now on */
   MEASURE("rfr_controller_init", rfr_controller_init());
   check(rfr_controller_test() && rfr_estimator_test(), "init and test hooks");
   check(rfr_params.mass > 0.028f && rfr_params.mass < 0.030f && rfr_params.kp_xy == 16.0f,
@@ -251,6 +312,35 @@ int main(void) {
   check(control.thrust_si > 0.28f && control.thrust_si < 0.29f,
         "hover thrust = 29 g * 9.81 at the setpoint");
 
+  /* The other setpoint paths, measured too: attitude (legacy Euler, sin/cos of each
+   * angle), rate, and absurd angles (refused before any sin/cos). */
+  {
+    RfrSetpoint att;
+    memset(&att, 0, sizeof att);
+    att.mode.roll = att.mode.pitch = att.mode.yaw = MODE_ABS;
+    att.attitude.roll = 10.0f;
+    att.attitude.pitch = -5.0f;
+    att.attitude.yaw = 170.0f;
+    att.thrust = 30000.0f;
+    for (uint32_t t = 2002; t < 2010; t += 2)
+      MEASURE("rfr_controller_step", rfr_controller_step(&control, &att, &sensors, &state, t));
+    int att_ok = is_fin(control.thrust_si) && control.thrust_si > 0.0f;
+    att.attitude.yaw = 1e30f;
+    att.attitude.roll = -3e9f;
+    uint32_t f0 = rfr_log.ctrl_faults;
+    MEASURE("rfr_controller_step", rfr_controller_step(&control, &att, &sensors, &state, 2010));
+    check(att_ok && rfr_log.ctrl_faults == f0 + 1 && is_fin(control.thrust_si),
+          "attitude setpoint flies; absurd angles refused (counted), output finite");
+    RfrSetpoint rate;
+    memset(&rate, 0, sizeof rate);
+    rate.mode.roll = rate.mode.pitch = rate.mode.yaw = MODE_VELOCITY;
+    rate.attitude_rate.yaw = 90.0f;
+    rate.thrust = 30000.0f;
+    MEASURE("rfr_controller_step", rfr_controller_step(&control, &rate, &sensors, &state, 2012));
+    /* Back to hover for what follows. */
+    for (uint32_t t = 2014; t < 2100; t += 2) rfr_controller_step(&control, &sp, &sensors, &state, t);
+  }
+
   /* Bad input: NaN/inf entries, absurd dt, a burst, null pointers. */
   uint32_t faults0 = rfr_log.est_faults;
   RfrMeasurement nan_gyro = imu(MEAS_GYROSCOPE, __builtin_nanf(""), 0.0f, 0.0f);
@@ -269,12 +359,12 @@ int main(void) {
   check(burst_ok, "a burst of 40 queue entries drained");
   RfrState bad = state;
   bad.velocity.x = __builtin_nanf("");
-  for (uint32_t t = 2002; t < 2400; ++t) rfr_controller_step(&control, &sp, &sensors, &bad, t);
+  for (uint32_t t = 3002; t < 3400; ++t) rfr_controller_step(&control, &sp, &sensors, &bad, t);
   check(control.thrust_si == 0.0f && control.torque[0] == 0.0f,
         "NaN state: zero thrust after the hold time");
-  rfr_controller_step(0, &sp, &sensors, &state, 2400);
-  rfr_controller_step(&control, 0, &sensors, &state, 2402);
-  rfr_estimator_step(0, 2402);
+  rfr_controller_step(0, &sp, &sensors, &state, 3400);
+  rfr_controller_step(&control, 0, &sensors, &state, 3402);
+  rfr_estimator_step(0, 3402);
   check(!rfr_estimator_push_measurement(0) && control.thrust_si == 0.0f,
         "null pointers: no-op or zero thrust");
 
@@ -289,9 +379,19 @@ int main(void) {
     semihost_puts("\n");
   }
   uint32_t worst = 0;
-  for (int i = 0; i < n_stacks; ++i)
+  int budget_ok = 1;
+  for (int i = 0; i < n_stacks; ++i) {
     if (stacks[i].bytes > worst) worst = stacks[i].bytes;
+    uint32_t limit = strcmp(stacks[i].name, FIRST_INIT) == 0 ? STABILIZER_STACK : STACK_BUDGET;
+    if (stacks[i].bytes > limit) {
+      semihost_puts("  over budget: ");
+      semihost_puts(stacks[i].name);
+      semihost_puts("\n");
+      budget_ok = 0;
+    }
+  }
   check(worst < PAINT_WORDS * 4u, "stack measurement inside the painted area");
+  check(budget_ok, "every call within 1 KB of stack (the first estimator init within 1.8 KB)");
 
   put_u((uint32_t)passed);
   semihost_puts(" passed, ");

@@ -72,6 +72,28 @@
 #define GAP_TICKS 20
 
 /**
+ * Largest |angle| (deg) a setpoint may carry; beyond it [`angle_rad`] returns NaN, so
+ * the controller refuses the setpoint (counted in `ctrl_faults`). f32 spacing at 1e6° is
+ * 0.06°: larger values carry no usable angle, and libm's `sinf`/`cosf` would take their
+ * large-argument reduction (`rem_pio2_large`, ≈0.8 KB of stack on the M4) on them.
+ */
+#define MAX_SETPOINT_ANGLE_DEG 1.0e6
+
+/**
+ * Largest |gyro axis| (deg/s) accepted: the BMI088's largest full scale, ±2000 °/s
+ * (Bosch BMI088 datasheet, 2018, gyroscope range table; the firmware configures it),
+ * plus 25 % for the driver's bias and scale correction. Larger values are not
+ * measurements, and they would feed libm's large-argument path in the prediction.
+ */
+#define MAX_GYRO_DEG_S 2500.0
+
+/**
+ * Largest |accelerometer axis| (G) accepted: the BMI088's largest full scale, ±24 g
+ * (same datasheet), plus 25 %.
+ */
+#define MAX_ACC_G 30.0
+
+/**
  * `control_t` (20 B), force/torque view of its 16-byte union.
  */
 typedef struct RfrControl {

@@ -30,7 +30,7 @@ use core::cell::UnsafeCell;
 use core::ptr::{addr_of, addr_of_mut};
 use core::sync::atomic::{AtomicBool, Ordering};
 use estimators::mekf::UpdateOutcome;
-use estimators::{Mekf, MekfConfig};
+use estimators::{FilterError, Mekf, MekfConfig};
 use linalg::{Quaternion, Vector3};
 
 /// Controller period in stabilizer ticks (1 kHz / 500 Hz).
@@ -360,6 +360,8 @@ fn axis(v: &RfrVec3) -> Vector3<f32> {
 }
 
 /// `setpoint_t` → what the Lee controller tracks; `None` when nothing is commanded.
+/// Angles are wrapped to [−π, π] ([`convert::angle_rad`]).
+#[inline(never)]
 fn setpoint(sp: &RfrSetpoint, st: &State<f32>, yaw_now: f32) -> Option<Setpoint<f32>> {
     let m = &sp.mode;
     let modes = [m.x, m.y, m.z];
@@ -386,7 +388,7 @@ fn setpoint(sp: &RfrSetpoint, st: &State<f32>, yaw_now: f32) -> Option<Setpoint<
             r.velocity[i] = v;
         }
         r.yaw = match m.yaw {
-            MODE_ABS => convert::rad(sp.attitude.yaw),
+            MODE_ABS => convert::angle_rad(sp.attitude.yaw),
             _ => yaw_now,
         };
         if m.yaw == MODE_VELOCITY {
@@ -417,6 +419,10 @@ fn setpoint(sp: &RfrSetpoint, st: &State<f32>, yaw_now: f32) -> Option<Setpoint<
 }
 
 /// `controllerOutOfTree`: see the module docs for rates and bad input.
+///
+/// The work is split into `#[inline(never)]` pieces (parameters, the Lee step, the
+/// logs) so that their frames sit side by side on the stack instead of adding up in one
+/// function: the peak is this function's small frame plus the deepest piece.
 pub fn controller_step(
     control: &mut RfrControl,
     sp: &RfrSetpoint,
@@ -424,112 +430,195 @@ pub fn controller_step(
     state: &RfrState,
     tick: u32,
 ) {
-    let ran = CONTROLLER.with(|c| {
-        let Some(c) = c else {
-            return None;
-        };
+    let cmd = CONTROLLER.with(|c| {
+        let c = c.as_mut()?;
         if tick % CONTROL_DIVIDER == 0 {
-            let p = params();
-            if p != c.applied {
-                match gains_from(&p, &c.lee.gains) {
-                    Some((g, mass)) => {
-                        c.lee.gains = g;
-                        c.lee.params.mass = mass;
-                    }
-                    None => update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1)),
-                }
-                c.applied = p;
-            }
-            if c.last_run.is_none_or(|t| tick.wrapping_sub(t) > GAP_TICKS) {
-                c.lee.reset();
-            }
-            c.last_run = Some(tick);
-            let q = convert::quat_from_abi(&state.attitude_quaternion);
-            let st = State {
-                position: axis(&state.position),
-                velocity: axis(&state.velocity),
-                attitude: q,
-                angular_velocity: convert::gyro(&sensors.gyro),
-            };
-            let yaw_now = q.try_normalize().map_or(0.0, |q| q.to_euler().2);
-            let before = c.lee.fault_count();
-            c.cmd = match setpoint(sp, &st, yaw_now) {
-                Some(s) => c.lee.step(&st, &s, CONTROL_DT).command,
-                None => {
-                    c.lee.reset();
-                    Command::zero()
-                }
-            };
-            let faults = c.lee.fault_count().saturating_sub(before);
-            let m = convert::motor_forces(&c.mixer, c.cmd.thrust, &c.cmd.torque);
-            let cmd = c.cmd;
-            update_log(|l| {
-                l.thrust = cmd.thrust;
-                l.torque_x = cmd.torque[0];
-                l.torque_y = cmd.torque[1];
-                l.torque_z = cmd.torque[2];
-                [l.m1, l.m2, l.m3, l.m4] = m;
-                l.ctrl_runs = l.ctrl_runs.saturating_add(1);
-                l.ctrl_faults = l.ctrl_faults.saturating_add(faults);
-            });
+            controller_run(c, sp, sensors, state, tick);
         }
         Some(c.cmd)
     });
-    write_command(control, &ran.unwrap_or_else(Command::zero));
+    write_command(control, &cmd.unwrap_or_else(Command::zero));
+}
+
+#[inline(never)]
+fn controller_run(
+    c: &mut Ctrl,
+    sp: &RfrSetpoint,
+    sensors: &RfrSensorData,
+    state: &RfrState,
+    tick: u32,
+) {
+    apply_params(c);
+    if c.last_run.is_none_or(|t| tick.wrapping_sub(t) > GAP_TICKS) {
+        c.lee.reset();
+    }
+    c.last_run = Some(tick);
+    let before = c.lee.fault_count();
+    let q = convert::quat_from_abi(&state.attitude_quaternion);
+    let st = State {
+        position: axis(&state.position),
+        velocity: axis(&state.velocity),
+        attitude: q,
+        angular_velocity: convert::gyro(&sensors.gyro),
+    };
+    // The conversion (with its sin/cos) and the Lee step run one after the other, each
+    // in its own frame.
+    c.cmd = match setpoint(sp, &st, current_yaw(&q)) {
+        Some(s) => lee_command(&mut c.lee, &st, &s),
+        None => {
+            c.lee.reset();
+            Command::zero()
+        }
+    };
+    let faults = c.lee.fault_count().saturating_sub(before);
+    log_command(&c.mixer, &c.cmd, faults);
+}
+
+/// Applies changed parameters (validated; rejected sets are counted and not applied).
+#[inline(never)]
+fn apply_params(c: &mut Ctrl) {
+    let p = params();
+    if p != c.applied {
+        match gains_from(&p, &c.lee.gains) {
+            Some((g, mass)) => {
+                c.lee.gains = g;
+                c.lee.params.mass = mass;
+            }
+            None => update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1)),
+        }
+        c.applied = p;
+    }
+}
+
+/// One Lee step.
+#[inline(never)]
+fn lee_command(lee: &mut LeeController<f32>, st: &State<f32>, sp: &Setpoint<f32>) -> Command<f32> {
+    lee.step(st, sp, CONTROL_DT).command
+}
+
+/// Yaw (rad) of the state's attitude; 0 for a zero or non-finite quaternion.
+#[inline(never)]
+fn current_yaw(q: &Quaternion<f32>) -> f32 {
+    q.try_normalize().map_or(0.0, |q| q.to_euler().2)
+}
+
+#[inline(never)]
+fn log_command(mixer: &Mixer<f32>, cmd: &Command<f32>, faults: u32) {
+    let m = convert::motor_forces(mixer, cmd.thrust, &cmd.torque);
+    update_log(|l| {
+        l.thrust = cmd.thrust;
+        l.torque_x = cmd.torque[0];
+        l.torque_y = cmd.torque[1];
+        l.torque_z = cmd.torque[2];
+        [l.m1, l.m2, l.m3, l.m4] = m;
+        l.ctrl_runs = l.ctrl_runs.saturating_add(1);
+        l.ctrl_faults = l.ctrl_faults.saturating_add(faults);
+    });
 }
 
 // ------------------------------------------------------------------------- estimator
 
 struct Est {
-    mekf: Mekf<f32>,
+    /// The filter, built by the first `estimator_init` and re-initialised in place
+    /// afterwards; `Err` before (a `Result` rather than an `Option` so that `Mekf::new`'s
+    /// result is stored as it is returned, without a conversion copy on the stack).
+    mekf: Result<Mekf<f32>, FilterError>,
     pending_gyro: Option<Vector3<f32>>,
     last_gyro: Vector3<f32>,
     last_acc: Vector3<f32>,
     last_state: RfrState,
 }
 
-static ESTIMATOR: StabilizerCell<Option<Est>> = StabilizerCell::new(None);
+const LEVEL_AT_ORIGIN: RfrState = RfrState {
+    attitude: RfrAttitude {
+        timestamp: 0,
+        roll: 0.0,
+        pitch: 0.0,
+        yaw: 0.0,
+    },
+    attitude_quaternion: RfrQuaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    },
+    position: ZERO_VEC3,
+    velocity: ZERO_VEC3,
+    acc: ZERO_VEC3,
+};
 
-fn new_mekf(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> Option<Mekf<f32>> {
-    let cfg = MekfConfig {
+const ZERO_VEC3: RfrVec3 = RfrVec3 {
+    timestamp: 0,
+    x: 0.0,
+    y: 0.0,
+    z: 0.0,
+};
+
+/// Specific force at rest (m/s²): the `state_t.acc` source before the first IMU pair.
+const REST_ACC: Vector3<f32> = Vector3::new(0.0, 0.0, 9.81);
+
+const NO_ESTIMATOR: Est = Est {
+    mekf: Err(FilterError::InvalidConfig),
+    pending_gyro: None,
+    last_gyro: Vector3::new(0.0, 0.0, 0.0),
+    last_acc: REST_ACC,
+    last_state: LEVEL_AT_ORIGIN,
+};
+
+static ESTIMATOR: StabilizerCell<Est> = StabilizerCell::new(NO_ESTIMATOR);
+
+fn mekf_config(p: &RfrParams) -> MekfConfig<f32> {
+    MekfConfig {
         proc_noise_acc_xy: p.est_acc_xy,
         proc_noise_acc_z: p.est_acc_z,
         meas_noise_gyro_roll_pitch: p.est_gyro,
         meas_noise_gyro_yaw: p.est_gyro,
         ..MekfConfig::default()
-    };
-    Mekf::new(cfg, at, q).ok()
+    }
 }
 
-/// Builds the filter straight into the static: the only copy of the MEKF on the stack
-/// is the one `Mekf::new` returns (see BENCHMARKS.md for the figure).
+/// (Re-)initialises the filter in its static with the current parameters, or the
+/// defaults (counted) when they are invalid.
 fn init_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     let p = params();
-    let ok = ESTIMATOR.with(|e| {
-        *e = None;
-        init_into(e, &p, at, q)
-    });
-    if !ok {
+    if !ESTIMATOR.with(|e| init_into(e, &p, at, q)) {
         update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
         let d = default_params();
         ESTIMATOR.with(|e| init_into(e, &d, at, q));
     }
 }
 
+/// In place: `Mekf::reinit` on the existing filter (no second ≈0.6 KB filter on the
+/// stack); only the very first call builds one ([`build_mekf`]).
 #[inline(never)]
-fn init_into(slot: &mut Option<Est>, p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    let Some(mekf) = new_mekf(p, at, q) else {
-        return false;
+fn init_into(e: &mut Est, p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+    let cfg = mekf_config(p);
+    let ok = match e.mekf.as_mut().ok() {
+        Some(m) => m.reinit(&cfg, at, q).is_ok(),
+        None => build_mekf(&mut e.mekf, cfg, at, q),
     };
-    let est = slot.insert(Est {
-        mekf,
-        pending_gyro: None,
-        last_gyro: Vector3::zeros(),
-        last_acc: Vector3::new(0.0, 0.0, 9.81),
-        last_state: RfrState::default(),
-    });
-    est.last_state.attitude_quaternion.w = 1.0;
-    true
+    if ok {
+        e.pending_gyro = None;
+        e.last_gyro = Vector3::zeros();
+        e.last_acc = REST_ACC;
+        e.last_state = LEVEL_AT_ORIGIN;
+    }
+    ok
+}
+
+/// The first filter. `Mekf::new` returns it by value, so this frame holds it twice
+/// (≈1.2 KB: the filter `new` builds and its returned copy) — the only estimator call
+/// over the 1 KB budget, once per boot; every later init is `Mekf::reinit` in place
+/// (README, "Memory"). An in-place constructor in `estimators` would remove it.
+#[inline(never)]
+fn build_mekf(
+    slot: &mut Result<Mekf<f32>, FilterError>,
+    cfg: MekfConfig<f32>,
+    at: Vector3<f32>,
+    q: Quaternion<f32>,
+) -> bool {
+    *slot = Mekf::new(cfg, at, q);
+    slot.is_ok()
 }
 
 /// `estimatorOutOfTreeInit`: a fresh MEKF at the origin, level, with the current noise
@@ -541,14 +630,14 @@ pub fn estimator_init() {
 
 /// `estimatorOutOfTreeTest`: initialised.
 pub fn estimator_test() -> bool {
-    ESTIMATOR.with(|e| e.is_some())
+    ESTIMATOR.with(|e| e.mekf.is_ok())
 }
 
 /// Tells the MEKF whether the vehicle flies (`supervisorIsFlying()`).
 pub fn estimator_set_flying(flying: bool) {
     ESTIMATOR.with(|e| {
-        if let Some(e) = e {
-            e.mekf.set_flying(flying);
+        if let Ok(m) = e.mekf.as_mut() {
+            m.set_flying(flying);
         }
     });
 }
@@ -557,37 +646,41 @@ fn est_fault() {
     update_log(|l| l.est_faults = l.est_faults.saturating_add(1));
 }
 
-/// A gyro entry (deg/s). Returns whether it was accepted.
+/// A gyro entry (deg/s). Refused (counted in `est_faults`) when non-finite or beyond
+/// [`convert::MAX_GYRO_DEG_S`]. Returns whether it was accepted.
 pub fn push_gyro(g: &RfrAxis3) -> bool {
-    let w = convert::gyro(g);
-    if !w.is_finite() {
+    if !convert::gyro_in_range(g) {
         est_fault();
         return false;
     }
-    ESTIMATOR.with(|e| match e {
-        Some(e) => {
-            e.pending_gyro = Some(w);
-            e.last_gyro = w;
-            true
+    let w = convert::gyro(g);
+    ESTIMATOR.with(|e| {
+        if e.mekf.is_err() {
+            return false;
         }
-        None => false,
+        e.pending_gyro = Some(w);
+        e.last_gyro = w;
+        true
     })
 }
 
 /// An accelerometer entry (G): with the gyro entry before it (or the last one), one IMU
-/// sample of [`IMU_DT`]. Returns whether it was accepted.
+/// sample of [`IMU_DT`]. Refused (counted) when non-finite or beyond
+/// [`convert::MAX_ACC_G`]. Returns whether it was accepted.
 pub fn push_acc(a: &RfrAxis3) -> bool {
+    if !convert::acc_in_range(a) {
+        est_fault();
+        return false;
+    }
     let acc = convert::acc(a);
-    let ok = ESTIMATOR.with(|e| match e {
-        Some(e) => {
-            let g = e.pending_gyro.take().unwrap_or(e.last_gyro);
-            let ok = e.mekf.add_imu(&g, &acc, IMU_DT).is_ok();
-            if ok {
-                e.last_acc = acc;
-            }
-            Some(ok)
+    let ok = ESTIMATOR.with(|e| {
+        let m = e.mekf.as_mut().ok()?;
+        let g = e.pending_gyro.take().unwrap_or(e.last_gyro);
+        let ok = m.add_imu(&g, &acc, IMU_DT).is_ok();
+        if ok {
+            e.last_acc = acc;
         }
-        None => None,
+        Some(ok)
     });
     if ok == Some(false) {
         est_fault();
@@ -603,16 +696,18 @@ fn any_fused(o: &[UpdateOutcome]) -> bool {
 pub fn push_flow(f: &RfrFlow) -> bool {
     let (dpx, dpy, std) = convert::flow(f);
     ESTIMATOR.with(|e| {
-        e.as_mut()
-            .is_some_and(|e| any_fused(&e.mekf.update_flow(dpx, dpy, std, f.dt)))
+        e.mekf
+            .as_mut()
+            .is_ok_and(|m| any_fused(&m.update_flow(dpx, dpy, std, f.dt)))
     })
 }
 
 /// A ToF entry (m). Returns whether it was fused.
 pub fn push_tof(t: &RfrTof) -> bool {
     ESTIMATOR.with(|e| {
-        e.as_mut()
-            .is_some_and(|e| e.mekf.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
+        e.mekf
+            .as_mut()
+            .is_ok_and(|m| m.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
     })
 }
 
@@ -620,8 +715,9 @@ pub fn push_tof(t: &RfrTof) -> bool {
 pub fn push_position(p: &RfrPosition) -> bool {
     let v = Vector3::new(p.x, p.y, p.z);
     ESTIMATOR.with(|e| {
-        e.as_mut()
-            .is_some_and(|e| any_fused(&e.mekf.update_position(&v, p.std_dev)))
+        e.mekf
+            .as_mut()
+            .is_ok_and(|m| any_fused(&m.update_position(&v, p.std_dev)))
     })
 }
 
@@ -667,24 +763,24 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
     let p = params();
     if p.est_reset != 0 {
         set_params(&RfrParams { est_reset: 0, ..p });
-        let at = ESTIMATOR.with(|e| e.as_ref().map(|e| e.mekf.position()));
+        let at = ESTIMATOR.with(|e| e.mekf.as_ref().ok().map(|m| m.position()));
         init_estimator(at.unwrap_or_else(Vector3::zeros), Quaternion::identity());
     }
     let out = ESTIMATOR.with(|e| {
-        let e = e.as_mut()?;
-        let q = e.mekf.attitude();
+        let m = e.mekf.as_ref().ok()?;
+        let q = m.attitude();
         let s = RfrState {
             attitude: convert::legacy_euler_deg(&q, tick),
             attitude_quaternion: convert::quat_to_abi(&q),
-            position: stamped(&e.mekf.position(), tick),
-            velocity: stamped(&e.mekf.velocity_world(), tick),
-            acc: stamped(&convert::acc_world_g(e.mekf.rotation(), &e.last_acc), tick),
+            position: stamped(&m.position(), tick),
+            velocity: stamped(&m.velocity_world(), tick),
+            acc: stamped(&convert::acc_world_g(m.rotation(), &e.last_acc), tick),
         };
         let ok = state_finite(&s);
         if ok {
             e.last_state = s;
         }
-        let st = *e.mekf.stats();
+        let st = *m.stats();
         Some((e.last_state, ok, st))
     });
     let Some((s, ok, st)) = out else {
@@ -710,7 +806,7 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
 /// Clears every static (controller, estimator, parameters, log): for tests.
 pub fn reset_all() {
     CONTROLLER.with(|c| *c = None);
-    ESTIMATOR.with(|e| *e = None);
+    ESTIMATOR.with(|e| *e = NO_ESTIMATOR);
     PARAMS_SET.store(false, Ordering::Relaxed);
     set_params(&RfrParams::default());
     // SAFETY: as in `params`.

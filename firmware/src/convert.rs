@@ -27,6 +27,54 @@ pub fn deg(rad: f32) -> f32 {
     rad * (180.0 / core::f32::consts::PI)
 }
 
+/// Largest |angle| (deg) a setpoint may carry; beyond it [`angle_rad`] returns NaN, so
+/// the controller refuses the setpoint (counted in `ctrl_faults`). f32 spacing at 1e6° is
+/// 0.06°: larger values carry no usable angle, and libm's `sinf`/`cosf` would take their
+/// large-argument reduction (`rem_pio2_large`, ≈0.8 KB of stack on the M4) on them.
+pub const MAX_SETPOINT_ANGLE_DEG: f32 = 1.0e6;
+
+/// A setpoint angle (deg) → rad wrapped to [−π, π] (±1 mrad of rounding at the largest
+/// accepted inputs), so every later `sin`/`cos` of it stays on libm's short path; NaN
+/// for non-finite input or |deg| > [`MAX_SETPOINT_ANGLE_DEG`].
+#[inline]
+pub fn angle_rad(deg: f32) -> f32 {
+    // Written so that NaN takes the second branch.
+    if Real::abs(deg) <= MAX_SETPOINT_ANGLE_DEG {
+        let r = rad(deg);
+        let tau = core::f32::consts::TAU;
+        r - tau * Real::round(r / tau)
+    } else {
+        f32::NAN
+    }
+}
+
+/// Largest |gyro axis| (deg/s) accepted: the BMI088's largest full scale, ±2000 °/s
+/// (Bosch BMI088 datasheet, 2018, gyroscope range table; the firmware configures it),
+/// plus 25 % for the driver's bias and scale correction. Larger values are not
+/// measurements, and they would feed libm's large-argument path in the prediction.
+pub const MAX_GYRO_DEG_S: f32 = 2500.0;
+
+/// Largest |accelerometer axis| (G) accepted: the BMI088's largest full scale, ±24 g
+/// (same datasheet), plus 25 %.
+pub const MAX_ACC_G: f32 = 30.0;
+
+fn within(a: &RfrAxis3, lim: f32) -> bool {
+    // A NaN fails the comparison.
+    [a.x, a.y, a.z].iter().all(|v| Real::abs(*v) <= lim)
+}
+
+/// A gyro queue entry is finite and within [`MAX_GYRO_DEG_S`].
+#[inline]
+pub fn gyro_in_range(a: &RfrAxis3) -> bool {
+    within(a, MAX_GYRO_DEG_S)
+}
+
+/// An accelerometer queue entry is finite and within [`MAX_ACC_G`].
+#[inline]
+pub fn acc_in_range(a: &RfrAxis3) -> bool {
+    within(a, MAX_ACC_G)
+}
+
 /// `sensorData_t.gyro` (deg/s) → body rate (rad/s).
 #[inline]
 pub fn gyro(a: &RfrAxis3) -> Vector3<f32> {
@@ -86,9 +134,10 @@ pub fn legacy_euler_deg(q: &Quaternion<f32>, timestamp: u32) -> RfrAttitude {
     }
 }
 
-/// Legacy attitude setpoint (deg, inverted pitch) → attitude quaternion.
+/// Legacy attitude setpoint (deg, inverted pitch) → attitude quaternion (angles through
+/// [`angle_rad`]: a NaN quaternion, refused by the controller, for absurd ones).
 pub fn quat_from_legacy_euler_deg(a: &RfrAttitude) -> Quaternion<f32> {
-    Quaternion::from_euler(rad(a.roll), -rad(a.pitch), rad(a.yaw))
+    Quaternion::from_euler(angle_rad(a.roll), -angle_rad(a.pitch), angle_rad(a.yaw))
 }
 
 /// Legacy rate setpoint (deg/s, inverted pitch) → body rate (rad/s).
@@ -207,6 +256,22 @@ mod tests {
         assert!(close(back.roll, 5.0) && close(back.pitch, -12.0) && close(back.yaw, 30.0));
         let w = rate_from_legacy_deg_s(&b);
         assert!(close(w[1], rad(12.0)) && close(w[2], rad(30.0)));
+    }
+
+    #[test]
+    fn setpoint_angles_wrap_and_absurd_ones_are_nan() {
+        let pi = core::f32::consts::PI;
+        assert_eq!(angle_rad(0.0), 0.0);
+        assert!(close(angle_rad(90.0), pi / 2.0));
+        assert!(close(angle_rad(-90.0 - 360.0 * 5.0), -pi / 2.0));
+        assert!(close(angle_rad(270.0), -pi / 2.0));
+        // The largest accepted angle lands within [−π, π] to the documented 1 mrad.
+        for d in [MAX_SETPOINT_ANGLE_DEG, -MAX_SETPOINT_ANGLE_DEG, 999_999.9] {
+            assert!(angle_rad(d).abs() <= pi + 1e-3, "{d}");
+        }
+        for d in [1.0001e6, -1e30, f32::INFINITY, f32::NAN] {
+            assert!(angle_rad(d).is_nan(), "{d}");
+        }
     }
 
     #[test]

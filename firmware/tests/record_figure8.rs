@@ -1,14 +1,17 @@
 //! Records the input sequence of the on-target replay `firmware::figure8_replay`
-//! (`firmware/stm32f405/src/cases/firmware_figure8.rs`): a simulated Crazyflie flies the
-//! first second of a figure-8 with rfr's Lee controller (f64, true state), and its
-//! simulated sensors (sim::sensors, seeded) are written in the firmware's queue units —
-//! gyro deg/s, accelerometer G (1 kHz), flow in raw counts after the deck driver's axis
-//! flip (100 Hz), ToF in m (40 Hz), motion-capture position (100 Hz).
+//! (`firmware/stm32f405/src/cases/firmware_figure8.rs`): a simulated Crazyflie flies one
+//! whole figure-8 (4 s) with rfr's Lee controller (f64, true state), and its simulated
+//! sensors (sim::sensors, seeded) are written in the firmware's queue units — gyro
+//! deg/s, accelerometer G (1 kHz), flow in raw counts after the deck driver's axis flip
+//! (100 Hz), ToF in m (40 Hz), motion-capture position (100 Hz).
 //!
-//! It is a recording, not a derived file: it is rewritten only on request,
-//! `RFR_RECORD=1 cargo test -p firmware --test record_figure8 -- --ignored`, then the
-//! runner's golden file is re-blessed. The reference (`figure8_reference`) is the same
-//! formula as the one the replay evaluates in f32.
+//! The recording is reproducible: this test regenerates it and fails when the committed
+//! file differs (a change in `sim`, `control` or here). To accept a change on purpose:
+//! `RFR_RECORD=1 cargo test -p firmware --test record_figure8`, then re-bless the
+//! runner's golden file (`RFR_BLESS=1 cargo test --lib --target <host>` in
+//! firmware/stm32f405). The simulation is f64 with the host's libm: another platform's
+//! libm could change the last digits (this check would say so). The reference
+//! (`figure8_reference`) is the same formula as the one the replay evaluates in f32.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, State};
@@ -20,7 +23,8 @@ use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams};
 use std::fmt::Write as _;
 use std::path::Path;
 
-const TICKS: usize = 1000;
+/// 4 s at 1 kHz: one period of the figure-8.
+const TICKS: usize = 4000;
 /// Figure-8 amplitude (m), angular frequency (rad/s: 4 s period), height (m).
 const A: f64 = 0.4;
 const W: f64 = core::f64::consts::FRAC_PI_2;
@@ -38,12 +42,36 @@ fn figure8_reference(t: f64) -> [[f64; 3]; 3] {
 }
 
 #[test]
-#[ignore = "writes the recording; run with RFR_RECORD=1 and --ignored"]
-fn record() {
-    if std::env::var_os("RFR_RECORD").is_none_or(|v| v != "1") {
-        println!("skipping: set RFR_RECORD=1 to rewrite the recording");
+fn committed_recording_is_reproduced() {
+    let text = record();
+    let out = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("stm32f405")
+        .join("src")
+        .join("cases")
+        .join("firmware_figure8.rs");
+    if std::env::var_os("RFR_RECORD").is_some_and(|v| v == "1") {
+        std::fs::write(&out, text).unwrap();
         return;
     }
+    let have = std::fs::read_to_string(&out).unwrap_or_default();
+    let first_diff = have
+        .lines()
+        .zip(text.lines())
+        .position(|(a, b)| a != b)
+        .map_or(have.lines().count().min(text.lines().count()) + 1, |i| {
+            i + 1
+        });
+    assert!(
+        have == text,
+        "{} differs from a fresh recording (first difference at line {first_diff}): sim, \
+         control or the recorder changed. Review, then run `RFR_RECORD=1 cargo test -p \
+         firmware --test record_figure8` and re-bless the runner's golden file",
+        out.display()
+    );
+}
+
+/// The recording's text.
+fn record() -> String {
     let p = QuadrotorParams::crazyflie21_stock();
     let quad = Quadrotor::<f64>::new(&p).unwrap();
     let mut x = quad.hover_state(Vector3::new(0.0, 0.0, Z));
@@ -131,14 +159,15 @@ fn record() {
         }
     }
     let n = |s: &str| s.lines().count();
-    let text = format!(
-        "//! Recorded inputs of `firmware::figure8_replay`: the first second of a simulated\n\
+    format!(
+        "//! Recorded inputs of `firmware::figure8_replay`: {secs} s (one period) of a simulated\n\
          //! figure-8 (x = {A} sin({W:.6} t), y = {A}/2 sin(2·{W:.6} t), z = {Z} m; sim\n\
          //! crazyflie21_stock flown by rfr's Lee controller, tuned gains, true state), sensors\n\
          //! from sim::sensors with seeds 1 (IMU), 2 (flow), 3 (ToF), 4 (mocap).\n\
          //!\n\
-         //! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`\n\
-         //! (`RFR_RECORD=1 cargo test -p firmware --test record_figure8 -- --ignored`).\n\
+         //! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`, which\n\
+         //! fails when this file is stale (`RFR_RECORD=1 cargo test -p firmware --test\n\
+         //! record_figure8` rewrites it).\n\
          //! Units as the firmware's queue: gyro deg/s, acc G, flow raw counts in body\n\
          //! axes, ToF m, position m.\n\
          #![allow(clippy::approx_constant, clippy::excessive_precision)]\n\n\
@@ -156,11 +185,6 @@ fn record() {
         n(&flow_rows),
         n(&tof_rows),
         n(&pos_rows),
-    );
-    let out = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("stm32f405")
-        .join("src")
-        .join("cases")
-        .join("firmware_figure8.rs");
-    std::fs::write(&out, text).unwrap();
+        secs = TICKS / 1000,
+    )
 }

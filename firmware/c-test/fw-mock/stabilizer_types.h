@@ -124,3 +124,50 @@ typedef struct {
     accelerationMeasurement_t acceleration;
   } data;
 } measurement_t;
+
+/* The stand-in is only useful if it has the real layouts: every size and offset that
+ * CRAZYFLIE.md states (measured with gcc on the CF2 build) is asserted here, and the
+ * offsets it implies by listing the fields in order (4-byte floats and timestamps). */
+#include <stddef.h>
+_Static_assert(sizeof(control_t) == 20, "control_t: 20 B");
+_Static_assert(offsetof(control_t, thrustSi) == 0 && offsetof(control_t, torque) == 4,
+               "control_t: force/torque union first");
+_Static_assert(offsetof(control_t, controlMode) == 16, "control_t.controlMode at 16");
+_Static_assert(sizeof(control_mode_t) == 1, "1-byte enums (arm-none-eabi short enums)");
+_Static_assert(sizeof(setpoint_t) == 128, "setpoint_t: 128 B");
+_Static_assert(offsetof(setpoint_t, attitude) == 4 && offsetof(setpoint_t, attitudeRate) == 20 &&
+                   offsetof(setpoint_t, attitudeQuaternion) == 36 &&
+                   offsetof(setpoint_t, thrust) == 52 && offsetof(setpoint_t, position) == 56 &&
+                   offsetof(setpoint_t, velocity) == 72 &&
+                   offsetof(setpoint_t, acceleration) == 88 && offsetof(setpoint_t, jerk) == 104,
+               "setpoint_t field offsets");
+_Static_assert(offsetof(setpoint_t, velocity_body) == 120, "setpoint_t.velocity_body at 120");
+_Static_assert(offsetof(setpoint_t, mode) == 121 && sizeof(((setpoint_t *)0)->mode) == 7 &&
+                   offsetof(setpoint_t, mode.quat) == 127,
+               "setpoint_t.mode: 7 bytes at 121");
+_Static_assert(sizeof(sensorData_t) == 56, "sensorData_t: 56 B");
+_Static_assert(offsetof(sensorData_t, gyro) == 12 && offsetof(sensorData_t, baro) == 36,
+               "sensorData_t field offsets");
+_Static_assert(offsetof(sensorData_t, interruptTimestamp) == 48,
+               "sensorData_t.interruptTimestamp at 48");
+_Static_assert(sizeof(state_t) == 80, "state_t: 80 B");
+_Static_assert(offsetof(state_t, attitudeQuaternion) == 16 && offsetof(state_t, position) == 32 &&
+                   offsetof(state_t, velocity) == 48 && offsetof(state_t, acc) == 64,
+               "state_t field offsets");
+_Static_assert(offsetof(quaternion_t, x) == 0 && offsetof(quaternion_t, w) == 12,
+               "quaternion_t stored x, y, z, w");
+_Static_assert(sizeof(measurement_t) == 48, "measurement_t: 48 B");
+_Static_assert(offsetof(measurement_t, type) == 0 && sizeof(MeasurementType) == 1,
+               "measurement_t.type: one byte at 0");
+_Static_assert(offsetof(measurement_t, data) == 4, "measurement_t union at 4");
+_Static_assert(MeasurementTypeTOF == 4 && MeasurementTypeFlow == 6 &&
+                   MeasurementTypeGyroscope == 9 && MeasurementTypeAcceleration == 10 &&
+                   MeasurementTypePosition == 1 && MeasurementTypeBarometer == 11,
+               "measurement type numbers");
+_Static_assert(offsetof(flowMeasurement_t, dpixelx) == 4 && offsetof(flowMeasurement_t, dt) == 20,
+               "flow payload: timestamp, dpixelx, dpixely, stdDevX, stdDevY, dt");
+_Static_assert(offsetof(tofMeasurement_t, distance) == 4 && offsetof(tofMeasurement_t, stdDev) == 8,
+               "ToF payload: timestamp, distance, stdDev");
+_Static_assert(offsetof(positionMeasurement_t, stdDev) == 12 &&
+                   offsetof(positionMeasurement_t, source) == 16,
+               "position payload: x, y, z, stdDev, source");

@@ -7,7 +7,6 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "FreeRTOS.h"
 #include "task.h"
@@ -22,18 +21,60 @@
 
 #include "rfr.h"
 
-/* The Rust side asserts these layouts against CRAZYFLIE.md; here they are checked
- * against the firmware's own headers. */
+/* The Rust side asserts its layouts against CRAZYFLIE.md; here every field the Rust
+ * side reads or writes is checked against the firmware's own headers, so the pointer
+ * casts below are sound for the firmware this file is compiled with. */
+#define RFR_SAME(fw_t, fw_f, rfr_t, rfr_f) \
+  _Static_assert(offsetof(fw_t, fw_f) == offsetof(rfr_t, rfr_f), #fw_t "." #fw_f)
 _Static_assert(sizeof(control_t) == sizeof(RfrControl), "control_t");
-_Static_assert(offsetof(control_t, controlMode) == offsetof(RfrControl, control_mode), "controlMode");
+RFR_SAME(control_t, thrustSi, RfrControl, thrust_si);
+RFR_SAME(control_t, torque, RfrControl, torque);
+RFR_SAME(control_t, controlMode, RfrControl, control_mode);
+_Static_assert(sizeof(((control_t *)0)->controlMode) == 1, "controlMode is one byte");
 _Static_assert(sizeof(setpoint_t) == sizeof(RfrSetpoint), "setpoint_t");
-_Static_assert(offsetof(setpoint_t, velocity_body) == offsetof(RfrSetpoint, velocity_body), "velocity_body");
-_Static_assert(offsetof(setpoint_t, mode) == offsetof(RfrSetpoint, mode), "mode");
+RFR_SAME(setpoint_t, attitude, RfrSetpoint, attitude);
+RFR_SAME(setpoint_t, attitudeRate, RfrSetpoint, attitude_rate);
+RFR_SAME(setpoint_t, attitudeQuaternion, RfrSetpoint, attitude_quaternion);
+RFR_SAME(setpoint_t, thrust, RfrSetpoint, thrust);
+RFR_SAME(setpoint_t, position, RfrSetpoint, position);
+RFR_SAME(setpoint_t, velocity, RfrSetpoint, velocity);
+RFR_SAME(setpoint_t, acceleration, RfrSetpoint, acceleration);
+RFR_SAME(setpoint_t, jerk, RfrSetpoint, jerk);
+RFR_SAME(setpoint_t, velocity_body, RfrSetpoint, velocity_body);
+RFR_SAME(setpoint_t, mode.x, RfrSetpoint, mode.x);
+RFR_SAME(setpoint_t, mode.yaw, RfrSetpoint, mode.yaw);
+RFR_SAME(setpoint_t, mode.quat, RfrSetpoint, mode.quat);
+RFR_SAME(setpoint_t, attitudeQuaternion.w, RfrSetpoint, attitude_quaternion.w);
 _Static_assert(sizeof(sensorData_t) == sizeof(RfrSensorData), "sensorData_t");
+RFR_SAME(sensorData_t, acc, RfrSensorData, acc);
+RFR_SAME(sensorData_t, gyro, RfrSensorData, gyro);
+RFR_SAME(sensorData_t, interruptTimestamp, RfrSensorData, interrupt_timestamp);
 _Static_assert(sizeof(state_t) == sizeof(RfrState), "state_t");
-_Static_assert(offsetof(state_t, acc) == offsetof(RfrState, acc), "state_t.acc");
+RFR_SAME(state_t, attitude.pitch, RfrState, attitude.pitch);
+RFR_SAME(state_t, attitudeQuaternion.x, RfrState, attitude_quaternion.x);
+RFR_SAME(state_t, attitudeQuaternion.w, RfrState, attitude_quaternion.w);
+RFR_SAME(state_t, position, RfrState, position);
+RFR_SAME(state_t, velocity, RfrState, velocity);
+RFR_SAME(state_t, acc, RfrState, acc);
 _Static_assert(sizeof(measurement_t) == sizeof(RfrMeasurement), "measurement_t");
-_Static_assert(offsetof(measurement_t, data) == offsetof(RfrMeasurement, data), "measurement_t.data");
+RFR_SAME(measurement_t, type, RfrMeasurement, kind);
+_Static_assert(sizeof(((measurement_t *)0)->type) == 1, "measurement type is one byte");
+RFR_SAME(measurement_t, data, RfrMeasurement, data);
+RFR_SAME(measurement_t, data.flow.dpixelx, RfrMeasurement, data.flow.dpixelx);
+RFR_SAME(measurement_t, data.flow.stdDevY, RfrMeasurement, data.flow.std_dev_y);
+RFR_SAME(measurement_t, data.flow.dt, RfrMeasurement, data.flow.dt);
+RFR_SAME(measurement_t, data.tof.distance, RfrMeasurement, data.tof.distance);
+RFR_SAME(measurement_t, data.tof.stdDev, RfrMeasurement, data.tof.std_dev);
+RFR_SAME(measurement_t, data.position.stdDev, RfrMeasurement, data.position.std_dev);
+RFR_SAME(measurement_t, data.gyroscope.gyro.z, RfrMeasurement, data.gyroscope.z);
+RFR_SAME(measurement_t, data.acceleration.acc.z, RfrMeasurement, data.acceleration.z);
+_Static_assert(MeasurementTypePosition == MEAS_POSITION && MeasurementTypeTOF == MEAS_TOF &&
+                   MeasurementTypeFlow == MEAS_FLOW && MeasurementTypeGyroscope == MEAS_GYROSCOPE &&
+                   MeasurementTypeAcceleration == MEAS_ACCELERATION,
+               "measurement type numbers");
+_Static_assert(controlModeForceTorque == CONTROL_MODE_FORCE_TORQUE && modeAbs == MODE_ABS &&
+                   modeVelocity == MODE_VELOCITY,
+               "mode numbers");
 
 void appMain(void) {
   /* Nothing to do here: the stabilizer task calls the hooks below. */
@@ -49,16 +90,12 @@ bool controllerOutOfTreeTest(void) { return rfr_controller_test(); }
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,
                          const sensorData_t *sensors, const state_t *state,
                          const uint32_t stabilizerStep) {
-  RfrSetpoint sp;
-  RfrSensorData se;
-  RfrState st;
-  RfrControl out;
-  memcpy(&sp, setpoint, sizeof sp);
-  memcpy(&se, sensors, sizeof se);
-  memcpy(&st, state, sizeof st);
-  memcpy(&out, control, sizeof out);
-  rfr_controller_step(&out, &sp, &se, &st, stabilizerStep);
-  memcpy(control, &out, sizeof out);
+  /* The firmware's structs are passed as the ABI's (same layouts, asserted above): no
+   * copies on the stabilizer task's stack. The Rust side is a separate compilation
+   * unit that reads the bytes, so C's type-based aliasing rules are not in play. */
+  rfr_controller_step((RfrControl *)control, (const RfrSetpoint *)setpoint,
+                      (const RfrSensorData *)sensors, (const RfrState *)state,
+                      stabilizerStep);
 }
 
 void estimatorOutOfTreeInit(void) { rfr_estimator_init(); }
@@ -67,17 +104,12 @@ bool estimatorOutOfTreeTest(void) { return rfr_estimator_test(); }
 
 void estimatorOutOfTree(state_t *state, const uint32_t stabilizerStep) {
   measurement_t m;
-  RfrMeasurement r;
   /* Drain the whole queue: one gyro + one acc entry arrive every tick. */
   while (estimatorDequeue(&m)) {
-    memcpy(&r, &m, sizeof r);
-    rfr_estimator_push_measurement(&r);
+    rfr_estimator_push_measurement((const RfrMeasurement *)&m);
   }
   rfr_estimator_set_flying(supervisorIsFlying());
-  RfrState s;
-  memcpy(&s, state, sizeof s);
-  rfr_estimator_step(&s, stabilizerStep);
-  memcpy(state, &s, sizeof s);
+  rfr_estimator_step((RfrState *)state, stabilizerStep);
 }
 
 /* Tunables (cfclient / cflib: group "rfr"). Gains apply at the next controller run;

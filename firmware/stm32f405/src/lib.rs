@@ -18,7 +18,7 @@
 //! Cannot: run anything needing real peripherals (QEMU's STM32F405 has no sensors) or
 //! measure time; benchmarks belong in a separate binary under `src/bin/`.
 #![cfg_attr(not(test), no_std)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // `cases::firmware` calls the C ABI (allowed there only)
 #![deny(missing_docs)]
 
 pub mod cases;
