@@ -78,6 +78,11 @@ DESCRIPTION = {
     "estimators/rfr/mekf_flow": "MEKF flow update (x and y scalars + reset)",
     "estimators/rfr/mekf_tof": "MEKF ToF update (1 scalar + reset)",
     "estimators/rfr/mekf_position": "MEKF position update (3 scalars + reset)",
+    "estimators/rfr/gen_predict_covariance": "↳ part: generated F P Fᵀ + Q alone",
+    "estimators/rfr/gen_reset_covariance": "↳ part: generated reset G P Gᵀ alone",
+    "estimators/rfr/gen_model_tof": "↳ part: generated ToF model h, H",
+    "estimators/rfr/gen_model_position_x": "↳ part: generated position-x model h, H",
+    "estimators/rfr/gen_model_flow_x": "↳ part: generated flow-x model h, H",
     "planning/rfr/eval": "trajectory eval (10 pieces)",
     "planning/rfr/flatness": "flatness map",
     "planning/rfr/eval+flatness": "trajectory eval + flatness",
@@ -519,6 +524,18 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
         o.append("")
         if mem:
             o.append("Memory of the two solvers (from `nm -S` of the benchmark ELF): " + mem + "\n")
+    pr, gp = res.get("estimators/rfr/mekf_predict"), res.get("estimators/rfr/gen_predict_covariance")
+    tf, gr, gm = (res.get("estimators/rfr/mekf_tof"), res.get("estimators/rfr/gen_reset_covariance"),
+                  res.get("estimators/rfr/gen_model_tof"))
+    if pr and gp and tf and gr and gm:
+        o.append("Where rfr's MEKF instructions go (the `↳ part` rows): of a prediction's "
+                 f"{fmt_int(pr['insn'])} instructions the generated `F P Fᵀ + Q` takes "
+                 f"{fmt_int(gp['insn'])}; the remaining {fmt_int(pr['insn'] - gp['insn'])} are the "
+                 "checks, the mean propagation, the rotation matrix and the covariance bound pass. Of "
+                 f"a ToF update's {fmt_int(tf['insn'])}, the model takes {fmt_int(gm['insn'])} and the "
+                 f"reset's `G P Gᵀ` {fmt_int(gr['insn'])}; the remaining "
+                 f"{fmt_int(tf['insn'] - gm['insn'] - gr['insn'])} are the scalar Joseph update, the "
+                 "bounds and the quaternion reset.\n")
     o.append("### Goals\n")
     o.append("| goal | measured | verdict | measured / limit |")
     o.append("|---|---|---|---|")

@@ -24,6 +24,7 @@ pub fn run_all() -> bool {
     control_step();
     complementary();
     ok &= mekf_rfr();
+    mekf_parts();
     mekf_dense();
     planning_eval();
     ok &= qp();
@@ -155,6 +156,8 @@ fn complementary() {
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Part {
+    /// Nothing measured (a replay to reach a realistic state).
+    None,
     Predict,
     Flow,
     Tof,
@@ -281,6 +284,109 @@ fn mekf_rfr() -> bool {
         ));
     }
     ok
+}
+
+/// The generated pieces of rfr's MEKF alone, at the filter's state after the replay:
+/// where a prediction's and an update's instructions go.
+fn mekf_parts() {
+    use estimators::generated::{mekf_flow, mekf_position, mekf_predict, mekf_reset, mekf_tof};
+    let Some(mut f) = rfr_filter() else {
+        return;
+    };
+    {
+        let fr = core::cell::RefCell::new(&mut f);
+        let mut none = Bench::new("unused");
+        replay(
+            Part::None,
+            &mut none,
+            &mut |g, a, dt| {
+                let _ = fr.borrow_mut().predict(g, a, dt);
+            },
+            &mut |m, _| {
+                let mut f = fr.borrow_mut();
+                match m {
+                    Meas::Flow(x, y, s, dt) => {
+                        let _ = f.update_flow(x, y, s, dt);
+                    }
+                    Meas::Tof(d, s) => {
+                        let _ = f.update_tof(d, s);
+                    }
+                    Meas::Position(p) => {
+                        let _ = f.update_position(&p, 0.001);
+                    }
+                }
+            },
+        );
+    }
+    let (x, r, p0) = (*f.state(), *f.rotation(), *f.covariance());
+    let v = f.velocity_body();
+    let calls = 32;
+    let mut b = Bench::new("estimators/rfr/gen_predict_covariance");
+    for k in 0..calls {
+        let (g, a) = inputs::imu(10 * k);
+        let q = [1e-6f32; 9];
+        let mut p = p0;
+        b.call(&mut || {
+            mekf_predict::predict_covariance(
+                black_box(&r),
+                black_box(&v),
+                black_box(&g),
+                black_box(&a),
+                black_box(0.01),
+                black_box(&q),
+                &mut p,
+            );
+            black_box(&p);
+        });
+    }
+    b.finish(format_args!(""));
+    let mut b = Bench::new("estimators/rfr/gen_reset_covariance");
+    for k in 0..calls {
+        let d = Vector3::new(1e-3, -2e-3, 5e-4 * k as f32);
+        let mut p = p0;
+        b.call(&mut || {
+            mekf_reset::reset_covariance(black_box(&d), &mut p);
+            black_box(&p);
+        });
+    }
+    b.finish(format_args!(""));
+    type Model = fn(&Vector9<f32>, &linalg::Matrix3<f32>, &mut [f32; 9]) -> f32;
+    let models: [(&'static str, Model); 2] = [
+        ("estimators/rfr/gen_model_tof", mekf_tof::tof),
+        (
+            "estimators/rfr/gen_model_position_x",
+            mekf_position::position_x,
+        ),
+    ];
+    for (name, m) in models {
+        let mut b = Bench::new(name);
+        for _ in 0..calls {
+            let mut h = [0.0f32; 9];
+            b.call(&mut || {
+                black_box(m(black_box(&x), black_box(&r), &mut h));
+                black_box(&h);
+            });
+        }
+        b.finish(format_args!(""));
+    }
+    let w = inputs::imu(0).0;
+    let mut b = Bench::new("estimators/rfr/gen_model_flow_x");
+    for _ in 0..calls {
+        let mut h = [0.0f32; 9];
+        b.call(&mut || {
+            let z = black_box(0.5f32);
+            black_box(mekf_flow::flow_x(
+                black_box(&x),
+                black_box(&r),
+                black_box(&w),
+                z,
+                0.01,
+                &mut h,
+            ));
+            black_box(&h);
+        });
+    }
+    b.finish(format_args!(""));
 }
 
 /// The dense nalgebra reference on the same replay (thrust-only prediction as rfr's
