@@ -68,6 +68,8 @@ REQUIRED = [
 OSQP = "planning/osqp-c/qp_slalom_solve"  # required unless the run says it was not built
 
 DESCRIPTION = {
+    "calibration/nop100": "calibration: 100 × `nop`",
+    "calibration/vdiv10": "calibration: 10 × `vdiv.f32`",
     "linalg/rfr/matmul9": "9×9 matmul",
     "linalg/rfr/sandwich9": "9×9 A P Aᵀ (`sandwich_into`)",
     "linalg/rfr/cholesky_solve9": "9×9 Cholesky factor + solve",
@@ -402,6 +404,12 @@ def goals(res) -> list[tuple[str, str, str, str]]:
     else:
         rows.append(("generated QP ≤ OSQP's generated C per iteration", "OSQP C not built in this run",
                      "not measured", "—"))
+    if t:
+        dense = max((res[n]["stack"] for n in res if n.startswith("estimators/dense/")), default=0)
+        rows.append(("the stabilizer-task code fits the Crazyflie's ≈1.8 KB stabilizer stack "
+                     "(peak of one tick, harness frames excluded)",
+                     f"{t['stack']} B per tick (dense nalgebra MEKF peer: up to {dense} B)",
+                     *verdict(t["stack"] <= 1800, f"{t['stack'] / 1800:.2f}× the stack")))
     s = res.get("planning/rfr/qp_slalom_solve")
     if s:
         ms = s["cycles"] / CLOCK_HZ * 1e3
