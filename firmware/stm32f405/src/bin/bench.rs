@@ -16,6 +16,8 @@
 //!   DWT_CTRL.CYCCNTENA) and used only if it advances; the markers read `DWT_CYCCNT`, so
 //!   `cycles=` is the sum over the calls of (end − begin) minus nothing (the marker
 //!   overhead is the `overhead` component's figure). QEMU's DWT reads 0: `cycles=-`.
+//!   On a board the output still goes through semihosting, so run it under a debug probe
+//!   that serves semihosting (OpenOCD, probe-rs); not tried on hardware (CI has none).
 //! * **Stack**: before every 16th call the 8 KB below the stack pointer are painted with a
 //!   pattern; afterwards the deepest overwritten word gives the peak depth of the call
 //!   (including the harness's own call frames; `overhead` measures those).
