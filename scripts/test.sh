@@ -242,7 +242,7 @@ check_bench_target() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target"
+STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
