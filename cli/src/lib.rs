@@ -6,6 +6,7 @@
 pub mod mission;
 pub mod plan;
 pub mod raster;
+pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod sweep;

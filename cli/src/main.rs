@@ -29,6 +29,9 @@ enum Command {
     /// Plan a minimum-snap trajectory through waypoints/gates from a TOML file and
     /// write it as a poly4d CSV (Crazyswarm/cflib upload format) plus a report.
     Plan(PlanArgs),
+    /// Run an estimator on a real uSD log and compare it with the on-board estimate and,
+    /// where logged, motion capture; writes replay.csv and report.html.
+    Replay(ReplayArgs),
     /// Convert a Crazyflie uSD binary log into one CSV per event.
     Log2csv(Log2CsvArgs),
     /// System identification from the thrust-stand CSV and the flight logs of a data
@@ -66,9 +69,15 @@ struct SysidArgs {
 
 #[derive(Args)]
 struct ValidateArgs {
-    /// Data folder holding crazyflie/thrust-stand/ and crazyflie/flights/.
+    /// A uSD flight log with motion capture (`estPose`), or a data folder holding
+    /// crazyflie/thrust-stand/ and crazyflie/flights/ (full identification + validation).
     data: PathBuf,
-    /// Output folder (validation.md, validation-kstep.svg).
+    /// Vehicle parameters for a single log (TOML, e.g. from `rfr sysid`); default: the
+    /// 34.7 g logging configuration of the public flights.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Output folder (folder: validation.md, validation-kstep.svg; log: validation.md,
+    /// report.html).
     #[arg(long, short, default_value = "out/validate")]
     out: PathBuf,
 }
@@ -235,6 +244,22 @@ enum Gains {
     Tuned,
     /// `control::LeeGains::firmware()` (ctrlLee defaults).
     Firmware,
+}
+
+#[derive(Args)]
+struct ReplayArgs {
+    /// The uSD log: a flow-deck log (estGyroscope, estAcceleration, estFlow, estTOF) or
+    /// a motion-capture flight (fixedFrequency, estPose).
+    log: PathBuf,
+    /// Estimator to run (truth is not available on a real log).
+    #[arg(long, value_enum, default_value_t = EstimatorKind::Mekf)]
+    estimator: EstimatorKind,
+    /// Also write each plot as PNG.
+    #[arg(long)]
+    png: bool,
+    /// Output folder (replay.csv, report.html).
+    #[arg(long, short, default_value = "out/replay")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -480,6 +505,91 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
+fn replay(a: &ReplayArgs) -> Result<()> {
+    use estimators::replay::{rms, ReplayKind};
+    let r = rfr::replay::run(&a.log, a.estimator)?;
+    if r.vs_onboard.is_empty() {
+        anyhow::bail!(
+            "{}: nothing to compare (no on-board estimate rows)",
+            a.log.display()
+        );
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    report::write_replay_csv(&a.out.join("replay.csv"), &r)?;
+    let fmt = |x: Option<estimators::replay::Rms>| match x {
+        None => "–".to_string(),
+        Some(m) if r.attitude_only => format!("attitude {:.2} deg", m.attitude_deg),
+        Some(m) => format!(
+            "position {:.1} mm, velocity {:.1} mm/s, attitude {:.2} deg",
+            m.position_m * 1e3,
+            m.velocity_m_s * 1e3,
+            m.attitude_deg
+        ),
+    };
+    let mut table = vec![
+        ("log".to_string(), a.log.display().to_string()),
+        (
+            "layout".to_string(),
+            match r.kind {
+                ReplayKind::FlowTof => "IMU + optical flow + ToF (no motion capture)".into(),
+                ReplayKind::Mocap => "IMU + motion capture".into(),
+            },
+        ),
+        ("estimator".to_string(), format!("{:?}", a.estimator)),
+        (
+            format!("RMS vs on-board ({} rows)", r.vs_onboard.len()),
+            fmt(rms(&r.vs_onboard)),
+        ),
+    ];
+    if !r.vs_mocap.is_empty() {
+        let mut m = rms(&r.vs_mocap);
+        if let Some(x) = m.as_mut() {
+            // Motion capture has no velocity: the rows carry the on-board one.
+            x.velocity_m_s = f64::NAN;
+        }
+        table.push((
+            format!("RMS vs motion capture ({} poses)", r.vs_mocap.len()),
+            fmt(m).replace(", velocity NaN mm/s", ""),
+        ));
+    }
+    // Tilt (body z axis direction) is what an IMU observes; yaw drifts without a heading
+    // source, so the attitude RMS of the attitude-only filters is mostly yaw.
+    let tilt = |rows: &[estimators::replay::Row]| {
+        let ez = linalg::Vector3::new(0.0, 0.0, 1.0);
+        let sq: f64 = rows
+            .iter()
+            .map(|x| {
+                let c = x.q.rotate(&ez).dot(&x.ref_q.rotate(&ez)).clamp(-1.0, 1.0);
+                c.acos().powi(2)
+            })
+            .sum();
+        (sq / rows.len().max(1) as f64).sqrt().to_degrees()
+    };
+    let mut t = format!("vs on-board {:.2} deg", tilt(&r.vs_onboard));
+    if !r.vs_mocap.is_empty() {
+        t += &format!(", vs motion capture {:.2} deg", tilt(&r.vs_mocap));
+    }
+    table.push(("tilt RMS (roll/pitch part)".to_string(), t));
+    table.push(("samples refused".to_string(), r.skipped.to_string()));
+    if !r.attitude_only {
+        table.push((
+            "measurements gated/rejected".to_string(),
+            r.rejected.to_string(),
+        ));
+    }
+    let plots = report::replay_plots(&r)?;
+    report::write_html(&a.out.join("report.html"), "rfr replay", &table, &plots)?;
+    if a.png {
+        report::write_pngs(&a.out, &plots)?;
+    }
+    for (k, v) in &table {
+        println!("{k:<36} {v}");
+    }
+    println!("wrote {}/replay.csv and report.html", a.out.display());
+    Ok(())
+}
+
 fn log2csv(a: &Log2CsvArgs) -> Result<()> {
     let log = flightlog::Log::from_file(&a.log)
         .with_context(|| format!("cannot read {}", a.log.display()))?;
@@ -542,7 +652,146 @@ fn sysid(a: &SysidArgs) -> Result<()> {
     Ok(())
 }
 
+/// `rfr validate LOG`: k-step prediction of one flight by the constant-velocity
+/// baseline, the model with the given parameters, and the model with the causal torque
+/// trim (`sysid::validate`).
+fn validate_log(a: &ValidateArgs) -> Result<()> {
+    use sysid::validate::{self as v, Predictor};
+    let f = sysid::flight::Flight::load(&a.data)
+        .with_context(|| format!("cannot use {} as a flight log", a.data.display()))?;
+    let params = match &a.params {
+        Some(p) => sim::QuadrotorParams::load(p)
+            .with_context(|| format!("cannot load parameters from {}", p.display()))?,
+        None => sim::QuadrotorParams::crazyflie21_logging(),
+    };
+    let starts = v::start_samples(&f);
+    if starts.is_empty() {
+        anyhow::bail!(
+            "{}: no start samples (needs motion capture and {} clean airborne steps)",
+            a.data.display(),
+            sysid::tolerances::K_MAX
+        );
+    }
+    let model = |trim| Predictor::Model {
+        params: Box::new(params.clone()),
+        swap: None,
+        trim,
+    };
+    let preds = [
+        ("const-vel", Predictor::ConstantVelocity),
+        ("model", model(false)),
+        ("model + trim", model(true)),
+    ];
+    let mut curves = Vec::new();
+    for (n, p) in &preds {
+        curves.push((*n, v::run(&f, p, &starts)?));
+    }
+    let mut table = vec![
+        ("flight".to_string(), a.data.display().to_string()),
+        ("start samples".to_string(), starts.len().to_string()),
+        (
+            "parameters".to_string(),
+            a.params
+                .as_ref()
+                .map_or("34.7 g logging configuration".into(), |p| {
+                    p.display().to_string()
+                }),
+        ),
+    ];
+    let mut md = format!(
+        "# k-step prediction: {}\n\n{} start samples; RMS position [mm] / rotation [deg].\n\n| k |",
+        a.data.display(),
+        starts.len()
+    );
+    for (n, _) in &curves {
+        md += &format!(" {n} |");
+    }
+    md += &format!("\n|---|{}\n", "---|".repeat(curves.len()));
+    for &k in &sysid::tolerances::REPORT_K {
+        let cells: Vec<String> = curves
+            .iter()
+            .map(|(_, c)| {
+                c.get(k - 1).map_or("–".into(), |e| {
+                    format!("{:.2} / {:.3}", e.pos_rms() * 1e3, e.rot_rms().to_degrees())
+                })
+            })
+            .collect();
+        md += &format!("| {k} | {} |\n", cells.join(" | "));
+        table.push((
+            format!("k = {k}: pos [mm] / rot [deg]"),
+            curves
+                .iter()
+                .zip(&cells)
+                .map(|((n, _), c)| format!("{n} {c}"))
+                .collect::<Vec<_>>()
+                .join("; "),
+        ));
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    sysid::report::write_file(&a.out.join("validation.md"), &md)?;
+    let colors = [
+        plotters::style::RGBColor(85, 85, 85),
+        plotters::style::RGBColor(214, 39, 40),
+        plotters::style::RGBColor(31, 119, 180),
+    ];
+    let labels = ["const-vel", "model", "model + trim"];
+    let plot =
+        |stem: &str, title: &str, unit: &'static str, get: &dyn Fn(&v::KErr) -> f64| report::Plot {
+            stem: stem.into(),
+            title: title.into(),
+            spec: report::Spec::Lines {
+                x_label: "k (log steps of ≈ 2 ms)",
+                y_label: unit,
+                series: curves
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (_, c))| report::Series {
+                        label: labels[i],
+                        color: colors[i],
+                        points: c
+                            .iter()
+                            .enumerate()
+                            .map(|(k, e)| ((k + 1) as f64, get(e)))
+                            .collect(),
+                    })
+                    .collect(),
+                dots: false,
+            },
+        };
+    let plots = vec![
+        plot(
+            "kstep_position",
+            "k-step position error (RMS)",
+            "mm",
+            &|e| e.pos_rms() * 1e3,
+        ),
+        plot(
+            "kstep_rotation",
+            "k-step rotation error (RMS)",
+            "deg",
+            &|e| e.rot_rms().to_degrees(),
+        ),
+        plot(
+            "kstep_omega",
+            "k-step angular-velocity error (RMS)",
+            "rad/s",
+            &|e| e.omega_rms(),
+        ),
+    ];
+    report::write_html(&a.out.join("report.html"), "rfr validate", &table, &plots)?;
+    print!("{md}");
+    println!("wrote {}/validation.md and report.html", a.out.display());
+    Ok(())
+}
+
 fn validate(a: &ValidateArgs) -> Result<()> {
+    if a.data.is_file() {
+        return validate_log(a);
+    }
+    if a.params.is_some() {
+        anyhow::bail!("--params applies to a single log; a data folder is identified from its own thrust-stand and flights");
+    }
     let id = sysid::report::identify(&a.data)
         .with_context(|| format!("identification on {} failed", a.data.display()))?;
     let v = sysid::report::validate(&id)?;
@@ -589,6 +838,7 @@ fn main() -> ExitCode {
             }
         }),
         Command::Log2csv(a) => log2csv(a).map(|()| ExitCode::SUCCESS),
+        Command::Replay(a) => replay(a).map(|()| ExitCode::SUCCESS),
         Command::Plan(a) => plan(a).map(|()| ExitCode::SUCCESS),
         Command::Sysid(a) => sysid(a).map(|()| ExitCode::SUCCESS),
         Command::Validate(a) => validate(a).map(|()| ExitCode::SUCCESS),

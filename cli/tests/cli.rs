@@ -285,3 +285,149 @@ fn png_export_writes_every_plot_with_text() {
         .count();
     assert!(title_ink > 100, "no title text drawn ({title_ink} dark px)");
 }
+
+/// `RFR_DATA` (absolute, or relative to the workspace root); `None` (skip) if unset.
+fn data_dir(test: &str) -> Option<std::path::PathBuf> {
+    let Ok(v) = std::env::var("RFR_DATA") else {
+        eprintln!("skip {test}: RFR_DATA is not set");
+        return None;
+    };
+    let p = std::path::PathBuf::from(&v);
+    Some(if p.is_absolute() {
+        p
+    } else {
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(v)
+    })
+}
+
+/// The value after `key` on the summary line that starts with `key`, as numbers.
+fn numbers_on(stdout: &str, key: &str) -> Vec<f64> {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with(key))
+        .unwrap_or_else(|| panic!("no line {key} in {stdout}"));
+    line[key.len()..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect()
+}
+
+#[test]
+fn replay_compares_with_onboard_and_mocap_on_the_real_logs() {
+    let Some(data) = data_dir("replay_compares_with_onboard_and_mocap_on_the_real_logs") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let run = |log: &str, est: &str| {
+        let out = dir.path().join(format!("{est}-{}", log.replace('/', "-")));
+        let r = rfr(&[
+            "replay",
+            &data.join(log).display().to_string(),
+            "--estimator",
+            est,
+            "--out",
+            &out.display().to_string(),
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let csv = std::fs::read_to_string(out.join("replay.csv")).unwrap();
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        (String::from_utf8_lossy(&r.stdout).into_owned(), csv, html)
+    };
+    // MEKF on a motion-capture flight: both comparisons, position within centimetres
+    // of the mocap (the filter fuses it), attitude within a few degrees.
+    let (out, csv, html) = run("crazyflie/flights/jana00", "mekf");
+    let mocap = numbers_on(&out, "RMS vs motion capture");
+    // [poses, position mm, attitude deg]
+    assert!(mocap[0] > 100.0, "{out}");
+    assert!(mocap[1] < 20.0 && mocap[2] < 5.0, "{out}");
+    assert!(csv.lines().count() > 1000, "replay.csv too short");
+    assert!(
+        html.matches("<svg").count() >= 8,
+        "replay report lacks plots"
+    );
+    // MEKF on the flow-deck log (no mocap): compared with the on-board filter only.
+    let (out, _, _) = run("crazyflie/mekf/fr00", "mekf");
+    assert!(!out.contains("motion capture ("), "{out}");
+    let onboard = numbers_on(&out, "RMS vs on-board");
+    assert!(onboard[1] < 200.0, "position vs on-board {out}");
+    // The attitude filters: tilt follows the on-board estimate within a few degrees.
+    for est in ["mahony", "madgwick"] {
+        let (out, csv, _) = run("crazyflie/flights/jana00", est);
+        let tilt = numbers_on(&out, "tilt RMS");
+        assert!(tilt[0] < 5.0 && tilt[1] < 5.0, "{est}: {out}");
+        assert!(
+            csv.contains("NaN"),
+            "{est}: position must be NaN, not invented"
+        );
+    }
+}
+
+#[test]
+fn validate_takes_a_single_log() {
+    let Some(data) = data_dir("validate_takes_a_single_log") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let r = rfr(&[
+        "validate",
+        &data.join("crazyflie/flights/jana00").display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let md = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    // Errors grow with the horizon: k = 50 worse than k = 1 for every predictor.
+    let row = |k: &str| -> Vec<f64> {
+        let l = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {k} |")))
+            .unwrap();
+        l.split('|')
+            .skip(2)
+            .filter_map(|c| c.split('/').next()?.trim().parse().ok())
+            .collect()
+    };
+    let (k1, k50) = (row("1"), row("50"));
+    assert_eq!(k1.len(), 3, "{md}");
+    for (a, b) in k1.iter().zip(&k50) {
+        assert!(a < b && *a > 0.0, "{md}");
+    }
+    assert!(std::fs::read_to_string(out.join("report.html"))
+        .unwrap()
+        .contains("<svg"));
+    // A log without motion capture cannot be validated: one line, exit 2.
+    let r = rfr(&[
+        "validate",
+        &data.join("crazyflie/mekf/fr00").display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn replay_and_validate_reject_bad_logs_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let garbage = dir.path().join("garbage");
+    std::fs::write(&garbage, b"\xbc\x02\x00garbage").unwrap();
+    let g = garbage.display().to_string();
+    let missing = dir.path().join("missing").display().to_string();
+    for args in [
+        vec!["replay", g.as_str()],
+        vec!["replay", missing.as_str()],
+        vec!["replay", g.as_str(), "--estimator", "truth"],
+        vec!["validate", g.as_str()],
+        vec!["validate", missing.as_str()],
+    ] {
+        let out = rfr(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("rfr: error: "), "{args:?}: {err}");
+    }
+}

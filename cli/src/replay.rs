@@ -1,0 +1,222 @@
+//! `rfr replay`: an estimator run on a real uSD log, compared with the on-board estimate
+//! and, where logged, motion capture.
+//!
+//! The MEKF replays are `estimators::replay`'s (flow + ToF logs, IMU + motion-capture
+//! logs). The attitude-only filters (Mahony, Madgwick) have no replay there; this module
+//! feeds them the logged IMU in time order and compares attitudes only.
+//!
+//! What it cannot do: replay the attitude filters with the on-board estimator's exact
+//! sample timing (ties are broken IMU first), or give them position or velocity.
+
+use crate::mission::EstimatorKind;
+use anyhow::{bail, Context, Result};
+use estimators::replay::{self, ReplayKind, Row};
+use estimators::units::{acc_from_g, gyro_from_deg_s, quat_from_xyzw};
+use estimators::{Madgwick, Mahony};
+use flightlog::{Event, Log};
+use linalg::{Quaternion, Vector3};
+use std::path::Path;
+
+/// A replay's result, whatever the estimator.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Which log layout was replayed.
+    pub kind: ReplayKind,
+    /// Rows against the on-board estimate.
+    pub vs_onboard: Vec<Row>,
+    /// Rows against motion capture (empty without it).
+    pub vs_mocap: Vec<Row>,
+    /// True for the attitude-only filters (position and velocity are NaN).
+    pub attitude_only: bool,
+    /// Samples the filter refused (bad time step, non-finite values).
+    pub skipped: u32,
+    /// Measurements the MEKF gated or rejected (0 for the attitude filters).
+    pub rejected: u64,
+}
+
+/// Replays the log at `path` through `estimator` (`Truth` is refused: there is no
+/// truth in a real log beyond what the comparison already uses).
+///
+/// # Errors
+/// An unreadable log, one with neither layout, or a refused initial state.
+pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
+    let log =
+        Log::from_file(path).with_context(|| format!("cannot read log {}", path.display()))?;
+    let kind = replay::detect(&log).with_context(|| {
+        format!(
+            "{} has neither IMU + flow + ToF events nor fixedFrequency + estPose (motion capture)",
+            path.display()
+        )
+    })?;
+    match estimator {
+        EstimatorKind::Truth => {
+            bail!("a real log has no truth estimator: choose mekf, mahony or madgwick")
+        }
+        EstimatorKind::Mekf => {
+            let r = match kind {
+                ReplayKind::FlowTof => replay::replay_flow_tof(
+                    &log,
+                    &replay::flow_tof_config(),
+                    replay::FlowMapping::Correct,
+                ),
+                ReplayKind::Mocap => replay::replay_mocap(&log, &Default::default()),
+            }
+            .map_err(|e| anyhow::anyhow!("replay of {} failed: {e}", path.display()))?;
+            let s = r.stats;
+            Ok(Outcome {
+                kind,
+                vs_onboard: r.vs_onboard,
+                vs_mocap: r.vs_mocap,
+                attitude_only: false,
+                skipped: r.skipped,
+                rejected: u64::from(s.gated)
+                    + u64::from(s.rejected_non_finite)
+                    + u64::from(s.rejected_out_of_range)
+                    + u64::from(s.rejected_numeric),
+            })
+        }
+        EstimatorKind::Mahony | EstimatorKind::Madgwick => attitude_replay(&log, kind, estimator),
+    }
+}
+
+fn col<'a>(e: &'a Event, name: &str) -> Result<&'a [f64]> {
+    Ok(e.get(name)?)
+}
+
+enum Item {
+    Imu(Vector3<f64>, Vector3<f64>),
+    Onboard(Vector3<f64>, Vector3<f64>, Quaternion<f64>),
+    Mocap(Vector3<f64>, Quaternion<f64>),
+}
+
+fn attitude_replay(log: &Log, kind: ReplayKind, which: EstimatorKind) -> Result<Outcome> {
+    let ff = log.get_event("fixedFrequency")?;
+    let mut items: Vec<(u64, u8, Item)> = Vec::new();
+    // IMU: the estimator's own events where logged (flow-deck logs), else fixedFrequency.
+    let (gy, ac) = match (log.event("estGyroscope"), log.event("estAcceleration")) {
+        (Some(g), Some(a)) => (g, a),
+        _ => (ff, ff),
+    };
+    if gy.len() != ac.len() {
+        bail!("gyro and accelerometer sample counts differ");
+    }
+    let g = [col(gy, "gyro.x")?, col(gy, "gyro.y")?, col(gy, "gyro.z")?];
+    let a = [col(ac, "acc.x")?, col(ac, "acc.y")?, col(ac, "acc.z")?];
+    for i in 0..gy.len() {
+        items.push((
+            gy.timestamps[i],
+            0,
+            Item::Imu(
+                gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]),
+                acc_from_g([a[0][i], a[1][i], a[2][i]]),
+            ),
+        ));
+    }
+    let s = |n: &str| col(ff, &format!("stateEstimate.{n}"));
+    let (x, y, z) = (s("x")?, s("y")?, s("z")?);
+    let (vx, vy, vz) = (s("vx")?, s("vy")?, s("vz")?);
+    let (qx, qy, qz, qw) = (s("qx")?, s("qy")?, s("qz")?, s("qw")?);
+    for i in 0..ff.len() {
+        items.push((
+            ff.timestamps[i],
+            1,
+            Item::Onboard(
+                Vector3::new(x[i], y[i], z[i]),
+                Vector3::new(vx[i], vy[i], vz[i]),
+                quat_from_xyzw([qx[i], qy[i], qz[i], qw[i]]),
+            ),
+        ));
+    }
+    if let Some(p) = log.event("estPose") {
+        let c = |n: &str| col(p, &format!("locSrv.{n}"));
+        let (x, y, z) = (c("x")?, c("y")?, c("z")?);
+        let (qx, qy, qz, qw) = (c("qx")?, c("qy")?, c("qz")?, c("qw")?);
+        for i in 0..p.len() {
+            items.push((
+                p.timestamps[i],
+                2,
+                Item::Mocap(
+                    Vector3::new(x[i], y[i], z[i]),
+                    quat_from_xyzw([qx[i], qy[i], qz[i], qw[i]]),
+                ),
+            ));
+        }
+    }
+    items.sort_by_key(|(t, k, _)| (*t, *k));
+    let Some(q0) = items.iter().find_map(|(_, _, it)| match it {
+        Item::Onboard(_, _, q) => Some(*q),
+        _ => None,
+    }) else {
+        bail!("no on-board estimate to start from");
+    };
+    let t0 = items.first().map_or(0, |i| i.0);
+    enum F {
+        Mahony(Mahony<f64>),
+        Madgwick(Madgwick<f64>),
+    }
+    // The gains rfr fly uses (mission.rs): Mahony 2kp = 0.8, 2ki = 0.002; Madgwick β = 0.01.
+    let mut f = match which {
+        EstimatorKind::Madgwick => F::Madgwick(Madgwick::new(0.01)),
+        _ => F::Mahony(Mahony::new(0.8, 0.002)),
+    };
+    let started = match &mut f {
+        F::Mahony(m) => m.set_attitude(q0),
+        F::Madgwick(m) => m.set_attitude(q0),
+    };
+    started.map_err(|e| anyhow::anyhow!("first on-board attitude refused: {e:?}"))?;
+    let mut prev: Option<u64> = None;
+    let mut out = Outcome {
+        kind,
+        vs_onboard: Vec::new(),
+        vs_mocap: Vec::new(),
+        attitude_only: true,
+        skipped: 0,
+        rejected: 0,
+    };
+    let nan = Vector3::new(f64::NAN, f64::NAN, f64::NAN);
+    for (t, _, it) in &items {
+        let ts = (t - t0) as f64 * 1e-6;
+        let q = match &f {
+            F::Mahony(m) => m.attitude(),
+            F::Madgwick(m) => m.attitude(),
+        };
+        match it {
+            Item::Imu(g, a) => {
+                let dt = prev.map(|p| t.saturating_sub(p) as f64 * 1e-6);
+                prev = Some(*t);
+                let Some(dt) = dt.filter(|&d| d > 0.0 && d <= 1.0) else {
+                    if dt.is_some() {
+                        out.skipped += 1;
+                    }
+                    continue;
+                };
+                let r = match &mut f {
+                    F::Mahony(m) => m.update(g, a, dt),
+                    F::Madgwick(m) => m.update(g, a, dt),
+                };
+                if r.is_err() {
+                    out.skipped += 1;
+                }
+            }
+            Item::Onboard(p, v, rq) => out.vs_onboard.push(Row {
+                t: ts,
+                p: nan,
+                v: nan,
+                q,
+                ref_p: *p,
+                ref_v: *v,
+                ref_q: *rq,
+            }),
+            Item::Mocap(p, rq) => out.vs_mocap.push(Row {
+                t: ts,
+                p: nan,
+                v: nan,
+                q,
+                ref_p: *p,
+                ref_v: nan,
+                ref_q: *rq,
+            }),
+        }
+    }
+    Ok(out)
+}
