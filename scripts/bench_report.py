@@ -445,6 +445,13 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
     o.append("Regenerate (the whole file: `bash scripts/bench-report.sh`; this section only, in "
              "about a minute):\n")
     o.append("    bash scripts/bench-report.sh --target-only\n")
+    o.append("which runs `bash scripts/bench-target.sh <run dir>` (builds the plugin, generates and "
+             "cross-compiles OSQP's C with `.venv/bin/python scripts/bench_osqp_c.py`, builds "
+             "the firmware with `cargo rustc --release --bin bench --features osqp-c` in "
+             "`firmware/stm32f405`, runs QEMU twice, checks) and then "
+             "`python3 scripts/bench_report.py write <run dir> BENCHMARKS.md`. CI runs "
+             "`scripts/bench-target.sh` once per pipeline (step `bench-target` of "
+             "`scripts/test.sh`).\n")
     o.append("What runs: `firmware/stm32f405/src/bin/bench.rs` (release, fat LTO, "
              "`-C target-cpu=cortex-m4`, thumbv7em-none-eabihf) on QEMU `-M netduinoplus2` "
              "with the TCG plugin `scripts/bench-target/insncount.c`, which counts the "
