@@ -580,45 +580,66 @@ fn mekf_config(p: &RfrParams) -> MekfConfig<f32> {
 /// (Re-)initialises the filter in its static with the current parameters, or the
 /// defaults (counted) when they are invalid.
 fn init_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
-    let p = params();
-    if !ESTIMATOR.with(|e| init_into(e, &p, at, q)) {
-        update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
-        let d = default_params();
-        ESTIMATOR.with(|e| init_into(e, &d, at, q));
+    if !init_with(&params(), at, q) {
+        init_with_defaults(at, q);
     }
 }
 
-/// In place: `Mekf::reinit` on the existing filter (no second ≈0.6 KB filter on the
-/// stack); only the very first call builds one ([`build_mekf`]).
+/// The fallback of [`init_estimator`], in its own frame (the defaults are only built
+/// on this path).
 #[inline(never)]
-fn init_into(e: &mut Est, p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+fn init_with_defaults(at: Vector3<f32>, q: Quaternion<f32>) {
+    update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
+    init_with(&default_params(), at, q);
+}
+
+/// In place: `Mekf::reinit` on the existing filter (no second ≈0.6 KB filter on the
+/// stack); only the very first call builds one ([`build_first`]).
+#[inline(never)]
+fn init_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
     let cfg = mekf_config(p);
-    let ok = match e.mekf.as_mut().ok() {
-        Some(m) => m.reinit(&cfg, at, q).is_ok(),
-        None => build_mekf(&mut e.mekf, cfg, at, q),
+    let ok = if ESTIMATOR.with(|e| e.mekf.is_ok()) {
+        reinit_in_place(&cfg, at, q)
+    } else {
+        build_first(cfg, at, q)
     };
     if ok {
-        e.pending_gyro = None;
-        e.last_gyro = Vector3::zeros();
-        e.last_acc = REST_ACC;
-        e.last_state = LEVEL_AT_ORIGIN;
+        ESTIMATOR.with(|e| {
+            e.pending_gyro = None;
+            e.last_gyro = Vector3::zeros();
+            e.last_acc = REST_ACC;
+            e.last_state = LEVEL_AT_ORIGIN;
+        });
     }
     ok
 }
 
-/// The first filter. `Mekf::new` returns it by value, so this frame holds it twice
-/// (≈1.2 KB: the filter `new` builds and its returned copy) — the only estimator call
-/// over the 1 KB budget, once per boot; every later init is `Mekf::reinit` in place
-/// (README, "Memory"). An in-place constructor in `estimators` would remove it.
 #[inline(never)]
-fn build_mekf(
-    slot: &mut Result<Mekf<f32>, FilterError>,
+fn reinit_in_place(cfg: &MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+    ESTIMATOR.with(|e| e.mekf.as_mut().is_ok_and(|m| m.reinit(cfg, at, q).is_ok()))
+}
+
+/// The first filter, from [`new_mekf`] into the static. `Mekf::new` returns it by
+/// value and the optimiser keeps a copy of the result here as well as the one `new`
+/// builds: ≈1.2 KB, once per boot, the one call over the 1 KB budget (README,
+/// "Memory"). A constructor in `estimators` usable in a `static` initialiser (so that
+/// only `reinit` ever runs here) would remove it.
+#[inline(never)]
+fn build_first(cfg: MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+    ESTIMATOR.with(|e| {
+        e.mekf = new_mekf(cfg, at, q);
+        e.mekf.is_ok()
+    })
+}
+
+/// `Mekf::new` in its own frame (≈0.6 KB: the filter it builds before returning it).
+#[inline(never)]
+fn new_mekf(
     cfg: MekfConfig<f32>,
     at: Vector3<f32>,
     q: Quaternion<f32>,
-) -> bool {
-    *slot = Mekf::new(cfg, at, q);
-    slot.is_ok()
+) -> Result<Mekf<f32>, FilterError> {
+    Mekf::new(cfg, at, q)
 }
 
 /// `estimatorOutOfTreeInit`: a fresh MEKF at the origin, level, with the current noise
