@@ -7,9 +7,14 @@
 //! * course example (equality-only, 3 pieces): the pre-factored KKT re-solve for new gate
 //!   values (f32, f64), and the factorisation itself.
 //!
-//! Every input goes through `black_box`. OSQP itself (C) is not linked here: the Python
-//! OSQP solve time of the same reduced QP is printed by `python -m rfr_codegen` runs and
-//! quoted in BENCHMARKS.md as an out-of-process reference.
+//! * OSQP 0.6 (C, through the `osqp` crate) on the same reduced QP (13 variables, 48 rows,
+//!   unscaled from the generated data) with the generated settings (ρ = 10⁻³ fixed,
+//!   σ, α, tolerances, 10 scaling passes, no polishing, cold start), set up once; one
+//!   sample = new bounds + solve for the three axes, like the generated solver's sample
+//!   (which also computes the bounds G·b and recovers x = X·b + Z·ξ). And OSQP with its
+//!   default settings (adaptive ρ, polishing) on the full QP (64 variables, 99 rows).
+//!
+//! Every input goes through `black_box`.
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
@@ -106,6 +111,173 @@ fn admm<T: GenScalar>(c: &mut Criterion, name: &str) {
     });
 }
 
+/// Dense upper triangle → OSQP CSC.
+fn osqp_csc(rows: &[Vec<f64>]) -> osqp::CscMatrix<'static> {
+    let (m, n) = (rows.len(), rows[0].len());
+    osqp::CscMatrix::from_row_iter_dense(m, n, rows.iter().flatten().copied())
+}
+
+fn osqp_settings() -> osqp::Settings {
+    let d = qp_slalom::data::<f64>().settings;
+    osqp::Settings::default()
+        .rho(d.rho)
+        .sigma(d.sigma)
+        .alpha(d.alpha)
+        .eps_abs(d.eps_abs)
+        .eps_rel(d.eps_rel)
+        .eps_prim_inf(d.eps_prim_inf)
+        .eps_dual_inf(d.eps_dual_inf)
+        .max_iter(d.max_iter)
+        .check_termination(Some(d.check_termination))
+        .scaling(Some(10))
+        .adaptive_rho(false)
+        .polish(false)
+        .warm_start(false)
+        .verbose(false)
+}
+
+/// The reduced QP of the generated data, unscaled (P = c⁻¹D⁻¹P̄D⁻¹, A = E⁻¹ĀD⁻¹), and
+/// its bounds l − G·b, u − G·b per axis.
+#[allow(clippy::type_complexity)]
+fn reduced_qp(
+    p: &Problem<f64, { qp_slalom::N }, { qp_slalom::M }>,
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<(Vec<f64>, Vec<f64>)>) {
+    let d = qp_slalom::data::<f64>();
+    let red = qp_slalom::reduction::<f64>();
+    let (nr, mi, nf) = (qp_slalom::NR, qp_slalom::MI, qp_slalom::NF);
+    let mut pm = vec![vec![0.0; nr]; nr];
+    for j in 0..nr {
+        for q in d.p_colptr[j]..d.p_colptr[j + 1] {
+            let i = d.p_rowind[q];
+            pm[i][j] = d.cinv * d.scale_dinv[i] * d.p_val[q] * d.scale_dinv[j];
+        }
+    }
+    let mut am = vec![vec![0.0; nr]; mi];
+    for j in 0..nr {
+        for q in d.a_colptr[j]..d.a_colptr[j + 1] {
+            let i = d.a_rowind[q];
+            am[i][j] = d.scale_einv[i] * d.a_val[q] * d.scale_dinv[j];
+        }
+    }
+    let inf = 1e30;
+    let rows = p.rows();
+    let bounds = (0..3)
+        .map(|axis| {
+            let b: Vec<f64> = red.fix_rows.iter().map(|&r| rows[r].lower[axis]).collect();
+            let mut l = vec![0.0; mi];
+            let mut u = vec![0.0; mi];
+            for (i, &r) in red.ineq_rows.iter().enumerate() {
+                let gb: f64 = (0..nf).map(|j| red.gmap[i * nf + j] * b[j]).sum();
+                let (lo, hi) = (rows[r].lower[axis], rows[r].upper[axis]);
+                l[i] = if lo <= -inf { -inf } else { lo - gb };
+                u[i] = if hi >= inf { inf } else { hi - gb };
+            }
+            (l, u)
+        })
+        .collect();
+    (pm, am, bounds)
+}
+
+fn osqp_peers(c: &mut Criterion) {
+    let p = qp_slalom::build::<f64>().unwrap();
+    let (pm, am, bounds) = reduced_qp(&p);
+    let q = vec![0.0; qp_slalom::NR];
+    let mut probs: Vec<osqp::Problem> = bounds
+        .iter()
+        .map(|(l, u)| {
+            osqp::Problem::new(
+                osqp_csc(&pm).into_upper_tri(),
+                &q,
+                osqp_csc(&am),
+                l,
+                u,
+                &osqp_settings(),
+            )
+            .unwrap()
+        })
+        .collect();
+    for (axis, pr) in probs.iter_mut().enumerate() {
+        let st = pr.solve();
+        println!(
+            "osqp 0.6 reduced QP axis {axis}: {} iterations, solved {}",
+            st.iter(),
+            matches!(st, osqp::Status::Solved(_))
+        );
+    }
+    c.bench_function("qp/slalom/osqp_reduced", |b| {
+        b.iter(|| {
+            for (pr, (l, u)) in probs.iter_mut().zip(&bounds) {
+                pr.update_bounds(black_box(l), black_box(u));
+                let st = pr.solve();
+                black_box(st.x().map(|x| x[0]));
+            }
+        })
+    });
+    // the full QP, OSQP defaults
+    let n = p.unknowns();
+    let dense = |r: &planning::minsnap::Row<f64>| {
+        let mut row = vec![0.0; n];
+        for i in 0..NCOEF {
+            row[r.piece * NCOEF + i] += r.coef[i];
+        }
+        if let Some((p2, c)) = r.second {
+            for i in 0..NCOEF {
+                row[p2 * NCOEF + i] += c[i];
+            }
+        }
+        row
+    };
+    let a_full: Vec<Vec<f64>> = p.rows().iter().map(dense).collect();
+    let mut p_full = vec![vec![0.0; n]; n];
+    for k in 0..p.pieces() {
+        let h = p.hessian_block(k);
+        for i in 0..NCOEF {
+            for j in i..NCOEF {
+                p_full[k * NCOEF + i][k * NCOEF + j] = 2.0 * h[i][j];
+            }
+        }
+    }
+    let qf = vec![0.0; n];
+    let settings = osqp::Settings::default().verbose(false).warm_start(false);
+    let full_bounds: Vec<(Vec<f64>, Vec<f64>)> = (0..3)
+        .map(|a| {
+            let l = p.rows().iter().map(|r| r.lower[a].max(-1e30)).collect();
+            let u = p.rows().iter().map(|r| r.upper[a].min(1e30)).collect();
+            (l, u)
+        })
+        .collect();
+    let mut full: Vec<osqp::Problem> = full_bounds
+        .iter()
+        .map(|(l, u)| {
+            osqp::Problem::new(
+                osqp_csc(&p_full).into_upper_tri(),
+                &qf,
+                osqp_csc(&a_full),
+                l,
+                u,
+                &settings,
+            )
+            .unwrap()
+        })
+        .collect();
+    for (axis, pr) in full.iter_mut().enumerate() {
+        let st = pr.solve();
+        println!(
+            "osqp 0.6 full QP (defaults) axis {axis}: {} iterations",
+            st.iter()
+        );
+    }
+    c.bench_function("qp/slalom/osqp_full_default", |b| {
+        b.iter(|| {
+            for (pr, (l, u)) in full.iter_mut().zip(&full_bounds) {
+                pr.update_bounds(black_box(l), black_box(u));
+                let st = pr.solve();
+                black_box(st.x().map(|x| x[0]));
+            }
+        })
+    });
+}
+
 fn slalom(c: &mut Criterion) {
     admm::<f64>(c, "f64");
     admm::<f32>(c, "f32");
@@ -165,5 +337,5 @@ fn course(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, slalom, course);
+criterion_group!(benches, slalom, osqp_peers, course);
 criterion_main!(benches);
