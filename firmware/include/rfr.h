@@ -539,7 +539,8 @@ typedef struct RfrParams {
    */
   float est_gyro;
   /**
-   * Write 1 to re-initialise the estimator (at the origin) with the noise values.
+   * Write 1 to re-initialise the estimator (at its current position, level) with
+   * the noise values; ignored before `estimator_init`.
    */
   uint8_t est_reset;
 } RfrParams;

@@ -111,7 +111,8 @@ pub struct RfrParams {
     pub est_acc_z: f32,
     /// MEKF gyro noise (rad/s).
     pub est_gyro: f32,
-    /// Write 1 to re-initialise the estimator (at the origin) with the noise values.
+    /// Write 1 to re-initialise the estimator (at its current position, level) with
+    /// the noise values; ignored before `estimator_init`.
     pub est_reset: u8,
 }
 
@@ -577,8 +578,8 @@ fn mekf_config(p: &RfrParams) -> MekfConfig<f32> {
     }
 }
 
-/// (Re-)initialises the filter in its static with the current parameters, or the
-/// defaults (counted) when they are invalid.
+/// Initialises the filter in its static (building it on the first call) with the
+/// current parameters, or the defaults (counted) when they are invalid.
 fn init_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     if !init_with(&params(), at, q) {
         init_with_defaults(at, q);
@@ -593,25 +594,53 @@ fn init_with_defaults(at: Vector3<f32>, q: Quaternion<f32>) {
     init_with(&default_params(), at, q);
 }
 
-/// In place: `Mekf::reinit` on the existing filter (no second ≈0.6 KB filter on the
-/// stack); only the very first call builds one ([`build_first`]).
+/// Re-initialises an existing filter in place (never builds one: the paths inside
+/// `estimator_step` use this, so they stay out of [`build_first`]'s frame); the
+/// defaults (counted) when the parameters are invalid.
+fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
+    if !reinit_with(&params(), at, q) {
+        reinit_with_defaults(at, q);
+    }
+}
+
+#[inline(never)]
+fn reinit_with_defaults(at: Vector3<f32>, q: Quaternion<f32>) {
+    update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
+    reinit_with(&default_params(), at, q);
+}
+
+/// `Mekf::reinit` on the existing filter if there is one (no second ≈0.6 KB filter on
+/// the stack), else the very first filter ([`build_first`]).
 #[inline(never)]
 fn init_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    let cfg = mekf_config(p);
-    let ok = if ESTIMATOR.with(|e| e.mekf.is_ok()) {
-        reinit_in_place(&cfg, at, q)
-    } else {
-        build_first(cfg, at, q)
-    };
+    if ESTIMATOR.with(|e| e.mekf.is_ok()) {
+        return reinit_with(p, at, q);
+    }
+    let ok = build_first(mekf_config(p), at, q);
     if ok {
-        ESTIMATOR.with(|e| {
-            e.pending_gyro = None;
-            e.last_gyro = Vector3::zeros();
-            e.last_acc = REST_ACC;
-            e.last_state = LEVEL_AT_ORIGIN;
-        });
+        reset_aux();
     }
     ok
+}
+
+/// `Mekf::reinit` in place; false when there is no filter or the arguments are invalid.
+#[inline(never)]
+fn reinit_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+    let ok = reinit_in_place(&mekf_config(p), at, q);
+    if ok {
+        reset_aux();
+    }
+    ok
+}
+
+/// The state beside the filter, as after `estimator_init`.
+fn reset_aux() {
+    ESTIMATOR.with(|e| {
+        e.pending_gyro = None;
+        e.last_gyro = Vector3::zeros();
+        e.last_acc = REST_ACC;
+        e.last_state = LEVEL_AT_ORIGIN;
+    });
 }
 
 #[inline(never)]
@@ -784,8 +813,9 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
     let p = params();
     if p.est_reset != 0 {
         set_params(&RfrParams { est_reset: 0, ..p });
-        let at = ESTIMATOR.with(|e| e.mekf.as_ref().ok().map(|m| m.position()));
-        init_estimator(at.unwrap_or_else(Vector3::zeros), Quaternion::identity());
+        if let Some(at) = ESTIMATOR.with(|e| e.mekf.as_ref().ok().map(|m| m.position())) {
+            reinit_estimator(at, Quaternion::identity());
+        }
     }
     let out = ESTIMATOR.with(|e| {
         let m = e.mekf.as_ref().ok()?;
@@ -810,7 +840,7 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
     if !ok {
         est_fault();
         let at = Vector3::new(s.position.x, s.position.y, s.position.z);
-        init_estimator(at, convert::quat_from_abi(&s.attitude_quaternion));
+        reinit_estimator(at, convert::quat_from_abi(&s.attitude_quaternion));
     }
     update_log(|l| {
         l.est_predictions = st.predictions;

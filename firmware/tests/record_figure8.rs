@@ -95,9 +95,14 @@ fn record() -> String {
         (String::new(), String::new(), String::new(), String::new());
     let mut u = quad.hover_command();
     let dt = 1e-3;
+    let mut worst = 0.0f64;
     for tick in 1..=TICKS {
         let t = tick as f64 * dt;
         x = quad.step(&x, &u, dt, Integrator::Rk4).unwrap();
+        if t >= 1.0 {
+            let [pr, _, _] = figure8_reference(t);
+            worst = worst.max((x.position - Vector3::new(pr[0], pr[1], pr[2])).norm());
+        }
         let sf = quad.specific_force(&x, &u);
         let s = imu.poll(t, &sf, &x.omega).expect("IMU due every tick");
         let d = 180.0 / core::f64::consts::PI;
@@ -158,6 +163,14 @@ fn record() -> String {
             u = MotorCommand::Force(f.map(|v| v.max(0.0)));
         }
     }
+    let tol = firmware::tolerances::RECORDED_FIGURE8_TRACKING_M;
+    println!("recorded flight: worst tracking error after 1 s {worst:.4} m");
+    assert!(
+        worst <= f64::from(tol.value),
+        "the recorded flight leaves the figure-8 ({worst:.3} m > {} m: {})",
+        tol.value,
+        tol.reason
+    );
     let n = |s: &str| s.lines().count();
     format!(
         "//! Recorded inputs of `firmware::figure8_replay`: {secs} s (one period) of a simulated\n\
