@@ -81,10 +81,10 @@ PY
 arm-none-eabi-size "$out/c-test.elf"
 arm-none-eabi-nm -C "$out/c-test.elf" >"$out/c-test.nm"
 if grep -q "rust_begin_unwind\|core::panicking" "$out/c-test.nm"; then
-    echo "panic machinery linked: yes (some path can reach the panic handler)"
-else
-    echo "panic machinery linked: no"
+    echo "panic machinery linked: yes — some ABI path can reach the panic handler" >&2
+    exit 1
 fi
+echo "panic machinery linked: no"
 
 exec timeout "${RFR_QEMU_TIMEOUT:-120}" qemu-system-arm -M netduinoplus2 -nographic \
     -monitor none -serial none -semihosting-config enable=on,target=native \

@@ -11,7 +11,9 @@
 //!   [`IMU_DT`]; the MEKF accumulates them and predicts at its configured rate (100 Hz);
 //!   flow, ToF and position entries are fused when pushed. `estimator_step` only writes
 //!   `state_t`.
-//! * Bad input: non-finite values are never fused and are counted ([`RfrLog`]); the
+//! * Bad input: non-finite values are never fused and are counted ([`RfrLog`]); IMU
+//!   entries beyond the BMI088's range are refused like non-finite ones, and setpoint
+//!   angles beyond ±10⁶° are refused by the controller ([`convert::angle_rad`]); the
 //!   controller holds its last valid command for 50 rejected steps, then commands zero
 //!   thrust; a non-finite estimate is never written (the last valid one is, and the
 //!   filter is re-initialised there). Nothing here can panic.

@@ -10,7 +10,7 @@
 //! Built as a `staticlib` for thumbv7em-none-eabihf (panic handler included, feature
 //! `panic-handler`) and as an `rlib` for host tests and the QEMU runner. No heap; no
 //! panicking path is reachable from the ABI (the panic handler only spins, and
-//! `BENCHMARKS.md` records whether the linked archive references it at all).
+//! `firmware/c-test/run.sh` checks that the linked archive does not reference it).
 //! Cannot: run from more than one task (see [`app::StabilizerCell`]).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
