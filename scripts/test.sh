@@ -26,7 +26,7 @@ fi
 command -v cargo >/dev/null 2>&1 || { echo "test.sh: cargo not found — install rustup (https://rustup.rs)" >&2; exit 1; }
 
 EMBEDDED_TARGET=thumbv7em-none-eabihf
-APT_PACKAGES=(qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi cmake chromium)
+APT_PACKAGES=(qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi cmake chromium fonts-dejavu-core)
 VENV="$root/.venv"
 FW="$root/firmware/stm32f405"
 
