@@ -16,10 +16,11 @@
 //!   exact expansion for any gain, no 9×9 temporary). Each entry rounds identically to
 //!   its mirror, so P stays exactly symmetric (the firmware's symmetrisation is a no-op
 //!   here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
-//!   [1e-6, 100] after every scalar and every reset; off-diagonals are checked against
-//!   `±cov_max` in the same pass and, only if one is out of range or NaN, the full pass
-//!   runs (NaN → `cov_max`, clamp to `±cov_max`, entries below `cov_min · ε²` flushed to
-//!   zero against subnormals). The full pass also runs after every prediction. Scalars
+//!   [1e-6, 100] after every scalar and every reset; off-diagonals below `cov_min · ε²`
+//!   are flushed to zero (against subnormals, slow on most FPUs) and checked against
+//!   `±cov_max` in the same pass; only if one is out of range or NaN does the full pass
+//!   run (NaN → `cov_max`, clamp to `±cov_max`) — the same result as bounding every
+//!   entry. The full pass also runs after every prediction. Scalars
 //!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
 //!   error not yet reset. After each measurement the attitude error is moved into `q`
@@ -32,8 +33,8 @@
 //! * **Rejection:** non-finite values, non-positive noise, or values outside the
 //!   configured ranges are never fused (counted).
 //! * **Vector update** [`Mekf::update_position_vector`]: the same measurement as one
-//!   3-vector with `linalg`'s Cholesky, for comparison. It builds 9×9 temporaries on
-//!   the stack: do not call it from the Crazyflie's 1.8 KB stabilizer stack.
+//!   3-vector with `linalg`'s Cholesky, for comparison. Its 3×9 temporaries need more
+//!   stack than the scalar path: not meant for the Crazyflie's 1.8 KB stabilizer stack.
 //!
 //! Firmware behaviours kept: while the vehicle is flagged as flying, only the body-z
 //! accelerometer (thrust) enters the prediction (`thrust_only_when_flying`); while not
@@ -527,8 +528,8 @@ impl<T: Real> Mekf<T> {
     }
 
     /// The same measurement as [`Self::update_position`] fused as one 3-vector with a
-    /// Cholesky solve of the innovation covariance (Joseph form, dense 9×9 products on
-    /// the stack — for comparison, not for the stabilizer task). The gate is applied to
+    /// Cholesky solve of the innovation covariance (Joseph form; 3×9 temporaries on the
+    /// stack, ≈0.4 KB in f32 — for comparison, not for the stabilizer task). The gate is applied to
     /// the Mahalanobis distance `d²` against `3 · gate_sigma²`.
     pub fn update_position_vector(&mut self, pos: &Vector3<T>, std: T) -> UpdateOutcome {
         if let Some(reason) = self.check_position(pos, std) {
@@ -550,20 +551,30 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.gated);
             return UpdateOutcome::Gated;
         }
-        // P Hᵀ = the first three columns of P; Kᵀ = S⁻¹ (P Hᵀ)ᵀ.
-        let pht: Matrix<T, 3, 9> = Matrix::from_fn(|i, j| self.p.data[j][i]);
+        // P Hᵀ = the first three columns of P (its first three rows, P symmetric);
+        // Kᵀ = S⁻¹ (P Hᵀ)ᵀ. Joseph form expanded as in `fuse`:
+        // P ← P − (K (P Hᵀ)ᵀ + P Hᵀ Kᵀ) + K S Kᵀ, upper triangle, then mirrored and
+        // bounded. 3×9 temporaries only.
+        let pht: Matrix<T, 3, 9> = Matrix::from_fn(|i, j| self.p.data[i][j]);
         let kt = chol.solve_matrix(&pht);
-        let k: Matrix<T, 9, 3> = kt.transpose();
-        let mut a = Matrix9::<T>::identity();
+        let dx = kt.transpose() * y;
+        if !(kt.is_finite() && dx.is_finite()) {
+            bump(&mut self.stats.rejected_numeric);
+            return UpdateOutcome::Rejected(RejectReason::Numeric);
+        }
+        let skt = s * kt;
         for i in 0..9 {
-            for j in 0..3 {
-                a.data[i][j] -= k.data[i][j];
+            for j in i..9 {
+                let mut v = self.p.data[i][j];
+                for m in 0..3 {
+                    v += kt.data[m][i] * skt.data[m][j]
+                        - (kt.data[m][i] * pht.data[m][j] + pht.data[m][i] * kt.data[m][j]);
+                }
+                self.p.data[i][j] = v;
             }
         }
-        let p = a.sandwich(&self.p) + (k * kt) * r;
-        self.p = p;
         self.mirror_and_bound();
-        self.x += k * y;
+        self.x += dx;
         self.stats.fused = self.stats.fused.saturating_add(3);
         self.reset_attitude();
         UpdateOutcome::Fused
@@ -707,10 +718,20 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.gated);
             return UpdateOutcome::Gated;
         }
+        // A subnormal s (e.g. a tiny std with a tiny flow interval) passes the checks
+        // above but overflows 1/s or the gain: refuse before anything is written.
         let inv = T::ONE / s;
         let mut k = [T::ZERO; 9];
+        let mut dx = [T::ZERO; 9];
+        let mut finite = true;
         for i in 0..9 {
             k[i] = ph[i] * inv;
+            dx[i] = k[i] * y;
+            finite &= k[i].is_finite() && dx[i].is_finite();
+        }
+        if !finite {
+            bump(&mut self.stats.rejected_numeric);
+            return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
         // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ, expanded with P h = ph and
         // hᵀ P h + r = s: P ← P − (k phᵀ + ph kᵀ) + s k kᵀ. The expansion holds for any
@@ -718,15 +739,18 @@ impl<T: Real> Mekf<T> {
         // and each entry is written so that (i, j) and (j, i) round identically
         // (k_i ph_j + ph_i k_j and k_i k_j are symmetric under the swap): P stays
         // exactly symmetric without a mirror pass, and full 9-wide rows vectorise.
-        let (lo, hi, _) = self.bounds();
+        // Bounds in the same pass: the subnormal flush as a select, the ±cov_max/NaN
+        // check as a flag (the full pass runs if it fails), the diagonal rule after.
+        let (lo, hi, tiny) = self.bounds();
         let mut in_bounds = true;
         for (i, row) in self.p.data.iter_mut().enumerate() {
             let (ki, phi) = (k[i], ph[i]);
             for ((p, kj), phj) in row.iter_mut().zip(&k).zip(&ph) {
                 let v = *p - (ki * *phj + phi * *kj) + (ki * *kj) * s;
+                let a = v.abs();
                 // False for NaN too.
-                in_bounds &= v.abs() <= hi;
-                *p = v;
+                in_bounds &= a <= hi;
+                *p = if a < tiny { T::ZERO } else { v };
             }
             row[i] = bound_diag(row[i], lo, hi);
         }
@@ -734,7 +758,7 @@ impl<T: Real> Mekf<T> {
             self.bound_covariance();
         }
         for i in 0..9 {
-            self.x[i] += k[i] * y;
+            self.x[i] += dx[i];
         }
         bump(&mut self.stats.fused);
         UpdateOutcome::Fused
@@ -751,12 +775,15 @@ impl<T: Real> Mekf<T> {
         mekf_reset::reset_covariance(&d, &mut self.p);
         // Only the attitude columns (upper triangle, j ≥ 6) changed: mirror those and
         // bound them as in `fuse`.
-        let (lo, hi, _) = self.bounds();
+        let (lo, hi, tiny) = self.bounds();
         let mut in_bounds = true;
         for j in 6..9 {
             for i in 0..j {
                 let v = self.p.data[i][j];
-                in_bounds &= v.abs() <= hi;
+                let a = v.abs();
+                in_bounds &= a <= hi;
+                let v = if a < tiny { T::ZERO } else { v };
+                self.p.data[i][j] = v;
                 self.p.data[j][i] = v;
             }
             self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
@@ -1036,5 +1063,31 @@ mod tests {
                 assert_eq!(p.data[i][j].to_bits(), p.data[j][i].to_bits());
             }
         }
+    }
+
+    /// Found by fuzzing: a std of 2.7e-21 px with a subnormal flow interval gives a
+    /// positive, finite but subnormal innovation variance whose inverse overflows; the
+    /// gain was ∞ and the state became NaN. Now refused as numeric, state unchanged.
+    #[test]
+    fn subnormal_innovation_variance_is_refused() {
+        let mut f = Mekf::new(
+            MekfConfig::<f32>::default(),
+            Vector3::new(0.0, 0.0, 1.0),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        let x0 = *f.state();
+        let out = f.update_flow(0.0, 2.2e-9, 2.7e-21, 1e-40);
+        // x: refused; y: its innovation is far outside the gate of that tiny variance.
+        assert_eq!(
+            out,
+            [
+                UpdateOutcome::Rejected(RejectReason::Numeric),
+                UpdateOutcome::Gated
+            ]
+        );
+        assert_eq!(*f.state(), x0);
+        assert_eq!(f.stats().rejected_numeric, 1);
+        assert!(f.covariance().is_finite());
     }
 }
