@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod meshcat;
 pub mod mission;
 pub mod plan;
 pub mod raster;

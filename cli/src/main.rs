@@ -123,6 +123,14 @@ struct FlyArgs {
     /// Also write each plot as PNG (2× pixel size, for papers).
     #[arg(long)]
     png: bool,
+    /// Stream the flight to a MeshCat viewer: the ZeroMQ URL of `meshcat-server`
+    /// (PyPI `meshcat`; default tcp://127.0.0.1:6000). Vehicle, paths, gates and a
+    /// recorded animation; open the web URL it prints.
+    #[arg(long, num_args = 0..=1, default_missing_value = rfr::meshcat::DEFAULT_URL, value_name = "URL")]
+    meshcat: Option<String>,
+    /// Size of the vehicle in the viewer relative to the real Crazyflie (92 mm).
+    #[arg(long, default_value_t = 1.0)]
+    meshcat_scale: f64,
     /// Output folder.
     #[arg(long, short, default_value = "out/fly")]
     out: PathBuf,
@@ -344,6 +352,18 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         println!("{k:<28} {v}");
     }
     println!("wrote {}/flight.csv and report.html", a.out.display());
+    if let Some(url) = &a.meshcat {
+        if !(a.meshcat_scale.is_finite() && a.meshcat_scale > 0.0) {
+            anyhow::bail!("--meshcat-scale must be positive, got {}", a.meshcat_scale);
+        }
+        let web = rfr::meshcat::stream(
+            url,
+            &flight.samples,
+            scenario::gates_of(&a.scenario),
+            a.meshcat_scale,
+        )?;
+        println!("streamed to MeshCat: open {web}");
+    }
     Ok(s.crash.is_none())
 }
 
