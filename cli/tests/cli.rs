@@ -431,3 +431,21 @@ fn replay_and_validate_reject_bad_logs_in_one_line() {
         assert!(err.starts_with("rfr: error: "), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn every_subcommand_has_help() {
+    for (sub, must) in [
+        ("fly", "--meshcat"),
+        ("plan", "--png"),
+        ("replay", "--estimator"),
+        ("validate", "--params"),
+        ("sysid", "--out"),
+        ("log2csv", "--out"),
+        ("sweep", "--perturb"),
+    ] {
+        let r = rfr(&[sub, "--help"]);
+        let out = String::from_utf8_lossy(&r.stdout);
+        assert!(r.status.success(), "{sub} --help failed");
+        assert!(out.contains(must), "{sub} --help lacks {must}: {out}");
+    }
+}
