@@ -86,6 +86,16 @@ if grep -q "rust_begin_unwind\|core::panicking" "$out/c-test.nm"; then
 fi
 echo "panic machinery linked: no"
 
+# Static call-graph bounds of the glue's entry points (informational; the painted peaks
+# below are the checked figures): with every callee, and without libm's large-argument
+# reduction, which the ABI's input bounds keep unreachable (README, "Memory").
+arm-none-eabi-objdump -d --no-show-raw-insn "$out/c-test.elf" >"$out/c-test.dis"
+for w in "" "--without rem_pio2_large"; do
+    # shellcheck disable=SC2086
+    python3 "$here/stack_bound.py" "$out/c-test.dis" controllerOutOfTree estimatorOutOfTree \
+        estimatorOutOfTreeInit $w | grep "static bound"
+done
+
 exec timeout "${RFR_QEMU_TIMEOUT:-120}" qemu-system-arm -M netduinoplus2 -nographic \
     -monitor none -serial none -semihosting-config enable=on,target=native \
     -kernel "$out/c-test.elf"

@@ -261,8 +261,14 @@ pub fn default_params() -> RfrParams {
 
 fn ensure_params() {
     if !PARAMS_SET.swap(true, Ordering::Relaxed) {
-        set_params(&default_params());
+        set_default_params();
     }
+}
+
+/// In its own frame: the defaults are built only here, not in every caller's frame.
+#[inline(never)]
+fn set_default_params() {
+    set_params(&default_params());
 }
 
 fn gains_from(p: &RfrParams, base: &LeeGains<f32>) -> Option<(LeeGains<f32>, f32)> {
@@ -570,12 +576,39 @@ const NO_ESTIMATOR: Est = Est {
 
 static ESTIMATOR: StabilizerCell<Est> = StabilizerCell::new(NO_ESTIMATOR);
 
-fn mekf_config(p: &RfrParams) -> MekfConfig<f32> {
+/// The estimator's tunables: process noise acc xy, acc z, gyro noise.
+type Noise = [f32; 3];
+
+fn noise(p: &RfrParams) -> Noise {
+    [p.est_acc_xy, p.est_acc_z, p.est_gyro]
+}
+
+/// The noise parameters as set now (three volatile reads, not a copy of all of them).
+fn current_noise() -> Noise {
+    let p = addr_of!(rfr_params);
+    // SAFETY: as in `params` (plain-old-data fields of the static, single caller).
+    unsafe {
+        [
+            addr_of!((*p).est_acc_xy).read_volatile(),
+            addr_of!((*p).est_acc_z).read_volatile(),
+            addr_of!((*p).est_gyro).read_volatile(),
+        ]
+    }
+}
+
+/// The firmware's defaults (in its own frame: it builds a whole `MekfConfig`).
+#[inline(never)]
+fn default_noise() -> Noise {
+    let d = default_params();
+    noise(&d)
+}
+
+fn mekf_config(n: &Noise) -> MekfConfig<f32> {
     MekfConfig {
-        proc_noise_acc_xy: p.est_acc_xy,
-        proc_noise_acc_z: p.est_acc_z,
-        meas_noise_gyro_roll_pitch: p.est_gyro,
-        meas_noise_gyro_yaw: p.est_gyro,
+        proc_noise_acc_xy: n[0],
+        proc_noise_acc_z: n[1],
+        meas_noise_gyro_roll_pitch: n[2],
+        meas_noise_gyro_yaw: n[2],
         ..MekfConfig::default()
     }
 }
@@ -583,42 +616,36 @@ fn mekf_config(p: &RfrParams) -> MekfConfig<f32> {
 /// Initialises the filter in its static (building it on the first call) with the
 /// current parameters, or the defaults (counted) when they are invalid.
 fn init_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
-    if !init_with(&params(), at, q) {
-        init_with_defaults(at, q);
+    if !init_with(&current_noise(), at, q) {
+        param_rejected();
+        init_with(&default_noise(), at, q);
     }
 }
 
-/// The fallback of [`init_estimator`], in its own frame (the defaults are only built
-/// on this path).
+/// Counts a rejected parameter set (its own frame: `update_log` copies the log).
 #[inline(never)]
-fn init_with_defaults(at: Vector3<f32>, q: Quaternion<f32>) {
+fn param_rejected() {
     update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
-    init_with(&default_params(), at, q);
 }
 
 /// Re-initialises an existing filter in place (never builds one: the paths inside
 /// `estimator_step` use this, so they stay out of [`build_first`]'s frame); the
 /// defaults (counted) when the parameters are invalid.
 fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
-    if !reinit_with(&params(), at, q) {
-        reinit_with_defaults(at, q);
+    if !reinit_with(&current_noise(), at, q) {
+        param_rejected();
+        reinit_with(&default_noise(), at, q);
     }
-}
-
-#[inline(never)]
-fn reinit_with_defaults(at: Vector3<f32>, q: Quaternion<f32>) {
-    update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
-    reinit_with(&default_params(), at, q);
 }
 
 /// `Mekf::reinit` on the existing filter if there is one (no second ≈0.6 KB filter on
 /// the stack), else the very first filter ([`build_first`]).
 #[inline(never)]
-fn init_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+fn init_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
     if ESTIMATOR.with(|e| e.mekf.is_ok()) {
-        return reinit_with(p, at, q);
+        return reinit_with(n, at, q);
     }
-    let ok = build_first(mekf_config(p), at, q);
+    let ok = build_first(n, at, q);
     if ok {
         reset_aux();
     }
@@ -627,8 +654,8 @@ fn init_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
 
 /// `Mekf::reinit` in place; false when there is no filter or the arguments are invalid.
 #[inline(never)]
-fn reinit_with(p: &RfrParams, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    let ok = reinit_in_place(&mekf_config(p), at, q);
+fn reinit_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+    let ok = reinit_in_place(&mekf_config(n), at, q);
     if ok {
         reset_aux();
     }
@@ -656,21 +683,17 @@ fn reinit_in_place(cfg: &MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) 
 /// "Memory"). A constructor in `estimators` usable in a `static` initialiser (so that
 /// only `reinit` ever runs here) would remove it.
 #[inline(never)]
-fn build_first(cfg: MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
+fn build_first(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
     ESTIMATOR.with(|e| {
-        e.mekf = new_mekf(cfg, at, q);
+        e.mekf = new_mekf(n, at, q);
         e.mekf.is_ok()
     })
 }
 
 /// `Mekf::new` in its own frame (≈0.6 KB: the filter it builds before returning it).
 #[inline(never)]
-fn new_mekf(
-    cfg: MekfConfig<f32>,
-    at: Vector3<f32>,
-    q: Quaternion<f32>,
-) -> Result<Mekf<f32>, FilterError> {
-    Mekf::new(cfg, at, q)
+fn new_mekf(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> Result<Mekf<f32>, FilterError> {
+    Mekf::new(mekf_config(n), at, q)
 }
 
 /// `estimatorOutOfTreeInit`: a fresh MEKF at the origin, level, with the current noise
