@@ -337,6 +337,7 @@ fn fly(a: &FlyArgs) -> Result<bool> {
             "NaN motor commands".to_string(),
             s.nan_motor_commands.to_string(),
         ),
+        ("NaN estimates".to_string(), s.nan_estimates.to_string()),
         (
             "crashed".to_string(),
             s.crash.clone().unwrap_or_else(|| "no".into()),
@@ -447,8 +448,8 @@ fn sweep(a: &SweepArgs) -> Result<()> {
             ),
         ),
         (
-            "NaN motor commands".to_string(),
-            st.nan_commands.to_string(),
+            "NaN motor commands / NaN estimates".to_string(),
+            format!("{} / {}", st.nan_commands, st.nan_estimates),
         ),
         (
             "crashed".to_string(),

@@ -195,6 +195,9 @@ pub struct Summary {
     pub estimator_rejections: u64,
     /// Non-finite values sent to the motors (must be 0).
     pub nan_motor_commands: u32,
+    /// Controller ticks whose state estimate (position, velocity or attitude) was not
+    /// finite (must be 0).
+    pub nan_estimates: u32,
     /// Why the flight counts as crashed, if it does.
     pub crash: Option<String>,
     /// Time-averaged NEES of the MEKF's 9-dof error state (p, v_body, δ) against the
@@ -572,6 +575,13 @@ fn finish_summary(s: &mut Summary, samples: &[Sample]) {
     let n = samples.len().max(1) as f64;
     let mut acc = [0.0f64; 4];
     for x in samples {
+        let q = &x.q_est;
+        if !(x.p_est.is_finite()
+            && x.v_est.is_finite()
+            && [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()))
+        {
+            s.nan_estimates += 1;
+        }
         let e = (x.x.position - x.p_ref).norm();
         acc[0] += e * e;
         s.tracking_max = s.tracking_max.max(e);

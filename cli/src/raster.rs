@@ -81,6 +81,16 @@ impl<S: BackendStyle> BackendStyle for Wide<'_, S> {
     }
 }
 
+struct Thin<'s, S: BackendStyle>(&'s S);
+impl<S: BackendStyle> BackendStyle for Thin<'_, S> {
+    fn color(&self) -> BackendColor {
+        self.0.color()
+    }
+    fn stroke_width(&self) -> u32 {
+        1
+    }
+}
+
 fn up((x, y): BackendCoord) -> BackendCoord {
     (x * SCALE, y * SCALE)
 }
@@ -154,7 +164,19 @@ impl DrawingBackend for Scaled<'_> {
         path: I,
         s: &S,
     ) -> Result<(), DErr> {
-        self.inner.draw_path(path.into_iter().map(up), &Wide(s))
+        // plotters' wide polylines leave spikes at sharp joints; a wide line is drawn
+        // instead as the 1-px line shifted over a w × w square of offsets.
+        let w = (s.stroke_width() as i32 * SCALE).max(1);
+        let pts: Vec<BackendCoord> = path.into_iter().map(up).collect();
+        let thin = Thin(s);
+        for dx in 0..w {
+            for dy in 0..w {
+                let (ox, oy) = (dx - w / 2, dy - w / 2);
+                self.inner
+                    .draw_path(pts.iter().map(|&(x, y)| (x + ox, y + oy)), &thin)?;
+            }
+        }
+        Ok(())
     }
     fn draw_circle<S: BackendStyle>(
         &mut self,

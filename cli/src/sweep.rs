@@ -314,6 +314,8 @@ pub struct Stats {
     pub failed_to_start: usize,
     /// Non-finite motor commands over all runs (goal 0).
     pub nan_commands: u64,
+    /// Controller ticks with a non-finite state estimate over all runs (goal 0).
+    pub nan_estimates: u64,
     /// Runs that crashed.
     pub crashes: usize,
     /// Runs without crash whose tracking RMS is within the bound.
@@ -359,6 +361,7 @@ pub fn stats(runs: &[Run], bound: f64) -> Stats {
             continue;
         };
         s.nan_commands += u64::from(m.nan_motor_commands);
+        s.nan_estimates += u64::from(m.nan_estimates);
         if m.nees_undefined > 0 {
             s.nees_undefined_runs += 1;
         }
@@ -445,6 +448,7 @@ pub fn write_csv(path: &std::path::Path, runs: &[Run]) -> Result<()> {
         "est_att_rms_deg",
         "nees_mean",
         "nan_motor_commands",
+        "nan_estimates",
         "saturation_time",
         "outcome",
         "replay",
@@ -478,11 +482,12 @@ pub fn write_csv(path: &std::path::Path, runs: &[Run]) -> Result<()> {
                 row.push(format!("{:.4}", m.est_att_rms_deg));
                 row.push(m.nees_mean.map_or(String::new(), |v| format!("{v:.4}")));
                 row.push(m.nan_motor_commands.to_string());
+                row.push(m.nan_estimates.to_string());
                 row.push(format!("{:.3}", m.saturation_time));
                 row.push(m.crash.clone().unwrap_or_else(|| "ok".into()));
             }
             Err(e) => {
-                row.extend(["1", "", "", "", "", "", "", ""].map(String::from));
+                row.extend(["1", "", "", "", "", "", "", "", ""].map(String::from));
                 row.push(format!("failed to start: {e}"));
             }
         }
