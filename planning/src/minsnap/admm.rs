@@ -24,6 +24,10 @@
 //! certificates (or the residual test) resolve quickly. An extension of OSQP's embedded
 //! mode 1, which has no such phase.
 //!
+//! Shortcut: with q = 0 and 0 ∈ [l, u] on every row the origin satisfies the KKT
+//! conditions exactly, so [`Admm::solve`] returns it with 0 iterations (the reduced
+//! corridor QP of an axis whose corridors are inactive at the equality optimum).
+//!
 //! Limits: P and A cannot change (durations and the constraint pattern are fixed);
 //! a row that is an equality (l = u) at generation must stay one, because its ρ is 10³
 //! times larger (OSQP's `RHO_EQ_OVER_RHO_INEQ`).
@@ -697,6 +701,23 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             self.status = st;
             return st;
         }
+        // q = 0 and l ≤ 0 ≤ u: x = 0, y = 0 satisfies the KKT conditions exactly
+        // (P x + q + Aᵀy = 0, A x ∈ [l, u], y = 0 on every row). This is the reduced
+        // corridor QP whose equality optimum already meets every corridor row.
+        if self.q.iter().all(|v| *v == T::ZERO)
+            && self
+                .l
+                .iter()
+                .zip(&self.u)
+                .all(|(l, u)| *l <= T::ZERO && *u >= T::ZERO)
+        {
+            self.cold_start();
+            self.iter = 0;
+            self.prim_res = T::ZERO;
+            self.dual_res = T::ZERO;
+            self.status = Status::Solved;
+            return self.status;
+        }
         let mut k = 0u32;
         self.detecting = false;
         self.status = self.run(self.data.settings.max_iter, &mut k);
@@ -852,6 +873,19 @@ mod tests {
         assert_eq!(s.solve(), Status::Solved);
         let x = s.solution().expect("x");
         assert!((x[0] - 1.0).abs() < 1e-5, "{}", x[0]);
+        // 0 ∈ [l, u] with q = 0: the origin is optimal, no iterations
+        s.update_bounds(&[-1.0, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
+        assert_eq!(s.solve(), Status::Solved);
+        assert_eq!(s.iterations(), 0);
+        assert_eq!(s.solution(), Some([0.0]));
+        // … but not with a linear cost: min ½x² + x on x ≥ −0.5 → x = −0.5
+        s.update_lin_cost(&[1.0]);
+        s.update_bounds(&[-0.5, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
+        assert_eq!(s.solve(), Status::Solved);
+        assert!(s.iterations() > 0);
+        let x = s.solution().expect("x");
+        assert!((x[0] + 0.5).abs() < 1e-5, "{}", x[0]);
+        s.update_lin_cost(&[0.0]);
         // infeasible: x ≥ 1 and x ≤ 0
         s.update_bounds(&[1.0, f64::NEG_INFINITY], &[f64::INFINITY, 0.0]);
         assert_eq!(s.solve(), Status::PrimalInfeasible);
