@@ -3,8 +3,9 @@
 //! firmware's queue units) fed through the exported C ABI exactly as the app's C glue
 //! calls it — every 1 kHz tick the queue entries as `measurement_t`s
 //! (`rfr_estimator_push_measurement`), `rfr_estimator_set_flying`, `rfr_estimator_step`,
-//! then `rfr_controller_step` on the estimate — and the state estimate and the
-//! force/torque command compared with the host's f32 results on every tick; plus bad
+//! then `rfr_controller_step` on the estimate — and all of `state_t` (position,
+//! velocity, quaternion, legacy Euler angles, acceleration) and the force/torque
+//! command compared with the host's f32 results on every tick; plus bad
 //! input (NaN/∞ sensors, out-of-range IMU values, absurd dt and tick jumps, a full queue
 //! of mixed entries, an empty tick) that must give defined, finite outputs and counts.
 //!
@@ -245,7 +246,9 @@ fn figure8_replay(s: &mut dyn Sink) {
             sensors.gyro = axis(g);
             sensors.acc = axis(a);
             controller_step(&mut control, &setpoint(tick), &sensors, &state, tick);
-            let q = &state.attitude_quaternion;
+            // All of state_t as written (legacy Euler angles and gravity-free
+            // acceleration included), then control_t's force and torque.
+            let (q, e) = (&state.attitude_quaternion, &state.attitude);
             s.extend(&[
                 state.position.x,
                 state.position.y,
@@ -257,6 +260,12 @@ fn figure8_replay(s: &mut dyn Sink) {
                 q.y,
                 q.z,
                 q.w,
+                e.roll,
+                e.pitch,
+                e.yaw,
+                state.acc.x,
+                state.acc.y,
+                state.acc.z,
                 control.thrust_si,
                 control.torque[0],
                 control.torque[1],
