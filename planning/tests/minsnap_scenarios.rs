@@ -168,8 +168,13 @@ struct Demand {
 }
 
 fn demand(traj: &CfTrajectory<f64>) -> Demand {
-    let v = Vehicle::<f64>::crazyflie21_logging();
-    let weight = 0.0347 * 9.81;
+    demand_of(traj, 0.0347)
+}
+
+/// [`demand`] for a Crazyflie 2.1 of mass `mass` (kg; same inertia and motors).
+fn demand_of(traj: &CfTrajectory<f64>, mass: f64) -> Demand {
+    let v = Vehicle::<f64>::crazyflie21(mass).unwrap();
+    let weight = mass * 9.81;
     let n = (traj.duration() / 1e-3) as usize;
     let mut d = Demand {
         thrust_to_weight: 0.0,
@@ -258,6 +263,10 @@ fn course_example_as_specified_exceeds_the_crazyflie_motors() {
     );
     // … but the trajectory as a whole asks for more than the motors give
     assert!(d.motor_max > 0.12, "{d:?}");
+    // also for the stock 27 g vehicle (no deck, thrust/weight 1.81), barely
+    let stock = demand_of(&traj, 0.027);
+    println!("course 3×1 s, stock 27 g Crazyflie: {stock:?}");
+    assert!(stock.motor_max > 0.12, "{stock:?}");
     // open loop and closed loop of the specified course (reference plots; not asserted
     // beyond the gate, which is reached before the motors saturate)
     let _ = openloop_report("course", &traj, &[course_gate(1.0)]);
