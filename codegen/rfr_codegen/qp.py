@@ -14,7 +14,11 @@ For each problem structure below (piece durations + constraint pattern) this mod
 4. chooses ρ: OSQP's embedded code never adapts ρ, so the generator sweeps ρ over a
    log grid (adaptive_rho off, the generated tolerances) and keeps the one with the
    fewest iterations summed over the x, y, z solves;
-5. solves each axis with Python OSQP (same settings, f64) and stores the solutions and
+5. emits a second factor at a larger ρ for the infeasibility-detection phase of the Rust
+   solver (``choose_rho_detect``: fewest iterations to OSQP's δy certificate on a family
+   of infeasible variants of the problem), because the iterations to a certificate grow
+   like 1/ρ and the fast-solving ρ is small;
+6. solves each axis with Python OSQP (same settings, f64) and stores the solutions and
    iteration counts as the fixture of the Rust cross-check test.
 
 Output: ``planning/src/generated/qp_<name>.rs`` and ``planning/src/generated/mod.rs``.
