@@ -297,7 +297,7 @@ mod tests {
         let mut f = warmed();
         let mut d = dense_of(&f);
         // A small innovation: no gate and no clamp involved.
-        let _ = f.update_tof(0.52, 0.01);
+        assert_eq!(f.update_tof(0.52, 0.01), estimators::UpdateOutcome::Fused);
         assert!(d.update_tof(0.52, 0.01));
         let e = rel_diff(f.covariance(), &d.p);
         assert!(e < 1e-4, "relative covariance difference {e}");
@@ -308,8 +308,23 @@ mod tests {
         let mut f = warmed();
         let mut d = dense_of(&f);
         let p = Vector3::new(0.11, -0.19, 0.49);
-        let _ = f.update_position(&p, 0.05);
+        let out = f.update_position(&p, 0.05);
+        assert!(out.iter().all(|o| *o == estimators::UpdateOutcome::Fused));
         assert!(d.update_position(&p, 0.05));
+        let e = rel_diff(f.covariance(), &d.p);
+        assert!(e < 1e-4, "relative covariance difference {e}");
+    }
+
+    #[test]
+    fn flow_update_matches_rfr_mekf() {
+        let mut f = warmed();
+        let mut d = dense_of(&f);
+        let before = *f.covariance();
+        // rfr's filter uses its latest gyro sample, zero here (no add_imu).
+        let out = f.update_flow(0.3, -0.2, 0.2, 0.01);
+        assert!(out.iter().all(|o| *o == estimators::UpdateOutcome::Fused));
+        assert_ne!(before, *f.covariance());
+        assert!(d.update_flow(0.3, -0.2, 0.2, 0.01, &Vector3::zeros()));
         let e = rel_diff(f.covariance(), &d.p);
         assert!(e < 1e-4, "relative covariance difference {e}");
     }
