@@ -213,7 +213,8 @@ fn draw_lines<DB: DrawingBackend>(
             .iter()
             .copied()
             .filter(|(x, y)| x.is_finite() && y.is_finite());
-        let anno = if dots {
+        // In a dot plot, a two-point series is a reference line (a bound), drawn as one.
+        let anno = if dots && s.points.len() != 2 {
             chart
                 .draw_series(finite.map(|p| Circle::new(p, 2, c.filled())))
                 .map_err(perr)?
@@ -598,20 +599,20 @@ pub fn sweep_plots(runs: &[crate::sweep::Run], bound: f64) -> Result<Vec<Plot>> 
     if !nees.is_empty() {
         out.push(Plot {
             stem: "nees_cdf".into(),
-            title: "MEKF per-run mean NEES (9 dof; consistent ≈ 9)".into(),
+            title: "MEKF per-run mean NEES (9 dof; consistent ≈ 9), log scale".into(),
             spec: Spec::Lines {
-                x_label: "mean NEES",
+                x_label: "log10 of the mean NEES",
                 y_label: "share of runs",
                 series: vec![
                     Series {
                         label: "runs",
                         color: EST,
-                        points: cdf(nees),
+                        points: cdf(nees.iter().map(|v| v.max(1e-6).log10()).collect()),
                     },
                     Series {
                         label: "9 (dof)",
                         color: TRUE,
-                        points: vec![(9.0, 0.0), (9.0, 1.0)],
+                        points: vec![(9f64.log10(), 0.0), (9f64.log10(), 1.0)],
                     },
                 ],
                 dots: false,

@@ -95,6 +95,33 @@ fn report_renders_plots_without_console_errors() {
     // A blank page has ~0 ink; the table and plots (grid, axes, lines) cover several %.
     assert!(f > 0.02, "screenshot looks blank: {f:.4} of pixels inked");
 
+    // The sweep report, too (few short runs: the page, not the statistics, is tested).
+    let sw = dir.path().join("sweep");
+    let st = Command::new(env!("CARGO_BIN_EXE_rfr"))
+        .args([
+            "sweep",
+            "--scenario",
+            "hover",
+            "--duration",
+            "2",
+            "-n",
+            "8",
+            "--out",
+        ])
+        .arg(&sw)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let (png, log) = screenshot(browser, &sw.join("report.html"), dir.path());
+    let consoles: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(consoles.is_empty(), "sweep report console: {consoles:?}");
+    let f = ink(&png);
+    assert!(f > 0.02, "sweep report looks blank: {f:.4} of pixels inked");
+
     // The detectors work: a page that logs an error is caught, a blank page is blank.
     let bad = dir.path().join("bad.html");
     std::fs::write(
