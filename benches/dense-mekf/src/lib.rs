@@ -25,6 +25,8 @@ use estimators::MekfConfig;
 use linalg::{Matrix3, Matrix9, Quaternion, Vector3, Vector9};
 use nalgebra::{SMatrix, SVector};
 
+pub mod tolerances;
+
 /// 9×9 f32 matrix (nalgebra, column-major storage).
 pub type M9 = SMatrix<f32, 9, 9>;
 /// 9-vector (nalgebra).
@@ -288,7 +290,10 @@ mod tests {
         f.predict(&w, &a, 0.01).unwrap();
         d.predict(&w, &a, 0.01);
         let e = rel_diff(f.covariance(), &d.p);
-        assert!(e < 1e-5, "relative covariance difference {e}");
+        assert!(
+            e < tolerances::PREDICT_REL,
+            "relative covariance difference {e}"
+        );
         assert!((f.position() - d.x.fixed_rows::<3, 0>()).norm() < 1e-6);
     }
 
@@ -300,7 +305,10 @@ mod tests {
         assert_eq!(f.update_tof(0.52, 0.01), estimators::UpdateOutcome::Fused);
         assert!(d.update_tof(0.52, 0.01));
         let e = rel_diff(f.covariance(), &d.p);
-        assert!(e < 1e-4, "relative covariance difference {e}");
+        assert!(
+            e < tolerances::UPDATE_REL,
+            "relative covariance difference {e}"
+        );
     }
 
     #[test]
@@ -312,7 +320,10 @@ mod tests {
         assert!(out.iter().all(|o| *o == estimators::UpdateOutcome::Fused));
         assert!(d.update_position(&p, 0.05));
         let e = rel_diff(f.covariance(), &d.p);
-        assert!(e < 1e-4, "relative covariance difference {e}");
+        assert!(
+            e < tolerances::UPDATE_REL,
+            "relative covariance difference {e}"
+        );
     }
 
     #[test]
@@ -326,7 +337,10 @@ mod tests {
         assert_ne!(before, *f.covariance());
         assert!(d.update_flow(0.3, -0.2, 0.2, 0.01, &Vector3::zeros()));
         let e = rel_diff(f.covariance(), &d.p);
-        assert!(e < 1e-4, "relative covariance difference {e}");
+        assert!(
+            e < tolerances::UPDATE_REL,
+            "relative covariance difference {e}"
+        );
     }
 
     #[test]
