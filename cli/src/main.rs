@@ -148,10 +148,11 @@ struct FaultArgs {
     /// Horizontal axis of the initial tilt, azimuth from x [deg].
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     init_tilt_azimuth_deg: f64,
-    /// Start [s] of a 0.5 s optical-flow dropout (repeat or comma-separate for more).
+    /// Start [s] of a 0.5 s optical-flow dropout (repeat or comma-separate for more;
+    /// flow and ToF feed only the MEKF).
     #[arg(long, value_delimiter = ',')]
     flow_dropout: Vec<f64>,
-    /// Probability that a ToF reading is an outlier (uniform in 0..max range).
+    /// Probability that a ToF reading is an outlier (uniform in 0..max range; MEKF only).
     #[arg(long, default_value_t = 0.0)]
     tof_outliers: f64,
     /// Motor constant error: thrust delivered / commanded, all motors.
@@ -228,7 +229,8 @@ struct SweepArgs {
     seed: u64,
     /// Perturbations drawn per run: all, none, or a comma-separated list of mass,
     /// inertia, motor-constant, noise, imu-bias, init-tilt, flow-dropout, tof-outliers,
-    /// motor-fault.
+    /// motor-fault (flow-dropout and tof-outliers act on the MEKF only). Ranges:
+    /// cli/src/sweep.rs, `ranges`.
     #[arg(long, default_value = "all", value_parser = rfr::sweep::Perturbations::parse)]
     perturb: rfr::sweep::Perturbations,
     /// Tracking bound [mm RMS]; default 50 mm, the controller's limit for the figure-8
