@@ -364,6 +364,72 @@ fn infeasible_corridors_are_certified_primal_infeasible() {
 }
 
 #[test]
+fn every_out_of_reach_corridor_sample_is_certified_in_f64_and_f32() {
+    // The generator's family of infeasible variants (it chose the detection ρ on them):
+    // per piece and axis, the middle corridor sample moved 2–3 m beyond its upper bound.
+    let mut s64 =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let mut s32 =
+        SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let d = qp_slalom::data::<f64>();
+    let limit = d.settings.max_iter + d.detect.expect("detection factor").max_iter;
+    let mut worst = (0u32, 0u32);
+    for axis in 0..3 {
+        for piece in 0..qp_slalom::PIECES {
+            let base = qp_slalom::build::<f64>().expect("build");
+            let i = base
+                .rows()
+                .iter()
+                .position(|r| r.kind == RowKind::Corridor { piece, sample: 1 })
+                .expect("row");
+            let r = base.rows()[i];
+            let (mut lo, mut hi) = (r.lower, r.upper);
+            lo[axis] = r.upper[axis] + 2.0;
+            hi[axis] = r.upper[axis] + 3.0;
+            let p = slalom_with_box(piece, 1, lo, hi);
+            assert!(
+                minsnap_common::clarabel_infeasible(&p, axis),
+                "{axis}/{piece}"
+            );
+            let mut p32 = qp_slalom::build::<f32>().expect("build");
+            let c = |v: Vector3<f64>| Vector3::new(v[0] as f32, v[1] as f32, v[2] as f32);
+            p32.set_bounds(i, c(lo), c(hi)).expect("set");
+            for (name, res, it) in [
+                (
+                    "f64",
+                    s64.solve(&p).map(|_| ()),
+                    s64.axis(axis).iterations(),
+                ),
+                (
+                    "f32",
+                    s32.solve(&p32).map(|_| ()),
+                    s32.axis(axis).iterations(),
+                ),
+            ] {
+                assert_eq!(
+                    res,
+                    Err(PlanError::Solver {
+                        axis,
+                        status: Status::PrimalInfeasible
+                    }),
+                    "{name} axis {axis} piece {piece}"
+                );
+                assert!(it <= limit);
+                if name == "f64" {
+                    worst.0 = worst.0.max(it);
+                } else {
+                    worst.1 = worst.1.max(it);
+                }
+            }
+        }
+    }
+    println!(
+        "24 infeasible variants: worst iterations f64 {} f32 {} (limit {limit})",
+        worst.0, worst.1
+    );
+}
+
+#[test]
 fn non_finite_inputs_are_reported() {
     let mut solver =
         SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
