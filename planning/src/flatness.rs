@@ -43,9 +43,9 @@
 //!   vector `y_c = (−sin ψ, cos ψ, 0)` with `x_b = y_c × z_b/‖·‖`, `y_b = z_b × x_b`
 //!   (well defined there, since `y_c ⊥ x_c`), differentiated the same way. Flag
 //!   `yaw_singular`. The rotation jumps when the construction switches.
-//! * **Non-finite input**: level hover output (R = I, ω = ω̇ = 0, T = m g, equal
-//!   motor forces), non-finite fields of the flat output replaced by 0; flag
-//!   `invalid_input`.
+//! * **Non-finite input**, or finite input whose products overflow (e.g. ψ̇ = 1e300:
+//!   ψ̇² = ∞): level hover output (R = I, ω = ω̇ = 0, T = m g, equal motor forces),
+//!   non-finite fields of the flat output replaced by 0; flag `invalid_input`.
 //!
 //! Cannot do: rotor drag, motor dynamics or saturation (forces are nominal), yaw
 //! wrapping.
@@ -258,7 +258,7 @@ pub struct FlatFlags {
     /// A nominal motor force is < 0 or > the motor limit (the reference is not flyable
     /// exactly; the forces are still the exact inverse of the wrench).
     pub motor_limit: bool,
-    /// The flat output had a NaN or ∞: hover output.
+    /// The flat output had a NaN or ∞, or a result overflowed: hover output.
     pub invalid_input: bool,
 }
 
@@ -411,6 +411,17 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
     let torque = *j * omega_dot + omega.cross(&(*j * omega));
     let thrust = vehicle.mass * thrust_acc;
     let motor_forces = vehicle.motor_forces(thrust, &torque);
+    // finite input can still overflow (ψ̇², ‖t‖ of a huge acceleration): never return a
+    // non-finite state unflagged
+    if !(rotation.is_finite()
+        && omega.is_finite()
+        && omega_dot.is_finite()
+        && thrust.is_finite()
+        && torque.is_finite()
+        && motor_forces.iter().all(|f| f.is_finite()))
+    {
+        return invalid(vehicle, out);
+    }
     flags.motor_limit = motor_forces
         .iter()
         .any(|f| *f < T::ZERO || *f > vehicle.motor_max_force);

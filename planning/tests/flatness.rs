@@ -182,6 +182,28 @@ fn non_finite_input_gives_flagged_hover() {
 }
 
 #[test]
+fn overflowing_finite_input_gives_flagged_hover() {
+    // finite fields whose products overflow: ψ̇² (ω̇, torques), ‖a + g‖ (thrust)
+    let v = vehicle();
+    let mut yaw = FlatOutput::hover(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    yaw.yaw_rate = 1e300;
+    let mut acc = FlatOutput::hover(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    acc.acc = Vector3::new(1e308, 1e308, 0.0);
+    for out in [yaw, acc] {
+        let s = flat_state(&v, &out);
+        assert!(s.flags.invalid_input, "{:?}", s.flags);
+        assert!(all_finite(&s));
+    }
+    // f32 overflows much earlier (ψ̇ = 1e20: ψ̇² = 1e40 > f32::MAX)
+    let v32 = Vehicle::<f32>::crazyflie21_logging();
+    let mut y32 = FlatOutput::<f32>::hover(Vector3::new(0.0, 0.0, 1.0), 0.0);
+    y32.yaw_rate = 1e20;
+    let s = flat_state(&v32, &y32);
+    assert!(s.flags.invalid_input);
+    assert!(s.motor_forces.iter().all(|f| f.is_finite()) && s.omega_dot.is_finite());
+}
+
+#[test]
 fn f32_agrees_with_f64() {
     let v64 = vehicle();
     let v32 = Vehicle::<f32>::crazyflie21_logging();
