@@ -312,6 +312,10 @@ fn fly(a: &FlyArgs) -> Result<bool> {
             ),
         ),
         (
+            "control RMS (est − ref)".to_string(),
+            format!("{:.1} mm", s.control_rms * 1e3),
+        ),
+        (
             "estimation RMS: position".to_string(),
             format!("{:.1} mm", s.est_pos_rms * 1e3),
         ),
@@ -460,6 +464,17 @@ fn sweep(a: &SweepArgs) -> Result<()> {
         (
             format!("within {:.0} mm RMS, no crash", a.tracking_bound_mm),
             format!("{} ({:.1} %)", st.within_bound, pct(st.within_bound)),
+        ),
+        (
+            format!(
+                "controller alone: est. within {:.0} mm, no crash",
+                a.tracking_bound_mm
+            ),
+            format!(
+                "{} ({:.1} %)",
+                st.control_within_bound,
+                pct(st.control_within_bound)
+            ),
         ),
         (
             "tracking RMS median / p95 (no crash)".to_string(),

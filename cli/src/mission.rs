@@ -179,6 +179,9 @@ pub struct Flight {
 pub struct Summary {
     /// Tracking error (truth − reference) RMS [m].
     pub tracking_rms: f64,
+    /// Control error (estimate − reference) RMS [m]: what the controller sees and
+    /// closes; the difference to `tracking_rms` is the estimator's.
+    pub control_rms: f64,
     /// Tracking error maximum [m].
     pub tracking_max: f64,
     /// Position estimation error RMS [m].
@@ -573,7 +576,7 @@ fn mekf_nees(m: &Mekf<f32>, x: &QuadrotorState<f64>) -> Option<f64> {
 
 fn finish_summary(s: &mut Summary, samples: &[Sample]) {
     let n = samples.len().max(1) as f64;
-    let mut acc = [0.0f64; 4];
+    let mut acc = [0.0f64; 5];
     for x in samples {
         let q = &x.q_est;
         if !(x.p_est.is_finite()
@@ -586,11 +589,13 @@ fn finish_summary(s: &mut Summary, samples: &[Sample]) {
         acc[0] += e * e;
         s.tracking_max = s.tracking_max.max(e);
         acc[1] += (x.x.position - x.p_est).norm_squared();
+        acc[4] += (x.p_est - x.p_ref).norm_squared();
         acc[2] += (x.x.velocity - x.v_est).norm_squared();
         let a = x.x.attitude.angle_to(&x.q_est).to_degrees();
         acc[3] += a * a;
     }
     s.tracking_rms = (acc[0] / n).sqrt();
+    s.control_rms = (acc[4] / n).sqrt();
     s.est_pos_rms = (acc[1] / n).sqrt();
     s.est_vel_rms = (acc[2] / n).sqrt();
     s.est_att_rms_deg = (acc[3] / n).sqrt();

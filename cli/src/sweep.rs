@@ -320,6 +320,9 @@ pub struct Stats {
     pub crashes: usize,
     /// Runs without crash whose tracking RMS is within the bound.
     pub within_bound: usize,
+    /// Runs without crash whose control error (estimate − reference) RMS is within the
+    /// bound: the controller's share, without the estimator's drift.
+    pub control_within_bound: usize,
     /// The tracking bound used [m] (RMS).
     pub bound: f64,
     /// Tracking RMS over the runs that did not crash: median and 95th percentile [m].
@@ -375,6 +378,9 @@ pub fn stats(runs: &[Run], bound: f64) -> Stats {
         rms.push(m.tracking_rms);
         if m.tracking_rms <= bound {
             s.within_bound += 1;
+        }
+        if m.control_rms <= bound {
+            s.control_within_bound += 1;
         }
     }
     let rms = sorted(rms);
@@ -444,6 +450,7 @@ pub fn write_csv(path: &std::path::Path, runs: &[Run]) -> Result<()> {
         "crashed",
         "tracking_rms",
         "tracking_max",
+        "control_rms",
         "est_pos_rms",
         "est_att_rms_deg",
         "nees_mean",
@@ -478,6 +485,7 @@ pub fn write_csv(path: &std::path::Path, runs: &[Run]) -> Result<()> {
                 row.push(u8::from(m.crash.is_some()).to_string());
                 row.push(format!("{:.6e}", m.tracking_rms));
                 row.push(format!("{:.6e}", m.tracking_max));
+                row.push(format!("{:.6e}", m.control_rms));
                 row.push(format!("{:.6e}", m.est_pos_rms));
                 row.push(format!("{:.4}", m.est_att_rms_deg));
                 row.push(m.nees_mean.map_or(String::new(), |v| format!("{v:.4}")));
@@ -487,7 +495,7 @@ pub fn write_csv(path: &std::path::Path, runs: &[Run]) -> Result<()> {
                 row.push(m.crash.clone().unwrap_or_else(|| "ok".into()));
             }
             Err(e) => {
-                row.extend(["1", "", "", "", "", "", "", "", ""].map(String::from));
+                row.extend(["1", "", "", "", "", "", "", "", "", ""].map(String::from));
                 row.push(format!("failed to start: {e}"));
             }
         }
