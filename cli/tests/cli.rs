@@ -147,6 +147,7 @@ fn sweep_is_deterministic_across_threads_and_every_run_replays_with_fly() {
         "NaN motor commands",
         "crashed",
         "within 50 mm",
+        "controller alone",
         "MEKF NEES",
         "worst #1",
     ] {
