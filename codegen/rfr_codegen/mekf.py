@@ -245,12 +245,19 @@ def yaw_function() -> Function:
 USES_MEAS = "use linalg::{Matrix3, Real, Vector9};"
 
 
+def _render(generator, title, inputs, outputs, uses, functions):
+    """`render_file` with the unit brackets of the input/output lists escaped (`\\[m\\]`),
+    so that rustdoc does not read them as intra-doc links."""
+    esc = lambda items: [t.replace("[", "\\[").replace("]", "\\]") for t in items]  # noqa: E731
+    return render_file(generator, title, esc(inputs), esc(outputs), uses, functions)
+
+
 def generate() -> dict[str, str]:
     files = {}
     ns = "estimators/src/generated"
     st = "`x`: error state (p world [m], v body [m/s], δ [rad]), linalg `Vector9`"
     rr = "`r`: nominal rotation body → world (`Matrix3`)"
-    files[f"{ns}/mekf_predict.rs"] = render_file(
+    files[f"{ns}/mekf_predict.rs"] = _render(
         GENERATOR,
         "MEKF prediction: state-transition Jacobian and covariance prediction.",
         [rr, "`v`: body velocity [m/s]", "`omega`: body rate [rad/s]",
@@ -261,7 +268,7 @@ def generate() -> dict[str, str]:
         "use linalg::{Matrix3, Matrix9, Real, Vector3};",
         predict_functions(),
     )
-    files[f"{ns}/mekf_reset.rs"] = render_file(
+    files[f"{ns}/mekf_reset.rs"] = _render(
         GENERATOR,
         "MEKF attitude-reset covariance correction (Mueller, Hehn, D'Andrea 2015).",
         ["`delta`: attitude error being moved into the quaternion [rad]",
@@ -270,19 +277,19 @@ def generate() -> dict[str, str]:
         "use linalg::{Matrix9, Real, Vector3};",
         [reset_function()],
     )
-    files[f"{ns}/mekf_tof.rs"] = render_file(
+    files[f"{ns}/mekf_tof.rs"] = _render(
         GENERATOR, "MEKF measurement model: ToF range (VL53L1x).", [st, rr],
         ["h [m]", "`jac`: ∂h/∂x"], USES_MEAS, [tof_function()])
-    files[f"{ns}/mekf_flow.rs"] = render_file(
+    files[f"{ns}/mekf_flow.rs"] = _render(
         GENERATOR, "MEKF measurement model: optical flow (PMW3901), x and y.",
         [st, rr, "`omega`: body rate [rad/s]", "`z`: height clamped ≥ 0.1 m [m]",
          "`dt`: flow integration time [s]", "constants N = 35 px, θ = 0.71674 rad"],
         ["h [pixels over dt]", "`jac`: ∂h/∂x"], "use linalg::{Matrix3, Real, Vector3, Vector9};",
         flow_functions())
-    files[f"{ns}/mekf_position.rs"] = render_file(
+    files[f"{ns}/mekf_position.rs"] = _render(
         GENERATOR, "MEKF measurement model: motion-capture position (three scalars).", [st, rr],
         ["h [m]", "`jac`: ∂h/∂x"], USES_MEAS, position_functions())
-    files[f"{ns}/mekf_yaw.rs"] = render_file(
+    files[f"{ns}/mekf_yaw.rs"] = _render(
         GENERATOR, "MEKF measurement model: yaw.", [st, rr], ["h [rad]", "`jac`: ∂h/∂x"],
         USES_MEAS, [yaw_function()])
     mods = sorted(p.rsplit("/", 1)[1][:-3] for p in files)

@@ -4,15 +4,15 @@
 //! `python -m rfr_codegen` in `codegen/` (`--check` verifies this file is current).
 //!
 //! Inputs:
-//! * `x`: error state (p world [m], v body [m/s], δ [rad]), linalg `Vector9`
+//! * `x`: error state (p world \[m\], v body \[m/s\], δ \[rad\]), linalg `Vector9`
 //! * `r`: nominal rotation body → world (`Matrix3`)
-//! * `omega`: body rate [rad/s]
-//! * `z`: height clamped ≥ 0.1 m [m]
-//! * `dt`: flow integration time [s]
+//! * `omega`: body rate \[rad/s\]
+//! * `z`: height clamped ≥ 0.1 m \[m\]
+//! * `dt`: flow integration time \[s\]
 //! * constants N = 35 px, θ = 0.71674 rad
 //!
 //! Outputs:
-//! * h [pixels over dt]
+//! * h \[pixels over dt\]
 //! * `jac`: ∂h/∂x
 //!
 //! Operation count per function (CSE'd code as printed: add/sub, mul, div, calls):

@@ -4,11 +4,11 @@
 //! `python -m rfr_codegen` in `codegen/` (`--check` verifies this file is current).
 //!
 //! Inputs:
-//! * `x`: error state (p world [m], v body [m/s], δ [rad]), linalg `Vector9`
+//! * `x`: error state (p world \[m\], v body \[m/s\], δ \[rad\]), linalg `Vector9`
 //! * `r`: nominal rotation body → world (`Matrix3`)
 //!
 //! Outputs:
-//! * h [m]
+//! * h \[m\]
 //! * `jac`: ∂h/∂x
 //!
 //! Operation count per function (CSE'd code as printed: add/sub, mul, div, calls):

@@ -5,10 +5,10 @@
 //!
 //! Inputs:
 //! * `r`: nominal rotation body → world (`Matrix3`)
-//! * `v`: body velocity [m/s]
-//! * `omega`: body rate [rad/s]
-//! * `acc`: specific force, body [m/s²]
-//! * `dt`: step [s]
+//! * `v`: body velocity \[m/s\]
+//! * `omega`: body rate \[rad/s\]
+//! * `acc`: specific force, body \[m/s²\]
+//! * `dt`: step \[s\]
 //! * `q`: diagonal process noise added after the propagation
 //! * `p`: covariance (upper triangle read)
 //! * constant g = 9.81 m/s²

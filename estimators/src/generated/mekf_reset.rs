@@ -4,7 +4,7 @@
 //! `python -m rfr_codegen` in `codegen/` (`--check` verifies this file is current).
 //!
 //! Inputs:
-//! * `delta`: attitude error being moved into the quaternion [rad]
+//! * `delta`: attitude error being moved into the quaternion \[rad\]
 //! * `p`: covariance (upper triangle read)
 //!
 //! Outputs:
