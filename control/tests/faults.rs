@@ -13,6 +13,7 @@ use control::{
 };
 use linalg::{Quaternion, Vector3};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use proptest::test_runner::TestRunner;
 
 fn nasty() -> impl Strategy<Value = f32> {
@@ -109,7 +110,8 @@ fn controller(firmware: bool) -> LeeController<f32> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None,
+ rng_seed: RngSeed::Fixed(1114113), ..ProptestConfig::default() })]
 
     /// Power distribution on its own: any thrust/torque/battery voltage, both mixings.
     #[test]
@@ -168,6 +170,7 @@ fn lee_and_mixer_give_finite_bounded_commands() {
             let mut runner = TestRunner::new(ProptestConfig {
                 cases: 256,
                 failure_persistence: None,
+                rng_seed: RngSeed::Fixed(1114114),
                 ..ProptestConfig::default()
             });
             let strat = (

@@ -11,6 +11,7 @@ use estimators::mekf::{MekfStats, RejectReason};
 use estimators::{FilterError, Madgwick, Mahony, Mekf, MekfConfig, UpdateOutcome};
 use linalg::{Quaternion, Vector3};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// Tolerances of this file (each with its reason).
 mod tol {
@@ -136,7 +137,8 @@ fn tof_update_finite_at_level_and_near_90_degrees_firmware_182() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None,
+ rng_seed: RngSeed::Fixed(1114113), ..ProptestConfig::default() })]
     /// #182, as a property: no f32 unit quaternion has R22 > 1 or a non-finite ToF update.
     #[test]
     fn r22_never_exceeds_one_in_f32(w in -1f32..1.0, x in -1e-3f32..1e-3, y in -1e-3f32..1e-3, z in -1f32..1.0) {
@@ -598,7 +600,8 @@ fn has_non_finite(v: &[f32]) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None,
+ rng_seed: RngSeed::Fixed(1114114), ..ProptestConfig::default() })]
 
     /// Every MEKF entry point, any sequence, any values: the filter stays sane, a
     /// non-finite input never changes the state and is counted, and every measurement
