@@ -34,6 +34,6 @@ if [[ "${QUICK:-0}" == 1 ]]; then
 fi
 lscpu | grep -E '^(Model name|CPU\(s\)|Thread|Core)' || true
 uptime
-cargo bench -p benches --benches -- "${args[@]}"
+cargo bench -p benches --bench '*' -- "${args[@]}"
 crit="${CARGO_TARGET_DIR:-$root/target}/criterion"
 python3 scripts/bench_report.py write "$run" BENCHMARKS.md --criterion "$crit"
