@@ -241,8 +241,28 @@ check_bench_target() {
     RFR_BENCH_RUNS=2 bash scripts/bench-target.sh
 }
 
+check_fuzz() {
+    # The cargo-fuzz workspace (fuzz/, RELIABILITY.md): formatting, then every committed
+    # fuzz input (fuzz/corpus, fuzz/regressions) replayed through the same harness on
+    # stable — no nightly or cargo-fuzz needed. RFR_FUZZ_SMOKE=1 adds a 10 s libFuzzer run
+    # per target (needs `cargo +nightly fuzz`; its release build with sanitizer
+    # instrumentation takes minutes, hence not by default).
+    # The root workspace's target dir: dependencies built by the steps above are reused
+    # where their features and profile match.
+    export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
+    (cd fuzz && cargo fmt --all -- --check)
+    (cd fuzz && cargo test -p rfr-fuzz-harness --features cli)
+    if [ "${RFR_FUZZ_SMOKE:-0}" = 1 ]; then
+        local t
+        for t in flightlog_parse trajectory_csv params_toml plan_toml firmware_measurements; do
+            cargo +nightly fuzz run "$t" "$(mktemp -d)" "fuzz/corpus/$t" --features cli -- \
+                -max_total_time=10 -max_len=4096 -rss_limit_mb=2048
+        done
+    fi
+}
+
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi"
+STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -266,6 +286,7 @@ step target-host "on-target runner: host side" check_on_target_host_side
 step qemu "QEMU on-target tests" check_qemu
 step bench-target "on-target benchmark harness (QEMU)" check_bench_target
 step c-abi "C program linking the firmware staticlib (QEMU)" check_c_abi
+step fuzz "fuzz corpus replay (fuzz/)" check_fuzz
 summary
 echo
 if [ "${#ONLY[@]}" -gt 0 ]; then
