@@ -30,6 +30,15 @@
 //!   `exp(−½[δ]×)` to second order (coefficient ⅛ instead of ⅙).
 //! * **Gating:** a scalar whose innovation exceeds `gate_sigma` standard deviations of
 //!   its innovation covariance is not fused (counted in [`MekfStats::gated`]).
+//! * **Height re-acquisition:** a gate alone can lock the truth out. With the height
+//!   prior wide (1 m at start), any ToF outlier within 5 m passes the gate, is fused, and
+//!   collapses the height variance to the sensor's millimetres; every true reading after
+//!   it is then "beyond 5σ" and refused, for the rest of the flight. So after
+//!   `tof_reacquire_after` consecutive gated ToF readings the height is taken as lost:
+//!   its variance is reset to `init_std_z²` (correlations with the other states
+//!   dropped) and that reading is fused (counted in [`MekfStats::tof_reacquired`]). Rare
+//!   independent outliers do not trigger it (8 in a row at a 5 % outlier rate: 4e-11);
+//!   a persistent step in the floor (a table) does, as in PX4's EKF2 height reset.
 //! * **Rejection:** non-finite values, non-positive noise, or values outside the
 //!   configured ranges are never fused (counted).
 //! * **Vector update** [`Mekf::update_position_vector`]: the same measurement as one
@@ -106,6 +115,10 @@ pub struct MekfConfig<T> {
     pub tof_max_range: T,
     /// ToF is used only when `R22` (cosine of the tilt) exceeds this (0.1, firmware).
     pub tof_min_r22: T,
+    /// Consecutive gated ToF readings after which the height is re-acquired (8, i.e.
+    /// 0.2 s at the VL53L1x's 40 Hz; 0 disables). See the module docs. Cannot tell a
+    /// lost estimate from a sensor that is persistently wrong: either way the ToF wins.
+    pub tof_reacquire_after: u32,
     /// Height used by the flow model is clamped at ≥ this, m (0.1, firmware).
     pub flow_min_height: T,
     /// Largest accepted |flow| per axis in model pixels (30, i.e. 300 raw counts).
@@ -139,6 +152,7 @@ impl<T: Real> Default for MekfConfig<T> {
             tof_cone_half_angle: f(0.0),
             tof_max_range: f(4.0),
             tof_min_r22: f(0.1),
+            tof_reacquire_after: 8,
             flow_min_height: f(0.1),
             flow_max_pixels: f(30.0),
             max_abs_position: f(1000.0),
@@ -225,6 +239,8 @@ pub struct MekfStats {
     pub rejected_out_of_range: u32,
     /// Scalars refused for a non-positive innovation variance.
     pub rejected_numeric: u32,
+    /// Height re-acquisitions after `tof_reacquire_after` consecutive gated ToF readings.
+    pub tof_reacquired: u32,
 }
 
 /// The MEKF. About 150 scalars (≈0.6 KB in f32, the 9×9 covariance included), all in
@@ -243,6 +259,8 @@ pub struct Mekf<T> {
     imu_time: T,
     gyro_latest: Vector3<T>,
     flying: bool,
+    /// Consecutive ToF readings refused by the gate.
+    tof_gated_run: u32,
     stats: MekfStats,
 }
 
@@ -278,6 +296,7 @@ impl<T: Real> Mekf<T> {
             imu_time: T::ZERO,
             gyro_latest: Vector3::zeros(),
             flying: true,
+            tof_gated_run: 0,
             stats: MekfStats::default(),
         };
         f.reinit(&config, position, attitude)?;
@@ -336,6 +355,7 @@ impl<T: Real> Mekf<T> {
         self.imu_time = T::ZERO;
         self.gyro_latest = Vector3::zeros();
         self.flying = true;
+        self.tof_gated_run = 0;
         self.stats = MekfStats::default();
         self.bound_covariance();
         Ok(())
@@ -605,9 +625,37 @@ impl<T: Real> Mekf<T> {
             pred = self.x[2] / c;
         }
         let y = range - pred - self.pending_attitude(&h);
-        let out = self.fuse(&h, y, std * std);
+        let mut out = self.fuse(&h, y, std * std);
+        match out {
+            UpdateOutcome::Fused => self.tof_gated_run = 0,
+            UpdateOutcome::Gated => {
+                bump(&mut self.tof_gated_run);
+                let n = self.config.tof_reacquire_after;
+                if n > 0 && self.tof_gated_run >= n {
+                    self.tof_gated_run = 0;
+                    self.reacquire_height();
+                    bump(&mut self.stats.tof_reacquired);
+                    // The state is unchanged, so h and y still hold; only P moved.
+                    out = self.fuse(&h, y, std * std);
+                }
+            }
+            UpdateOutcome::Rejected(_) => {}
+        }
         self.reset_attitude();
         out
+    }
+
+    /// Height taken as unknown again: `P_zz = init_std_z²`, the z row and column
+    /// otherwise zero (a principal submatrix with a positive diagonal entry beside it:
+    /// P stays positive semi-definite).
+    fn reacquire_height(&mut self) {
+        let v = self.config.init_std_z * self.config.init_std_z;
+        for i in 0..9 {
+            self.p.data[i][2] = T::ZERO;
+            self.p.data[2][i] = T::ZERO;
+        }
+        self.p.data[2][2] = v;
+        self.bound_covariance();
     }
 
     /// Optical flow: `dpx`, `dpy` model pixels (body axes, see [`crate::units`]) over

@@ -96,3 +96,8 @@ pub const COMPLEMENTARY_CONVERGED_RAD: f64 = 1e-3;
 /// Madgwick with β = 0 vs the exact exponential for 1 s at 0.6 rad/s with 1 ms Euler
 /// steps: first-order integration error ≈ |ω|² dt · t / 2 ≈ 2e-4 rad.
 pub const EULER_INTEGRATION_RAD: f64 = 1e-3;
+/// Converged hover at 1 m on exact ToF readings (2.5 mm std), then runs of gated
+/// outliers: the height must not move. A fused outlier of 0.1–3 m would move it by at
+/// least ≈ (P_zz/(P_zz + r))·0.1 m, i.e. centimetres with the converged P_zz ≈ r; drift
+/// from the exact hover IMU is ≈ 0. 1 mm.
+pub const TOF_OUTLIER_HOLD_M: f64 = 1e-3;

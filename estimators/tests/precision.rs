@@ -31,6 +31,7 @@ fn to_f32(c: &MekfConfig<f64>) -> MekfConfig<f32> {
         tof_cone_half_angle: f(c.tof_cone_half_angle),
         tof_max_range: f(c.tof_max_range),
         tof_min_r22: f(c.tof_min_r22),
+        tof_reacquire_after: c.tof_reacquire_after,
         flow_min_height: f(c.flow_min_height),
         flow_max_pixels: f(c.flow_max_pixels),
         max_abs_position: f(c.max_abs_position),
