@@ -212,7 +212,7 @@ fn zero_or_non_unit_initial_quaternion_firmware_453() {
 /// The #320 scenario in f32: hovering with a noisy IMU (gyro 5 mrad/s, accelerometer
 /// 0.05 m/s² white noise per 1 kHz sample), 5 s of 100 Hz mocap (1 cm), then 60 s with
 /// no position at all. Returns the filter at the end of the outage, the truth, the noise
-/// generator and the largest `|P_ij| / √(P_ii P_jj)` of the position block seen (above 1:
+/// generator and the largest `|P_ij| / √(P_ii P_jj)` seen (above 1:
 /// the covariance is no longer positive semi-definite).
 fn outage_60_s() -> (Mekf<f32>, Vector3<f32>, Rng, f32) {
     let truth = Vector3::new(0.3f32, -0.2, 1.0);
@@ -231,7 +231,7 @@ fn outage_60_s() -> (Mekf<f32>, Vector3<f32>, Rng, f32) {
         if ms % 100 == 0 {
             assert_sane(&f, "while unobserved");
             let c = f.covariance();
-            for i in 0..3 {
+            for i in 0..9 {
                 for j in 0..i {
                     let r = c.data[i][j].abs() / (c.data[i][i] * c.data[j][j]).sqrt();
                     worst_corr = worst_corr.max(r);
@@ -282,10 +282,6 @@ fn positioning_lost_60_s_stays_bounded_firmware_320() {
             refused forever — no re-convergence after a 60 s outage (reported)"]
 fn positioning_restored_after_60_s_reconverges_firmware_320() {
     let (mut f, truth, mut rng, worst_corr) = outage_60_s();
-    assert!(
-        worst_corr <= 1.0 + 1e-3,
-        "position covariance not positive semi-definite: correlation {worst_corr}"
-    );
     let gate = f.config().gate_sigma;
     for ms in 0..5000 {
         noisy_hover_imu(&mut f, &mut rng);
@@ -304,6 +300,10 @@ fn positioning_restored_after_60_s_reconverges_firmware_320() {
             }
         }
     }
+    assert!(
+        worst_corr <= 1.0 + 1e-3,
+        "covariance not positive semi-definite: correlation {worst_corr}"
+    );
     let err = (f.position() - truth).norm();
     assert!(
         err < tol::RECONVERGED_M,
@@ -402,6 +402,12 @@ fn zero_imu_burst(burst_ms: usize) -> f32 {
         }
     }
     assert_sane(&f, "after a zero-IMU burst");
+    println!(
+        "zero-IMU burst of {burst_ms} ms, 10 s later: position {:?}, velocity {:?}, {:?}",
+        f.position(),
+        f.velocity_body(),
+        f.stats()
+    );
     (f.position() - truth).norm()
 }
 
@@ -417,13 +423,15 @@ fn short_zero_imu_burst_recovers_firmware_635() {
 }
 
 /// #635 — FAILS on rfr (reported): a 2 s burst of all-zero IMU packets drives the
-/// estimate to ≈ −20 m/s; afterwards every ToF and mocap scalar is beyond the innovation
-/// gate, so the filter never recovers (measured: 200+ m off after 10 s of good data).
-/// The firmware's kalman supervisor resets the filter when |p| > 100 m or |v| > 10 m/s;
-/// rfr's MEKF and the firmware app have no such bound.
+/// estimate to ≈ −20 m/s; afterwards the mocap and ToF scalars are beyond the innovation
+/// gate. Since a994a7d the MEKF re-acquires the height after 8 gated ToF readings (149
+/// times in these 10 s), but the vertical velocity stays at −19.4 m/s, so the height
+/// saw-tooths between re-acquisitions (0.81 m at the end, 19 cm off) and 2222 scalars are
+/// gated. The firmware's kalman supervisor resets the filter when |p| > 100 m or
+/// |v| > 10 m/s; rfr's MEKF and the firmware app have no velocity bound or reset.
 #[test]
-#[ignore = "bug: after a 2 s zero-IMU burst every measurement is gated forever — no state \
-            bound / reset supervisor in the MEKF or firmware app (reported)"]
+#[ignore = "bug: after a 2 s zero-IMU burst the velocity stays at -19 m/s; ToF height \
+            re-acquisition alone cannot recover it — no velocity bound / reset (reported)"]
 fn long_zero_imu_burst_recovers_firmware_635() {
     let err = zero_imu_burst(2000);
     assert!(
