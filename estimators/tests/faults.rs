@@ -446,7 +446,7 @@ fn long_zero_imu_burst_recovers_firmware_635() {
 /// dark floor (ToF ≈ 1 cm, below the flow model's 0.1 m height clamp). rfr has no
 /// on-ground flow check: the stuck 3 px/10 ms readings are gated at first, then — as the
 /// unobserved velocity variance grows — partly fused, and the position drifts. What is
-/// asserted: the filter stays finite and bounded and the gating is counted; the drift
+/// asserted: the filter stays finite and bounded and the refusals are counted; the drift
 /// after 10 s is printed (RELIABILITY.md records it as a limitation).
 #[test]
 fn stuck_flow_on_the_ground_firmware_617() {
@@ -478,7 +478,12 @@ fn stuck_flow_on_the_ground_firmware_617() {
          horizontal drift {drift:.3} m",
         s.fused, s.gated
     );
-    assert!(s.gated > 0, "stuck flow was never gated");
+    // Counted as gated today; a fix that refuses flow on the ground counts it as
+    // out of range instead — either way the fault is counted.
+    assert!(
+        s.gated + s.rejected_out_of_range > 0,
+        "stuck flow never gated or refused"
+    );
     assert_sane(&f, "after 10 s of stuck flow");
 }
 
