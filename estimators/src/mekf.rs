@@ -39,6 +39,31 @@
 //!   dropped) and that reading is fused (counted in [`MekfStats::tof_reacquired`]). Rare
 //!   independent outliers do not trigger it (8 in a row at a 5 % outlier rate: 4e-11);
 //!   a persistent step in the floor (a table) does, as in PX4's EKF2 height reset.
+//! * **State supervisor** (the firmware's `kalmanSupervisorIsStateWithinBounds`): at the
+//!   end of every prediction, if a position component exceeds `supervisor_max_position`
+//!   (100 m), a body-velocity component exceeds `supervisor_max_velocity` (10 m/s), or
+//!   the state, attitude or covariance is non-finite, the filter is re-initialised in
+//!   place (counted in [`MekfStats::supervisor_resets`]; other counters, the flying flag
+//!   and the configuration kept). The attitude is kept if finite and non-zero
+//!   (re-normalised; else identity) and becomes the reversion target; the position is the
+//!   current estimate clamped into ±`supervisor_max_position` (origin if non-finite);
+//!   velocity zero; covariance the initial one except the velocity variance, which is
+//!   widened to `supervisor_max_velocity²` (the velocity is unknown, not at rest: with
+//!   the initial 0.01 m/s the measurements are gated again). Consequence: the position error built up
+//!   before the trigger is kept, and only the initial variances (100 m horizontal, 1 m
+//!   vertical) let the next measurements pull it back; a height error beyond
+//!   `gate_sigma · init_std_z` (5 m) is refused until the ToF re-acquisition fires. The
+//!   firmware instead resets to its configured initial position. Caught only at a
+//!   prediction: a measurement cannot push the state out of bounds by more than its gate.
+//!   Cannot tell a real 10 m/s flight from a diverged one: raise the bound for that.
+//!   Second trigger (not in the firmware): `supervisor_gated_positions` consecutive
+//!   [`Mekf::update_position`] calls with a gated scalar re-initialise the same way at the
+//!   measured position — a velocity just under the bound (e.g. −8.5 m/s after a 2 s
+//!   zero-IMU burst) with its small variance otherwise gates every position for good.
+//!   [`Mekf::update_position_vector`] does not count towards it. Third trigger:
+//!   `supervisor_tof_relosses` ToF height re-acquisitions in a row, each lost again
+//!   before a ToF reading fuses plainly (the vertical velocity is wrong, so the height
+//!   saw-tooths between re-acquisitions).
 //! * **Rejection:** non-finite values, non-positive noise, or values outside the
 //!   configured ranges are never fused (counted).
 //! * **Vector update** [`Mekf::update_position_vector`]: the same measurement as one
@@ -125,6 +150,23 @@ pub struct MekfConfig<T> {
     pub flow_max_pixels: T,
     /// Largest accepted |position| component, m (1000).
     pub max_abs_position: T,
+    /// State supervisor: re-initialise when a position component exceeds this, m (100,
+    /// firmware; 0 or ∞ disables). See the module docs.
+    pub supervisor_max_position: T,
+    /// State supervisor: re-initialise when a body-velocity component exceeds this, m/s
+    /// (10, firmware; 0 or ∞ disables). See the module docs.
+    pub supervisor_max_velocity: T,
+    /// State supervisor: re-initialise at the measured position when the balance of
+    /// [`Mekf::update_position`] calls (+1 with a gated scalar, −1 without, never below
+    /// 0) reaches this (20, i.e. ≥ 0.2 s of 100 Hz motion capture mostly gated; 0
+    /// disables; not in the firmware). Cannot tell a lost estimate from a motion-capture
+    /// system that is persistently wrong: the mocap wins.
+    pub supervisor_gated_positions: u32,
+    /// State supervisor: re-initialise after this many ToF height re-acquisitions in a
+    /// row with no ToF reading fused in between without one (3; 0 disables; not in the
+    /// firmware): the height is lost again at once, so the vertical velocity is wrong.
+    /// A step in the floor re-acquires once and is then tracked: no reset.
+    pub supervisor_tof_relosses: u32,
 }
 
 impl<T: Real> Default for MekfConfig<T> {
@@ -156,6 +198,10 @@ impl<T: Real> Default for MekfConfig<T> {
             flow_min_height: f(0.1),
             flow_max_pixels: f(30.0),
             max_abs_position: f(1000.0),
+            supervisor_max_position: f(100.0),
+            supervisor_max_velocity: f(10.0),
+            supervisor_gated_positions: 20,
+            supervisor_tof_relosses: 3,
         }
     }
 }
@@ -193,7 +239,9 @@ impl<T: Real> MekfConfig<T> {
             && self.attitude_reversion >= T::ZERO
             && self.attitude_reversion < T::ONE
             && self.gate_sigma > T::ZERO
-            && !self.gate_sigma.is_nan();
+            && !self.gate_sigma.is_nan()
+            && self.supervisor_max_position >= T::ZERO
+            && self.supervisor_max_velocity >= T::ZERO;
         if ok {
             Ok(())
         } else {
@@ -241,6 +289,8 @@ pub struct MekfStats {
     pub rejected_numeric: u32,
     /// Height re-acquisitions after `tof_reacquire_after` consecutive gated ToF readings.
     pub tof_reacquired: u32,
+    /// Re-initialisations by the state supervisor (see the module docs).
+    pub supervisor_resets: u32,
 }
 
 /// The MEKF. About 150 scalars (≈0.6 KB in f32, the 9×9 covariance included), all in
@@ -261,6 +311,10 @@ pub struct Mekf<T> {
     flying: bool,
     /// Consecutive ToF readings refused by the gate.
     tof_gated_run: u32,
+    /// Balance of `update_position` calls with / without a gated scalar.
+    position_gated_run: u32,
+    /// ToF re-acquisitions with no plainly fused ToF reading in between.
+    tof_reloss_run: u32,
     stats: MekfStats,
 }
 
@@ -297,6 +351,8 @@ impl<T: Real> Mekf<T> {
             gyro_latest: Vector3::zeros(),
             flying: true,
             tof_gated_run: 0,
+            position_gated_run: 0,
+            tof_reloss_run: 0,
             stats: MekfStats::default(),
         };
         f.reinit(&config, position, attitude)?;
@@ -356,6 +412,8 @@ impl<T: Real> Mekf<T> {
         self.gyro_latest = Vector3::zeros();
         self.flying = true;
         self.tof_gated_run = 0;
+        self.position_gated_run = 0;
+        self.tof_reloss_run = 0;
         self.stats = MekfStats::default();
         self.bound_covariance();
         Ok(())
@@ -522,7 +580,61 @@ impl<T: Real> Mekf<T> {
         self.q = q;
         self.r = q.to_rotation_matrix();
         bump(&mut self.stats.predictions);
+        if !self.state_within_bounds() {
+            self.supervisor_reset(None);
+        }
         Ok(())
+    }
+
+    /// Whether the state is within the supervisor's bounds (a bound of 0 or ∞ is not
+    /// checked) and the state, attitude and covariance are finite.
+    fn state_within_bounds(&self) -> bool {
+        let active = |b: T| b > T::ZERO && b.is_finite();
+        let (bp, bv) = (
+            self.config.supervisor_max_position,
+            self.config.supervisor_max_velocity,
+        );
+        let mut ok = self.x.is_finite() && self.q.is_finite() && self.p.is_finite();
+        for i in 0..3 {
+            // A NaN component fails `<=` (and `is_finite` above).
+            ok &= !active(bp) || self.x[i].abs() <= bp;
+            ok &= !active(bv) || self.x[3 + i].abs() <= bv;
+        }
+        ok
+    }
+
+    /// The state supervisor's reset (module docs), in place, at `at` (a measured
+    /// position) or else the current position; both clamped into the position bound.
+    /// Keeps the counters (plus one reset), the flying flag and the config.
+    fn supervisor_reset(&mut self, at: Option<Vector3<T>>) {
+        let bp = self.config.supervisor_max_position;
+        let bp = if bp > T::ZERO { bp } else { T::INFINITY };
+        let mut pos = at.unwrap_or_else(|| self.position());
+        if !pos.is_finite() {
+            pos = Vector3::zeros();
+        }
+        for i in 0..3 {
+            pos[i] = pos[i].max(-bp).min(bp);
+        }
+        let q = self.q.try_normalize().unwrap_or_else(Quaternion::identity);
+        let (stats, flying, config) = (self.stats, self.flying, self.config);
+        // Cannot fail: the config was validated when set, q is normalised (or identity)
+        // and pos is finite. Should it fail, leave the filter as it is.
+        if self.reinit(&config, pos, q).is_ok() {
+            self.stats = stats;
+            self.flying = flying;
+            bump(&mut self.stats.supervisor_resets);
+            // The velocity is unknown, not "at rest" (`init_std_vel`, meant for a start on
+            // the ground): with that prior every measurement after a divergence is gated
+            // again. Its variance becomes the bound², so the next measurements set it.
+            let bv = config.supervisor_max_velocity;
+            if bv > T::ZERO && bv.is_finite() {
+                for i in 3..6 {
+                    self.p.data[i][i] = self.p.data[i][i].max(bv * bv);
+                }
+                self.bound_covariance();
+            }
+        }
     }
 
     /// Motion-capture position (world, m) with standard deviation `std` (m): three
@@ -544,6 +656,16 @@ impl<T: Real> Mekf<T> {
             out[i] = self.fuse(&h, y, std * std);
         }
         self.reset_attitude();
+        if out.contains(&UpdateOutcome::Gated) {
+            bump(&mut self.position_gated_run);
+            let n = self.config.supervisor_gated_positions;
+            if n > 0 && self.position_gated_run >= n {
+                // Re-initialised at this measurement (checked finite and in range above).
+                self.supervisor_reset(Some(*pos));
+            }
+        } else {
+            self.position_gated_run = self.position_gated_run.saturating_sub(1);
+        }
         out
     }
 
@@ -627,7 +749,10 @@ impl<T: Real> Mekf<T> {
         let y = range - pred - self.pending_attitude(&h);
         let mut out = self.fuse(&h, y, std * std);
         match out {
-            UpdateOutcome::Fused => self.tof_gated_run = 0,
+            UpdateOutcome::Fused => {
+                self.tof_gated_run = 0;
+                self.tof_reloss_run = 0;
+            }
             UpdateOutcome::Gated => {
                 bump(&mut self.tof_gated_run);
                 let n = self.config.tof_reacquire_after;
@@ -637,6 +762,13 @@ impl<T: Real> Mekf<T> {
                     bump(&mut self.stats.tof_reacquired);
                     // The state is unchanged, so h and y still hold; only P moved.
                     out = self.fuse(&h, y, std * std);
+                    bump(&mut self.tof_reloss_run);
+                    let m = self.config.supervisor_tof_relosses;
+                    if m > 0 && self.tof_reloss_run >= m {
+                        self.reset_attitude();
+                        self.supervisor_reset(None);
+                        return out;
+                    }
                 }
             }
             UpdateOutcome::Rejected(_) => {}

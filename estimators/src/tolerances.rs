@@ -101,3 +101,19 @@ pub const EULER_INTEGRATION_RAD: f64 = 1e-3;
 /// least ≈ (P_zz/(P_zz + r))·0.1 m, i.e. centimetres with the converged P_zz ≈ r; drift
 /// from the exact hover IMU is ≈ 0. 1 mm.
 pub const TOF_OUTLIER_HOLD_M: f64 = 1e-3;
+/// State supervisor: 2 s of all-zero IMU samples (free fall integrated) while hovering at
+/// 1 m, then exact hover IMU with exact 100 Hz mocap (1 cm std) and ToF: position error
+/// once re-converged, m. Measured 0 (f32) 0.44 s after the burst; without the supervisor
+/// 0.19 m at the end (−19.4 m/s, height saw-tooth). 1 cm is the mocap std.
+pub const SUPERVISOR_RECONVERGED_M: f32 = 0.01;
+/// Same runs: velocity error once re-converged (with flow + ToF: velocity and height,
+/// m/s and m). Measured 1e-5 (flow + ToF, 0.91 s after the burst); without the
+/// supervisor 19.6 m/s. 5 cm/s is the velocity goal.
+pub const SUPERVISOR_RECONVERGED_M_S: f32 = 0.05;
+/// Same runs: time after the burst by which the error must have settled for good, s.
+/// Measured 0.44 s (mocap) and 0.91 s (flow): 2 s is ≥ 2× margin, and a filter that
+/// needs longer would have crashed a hovering Crazyflie (1 m above the floor).
+pub const SUPERVISOR_RECONVERGE_S: f32 = 2.0;
+/// Attitude kept across a reset: |q·q₀| within f32 rounding of 1 (plus the attitude
+/// reversion's pull towards the same q₀, which does not move it).
+pub const SUPERVISOR_ATTITUDE_KEPT: f32 = 1e-5;

@@ -35,6 +35,10 @@ fn to_f32(c: &MekfConfig<f64>) -> MekfConfig<f32> {
         flow_min_height: f(c.flow_min_height),
         flow_max_pixels: f(c.flow_max_pixels),
         max_abs_position: f(c.max_abs_position),
+        supervisor_max_position: f(c.supervisor_max_position),
+        supervisor_max_velocity: f(c.supervisor_max_velocity),
+        supervisor_gated_positions: c.supervisor_gated_positions,
+        supervisor_tof_relosses: c.supervisor_tof_relosses,
     }
 }
 

@@ -1,0 +1,243 @@
+//! The MEKF's state supervisor (issue #11; crazyflie-firmware #635, all-zero IMU
+//! packets). A 2 s burst of all-zero IMU samples makes the filter integrate free fall
+//! (−19.6 m/s); without a reset the motion-capture and ToF scalars are gated from then
+//! on. With the supervisor (the firmware's `kalmanSupervisorIsStateWithinBounds`: |p| >
+//! 100 m or |v| > 10 m/s) the filter re-initialises and re-converges. f32 (the firmware's
+//! type), hovering at 1 m, exact measurements (the point is recovery, not noise).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use estimators::tolerances as tol;
+use estimators::{FilterError, Mekf, MekfConfig};
+use linalg::{Quaternion, Vector3};
+
+const G: f32 = 9.81;
+const BURST_MS: usize = 2000;
+const AFTER_MS: usize = 10_000;
+
+fn truth() -> Vector3<f32> {
+    Vector3::new(0.0, 0.0, 1.0)
+}
+
+fn disabled() -> MekfConfig<f32> {
+    MekfConfig {
+        supervisor_max_position: 0.0,
+        supervisor_max_velocity: f32::INFINITY,
+        supervisor_gated_positions: 0,
+        supervisor_tof_relosses: 0,
+        ..MekfConfig::default()
+    }
+}
+
+/// Which measurements follow the IMU.
+#[derive(Clone, Copy)]
+enum Aiding {
+    /// 100 Hz mocap position (1 cm std) and ToF.
+    MocapTof,
+    /// 100 Hz optical flow (0.2 px std, zero flow: hover) and ToF.
+    FlowTof,
+}
+
+struct Outcome {
+    /// Seconds after the burst until the error stays below the bound to the end; `None`
+    /// if it never does.
+    settled_after_s: Option<f32>,
+    final_error: f32,
+    resets: u32,
+    filter: Mekf<f32>,
+}
+
+/// The burst, then `AFTER_MS` of hover IMU; `error` picks the checked quantity (m or m/s)
+/// and `bound` its limit.
+fn run(cfg: MekfConfig<f32>, aiding: Aiding, error: fn(&Mekf<f32>) -> f32, bound: f32) -> Outcome {
+    let mut f = Mekf::new(cfg, truth(), Quaternion::identity()).unwrap();
+    let mut last_violation = None;
+    for k in 0..(BURST_MS + AFTER_MS) {
+        let acc = if k < BURST_MS {
+            Vector3::zeros()
+        } else {
+            Vector3::new(0.0, 0.0, G)
+        };
+        f.add_imu(&Vector3::zeros(), &acc, 0.001).unwrap();
+        if k % 10 == 0 {
+            f.update_tof(1.0, 0.0025);
+            match aiding {
+                Aiding::MocapTof => {
+                    f.update_position(&truth(), 0.01);
+                }
+                Aiding::FlowTof => {
+                    f.update_flow(0.0, 0.0, 0.2, 0.01);
+                }
+            }
+        }
+        let e = error(&f);
+        if k >= BURST_MS && (e.is_nan() || e >= bound) {
+            last_violation = Some(k);
+        }
+    }
+    let settled_after_s = match last_violation {
+        None => Some(0.0),
+        Some(k) if k + 1 < BURST_MS + AFTER_MS => Some((k + 1 - BURST_MS) as f32 * 1e-3),
+        Some(_) => None,
+    };
+    Outcome {
+        settled_after_s,
+        final_error: error(&f),
+        resets: f.stats().supervisor_resets,
+        filter: f,
+    }
+}
+
+fn position_error(f: &Mekf<f32>) -> f32 {
+    (f.position() - truth()).norm()
+}
+
+fn velocity_and_height_error(f: &Mekf<f32>) -> f32 {
+    f.velocity_body().norm().max((f.position()[2] - 1.0).abs())
+}
+
+fn report(what: &str, o: &Outcome) {
+    println!(
+        "{what}: settled after {:?} s, final error {:.3e}, supervisor resets {}, position {:?}, velocity {:?}, {:?}",
+        o.settled_after_s,
+        o.final_error,
+        o.resets,
+        o.filter.position(),
+        o.filter.velocity_body(),
+        o.filter.stats()
+    );
+}
+
+/// Mocap + ToF: with the supervisor the position error falls below
+/// `SUPERVISOR_RECONVERGED_M` within `SUPERVISOR_RECONVERGE_S` of the burst's end and
+/// stays there; without it the filter is still far off after 10 s.
+#[test]
+fn zero_imu_burst_with_mocap_reconverges_after_a_reset() {
+    let on = run(
+        MekfConfig::default(),
+        Aiding::MocapTof,
+        position_error,
+        tol::SUPERVISOR_RECONVERGED_M,
+    );
+    report("mocap+ToF, supervisor on", &on);
+    assert!(on.resets >= 1, "the supervisor never fired");
+    let t = on.settled_after_s.expect("never re-converged");
+    assert!(
+        t < tol::SUPERVISOR_RECONVERGE_S,
+        "re-converged only after {t} s"
+    );
+    assert!(on.filter.velocity_body().norm() < tol::SUPERVISOR_RECONVERGED_M_S);
+
+    let off = run(
+        disabled(),
+        Aiding::MocapTof,
+        position_error,
+        tol::SUPERVISOR_RECONVERGED_M,
+    );
+    report("mocap+ToF, supervisor off", &off);
+    assert_eq!(off.resets, 0);
+    assert!(
+        off.final_error > tol::SUPERVISOR_RECONVERGED_M,
+        "without the supervisor the filter recovered too ({} m): the test shows nothing",
+        off.final_error
+    );
+}
+
+/// Flow + ToF (horizontal position unobservable, so velocity and height are checked):
+/// with the supervisor both are back under the bounds within the stated time; without
+/// it the vertical velocity stays wrong.
+#[test]
+fn zero_imu_burst_with_flow_reconverges_after_a_reset() {
+    let on = run(
+        MekfConfig::default(),
+        Aiding::FlowTof,
+        velocity_and_height_error,
+        tol::SUPERVISOR_RECONVERGED_M_S,
+    );
+    report("flow+ToF, supervisor on", &on);
+    assert!(on.resets >= 1, "the supervisor never fired");
+    let t = on.settled_after_s.expect("never re-converged");
+    assert!(
+        t < tol::SUPERVISOR_RECONVERGE_S,
+        "re-converged only after {t} s"
+    );
+
+    let off = run(
+        disabled(),
+        Aiding::FlowTof,
+        velocity_and_height_error,
+        tol::SUPERVISOR_RECONVERGED_M_S,
+    );
+    report("flow+ToF, supervisor off", &off);
+    assert_eq!(off.resets, 0);
+    assert!(
+        off.final_error > tol::SUPERVISOR_RECONVERGED_M_S,
+        "without the supervisor the filter recovered too ({}): the test shows nothing",
+        off.final_error
+    );
+}
+
+/// A reset keeps the other counters and the flying flag, counts itself, keeps the
+/// attitude, and clamps the position into the bound.
+#[test]
+fn position_bound_resets_and_keeps_counters_and_attitude() {
+    let q = Quaternion::new(0.9f32, 0.1, -0.2, 0.3).normalize();
+    let mut f = Mekf::new(MekfConfig::default(), Vector3::new(0.0, 0.0, 1.0), q).unwrap();
+    f.set_flying(false);
+    // 9 m/s along x: within the velocity bound; the position crosses 100 m after ≈11 s.
+    f.set_velocity_body(&Vector3::new(9.0, 0.0, 0.0)).unwrap();
+    let mut first_reset_at = None;
+    for k in 0..20_000 {
+        // Exact specific force for constant body velocity at rest attitude: R^T g.
+        let g_body = f.rotation().transpose() * Vector3::new(0.0, 0.0, G);
+        f.add_imu(&Vector3::zeros(), &g_body, 0.001).unwrap();
+        if first_reset_at.is_none() && f.stats().supervisor_resets == 1 {
+            first_reset_at = Some(k);
+            let p = f.position();
+            assert!(p.amax() <= 100.0, "position {p:?} not clamped");
+            assert!(p.norm() > 90.0, "position {p:?} not kept");
+            assert_eq!(f.velocity_body(), Vector3::zeros());
+            assert!((f.attitude().dot(&q)).abs() > 1.0 - tol::SUPERVISOR_ATTITUDE_KEPT);
+            assert!(f.stats().predictions > 1000, "counters cleared");
+        }
+    }
+    let k = first_reset_at.expect("no reset");
+    // |p| grows at 9 m/s: no component reaches 100 m before 11.1 s.
+    assert!(
+        k > 11_000,
+        "reset at {k} ms, before the bound can be reached"
+    );
+    assert_eq!(f.stats().supervisor_resets, 1, "reset once, then at rest");
+
+    let mut off = Mekf::new(disabled(), Vector3::zeros(), q).unwrap();
+    off.set_velocity_body(&Vector3::new(50.0, 0.0, 0.0))
+        .unwrap();
+    for _ in 0..3000 {
+        let g_body = off.rotation().transpose() * Vector3::new(0.0, 0.0, G);
+        off.add_imu(&Vector3::zeros(), &g_body, 0.001).unwrap();
+    }
+    assert_eq!(off.stats().supervisor_resets, 0);
+    assert!(off.position().norm() > 100.0);
+}
+
+/// Negative or NaN bounds are refused.
+#[test]
+fn invalid_supervisor_bounds_are_refused() {
+    for v in [-1.0f32, f32::NAN, f32::NEG_INFINITY] {
+        for c in [
+            MekfConfig {
+                supervisor_max_position: v,
+                ..MekfConfig::default()
+            },
+            MekfConfig {
+                supervisor_max_velocity: v,
+                ..MekfConfig::default()
+            },
+        ] {
+            assert_eq!(
+                Mekf::new(c, Vector3::zeros(), Quaternion::identity()).err(),
+                Some(FilterError::InvalidConfig),
+                "bound {v}"
+            );
+        }
+    }
+}
