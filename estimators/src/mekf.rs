@@ -42,23 +42,24 @@
 //! * **State supervisor** (the firmware's `kalmanSupervisorIsStateWithinBounds`): at the
 //!   end of every prediction, if a position component exceeds `supervisor_max_position`
 //!   (100 m), a body-velocity component exceeds `supervisor_max_velocity` (10 m/s), or
-//!   the state, attitude or covariance is non-finite, the filter is re-initialised in
+//!   the state or attitude is non-finite (the covariance is finite by construction after
+//!   the bound pass), the filter is re-initialised in
 //!   place (counted in [`MekfStats::supervisor_resets`]; other counters, the flying flag
 //!   and the configuration kept). The attitude is kept if finite and non-zero
 //!   (re-normalised; else identity) and becomes the reversion target; the position is the
 //!   current estimate clamped into ±`supervisor_max_position` (origin if non-finite);
 //!   velocity zero; covariance the initial one except the velocity variance, which is
 //!   widened to `supervisor_max_velocity²` (the velocity is unknown, not at rest: with
-//!   the initial 0.01 m/s the measurements are gated again). Consequence: the position error built up
-//!   before the trigger is kept, and only the initial variances (100 m horizontal, 1 m
+//!   the initial 0.01 m/s the measurements are gated again). Consequence: the position
+//!   error built up before the trigger is kept, and only the initial variances (100 m horizontal, 1 m
 //!   vertical) let the next measurements pull it back; a height error beyond
 //!   `gate_sigma · init_std_z` (5 m) is refused until the ToF re-acquisition fires. The
 //!   firmware instead resets to its configured initial position. Caught only at a
 //!   prediction: a measurement cannot push the state out of bounds by more than its gate.
 //!   Cannot tell a real 10 m/s flight from a diverged one: raise the bound for that.
-//!   Second trigger (not in the firmware): `supervisor_gated_positions` consecutive
-//!   [`Mekf::update_position`] calls with a gated scalar re-initialise the same way at the
-//!   measured position — a velocity just under the bound (e.g. −8.5 m/s after a 2 s
+//!   Second trigger (not in the firmware): when the balance of [`Mekf::update_position`]
+//!   calls with a gated scalar over those without reaches `supervisor_gated_positions`,
+//!   the filter re-initialises the same way at the measured position — a velocity just under the bound (e.g. −8.5 m/s after a 2 s
 //!   zero-IMU burst) with its small variance otherwise gates every position for good.
 //!   [`Mekf::update_position_vector`] does not count towards it. Third trigger:
 //!   `supervisor_tof_relosses` ToF height re-acquisitions in a row, each lost again
@@ -587,14 +588,16 @@ impl<T: Real> Mekf<T> {
     }
 
     /// Whether the state is within the supervisor's bounds (a bound of 0 or ∞ is not
-    /// checked) and the state, attitude and covariance are finite.
+    /// checked) and the state and attitude are finite. The covariance is not checked: the
+    /// bound pass at the end of every prediction leaves it finite (NaN → `cov_max`,
+    /// clamped to ±`cov_max`, which the config check requires finite).
     fn state_within_bounds(&self) -> bool {
         let active = |b: T| b > T::ZERO && b.is_finite();
         let (bp, bv) = (
             self.config.supervisor_max_position,
             self.config.supervisor_max_velocity,
         );
-        let mut ok = self.x.is_finite() && self.q.is_finite() && self.p.is_finite();
+        let mut ok = self.x.is_finite() && self.q.is_finite();
         for i in 0..3 {
             // A NaN component fails `<=` (and `is_finite` above).
             ok &= !active(bp) || self.x[i].abs() <= bp;
@@ -605,7 +608,10 @@ impl<T: Real> Mekf<T> {
 
     /// The state supervisor's reset (module docs), in place, at `at` (a measured
     /// position) or else the current position; both clamped into the position bound.
-    /// Keeps the counters (plus one reset), the flying flag and the config.
+    /// Keeps the counters (plus one reset), the flying flag and the config. Out of line
+    /// and cold: its copies (config, counters) stay off the stack of the common path.
+    #[cold]
+    #[inline(never)]
     fn supervisor_reset(&mut self, at: Option<Vector3<T>>) {
         let bp = self.config.supervisor_max_position;
         let bp = if bp > T::ZERO { bp } else { T::INFINITY };

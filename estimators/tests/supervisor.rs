@@ -241,3 +241,66 @@ fn invalid_supervisor_bounds_are_refused() {
         }
     }
 }
+
+/// The firmware's bounds alone do not recover: one reset in the burst, then the
+/// velocity stays just under 10 m/s (measured −8.5 m/s) and the measurements are gated.
+/// Each lock-out trigger alone does: the mostly-gated mocap balance with mocap, the
+/// repeated ToF re-losses with flow.
+#[test]
+fn each_lock_out_trigger_is_needed_and_sufficient_for_its_sensor_set() {
+    let bounds_only = MekfConfig {
+        supervisor_gated_positions: 0,
+        supervisor_tof_relosses: 0,
+        ..MekfConfig::default()
+    };
+    for (aiding, error, bound, name) in [
+        (
+            Aiding::MocapTof,
+            position_error as fn(&Mekf<f32>) -> f32,
+            tol::SUPERVISOR_RECONVERGED_M,
+            "mocap",
+        ),
+        (
+            Aiding::FlowTof,
+            velocity_and_height_error,
+            tol::SUPERVISOR_RECONVERGED_M_S,
+            "flow",
+        ),
+    ] {
+        let o = run(bounds_only, aiding, error, bound);
+        report(&format!("{name}+ToF, bounds only"), &o);
+        assert!(o.resets >= 1);
+        assert!(
+            o.settled_after_s.is_none(),
+            "{name}: recovered with bounds only"
+        );
+    }
+    let mocap_trigger = MekfConfig {
+        supervisor_tof_relosses: 0,
+        ..MekfConfig::default()
+    };
+    let o = run(
+        mocap_trigger,
+        Aiding::MocapTof,
+        position_error,
+        tol::SUPERVISOR_RECONVERGED_M,
+    );
+    report("mocap+ToF, bounds + gated-mocap trigger", &o);
+    assert!(o
+        .settled_after_s
+        .is_some_and(|t| t < tol::SUPERVISOR_RECONVERGE_S));
+    let tof_trigger = MekfConfig {
+        supervisor_gated_positions: 0,
+        ..MekfConfig::default()
+    };
+    let o = run(
+        tof_trigger,
+        Aiding::FlowTof,
+        velocity_and_height_error,
+        tol::SUPERVISOR_RECONVERGED_M_S,
+    );
+    report("flow+ToF, bounds + ToF re-loss trigger", &o);
+    assert!(o
+        .settled_after_s
+        .is_some_and(|t| t < tol::SUPERVISOR_RECONVERGE_S));
+}
