@@ -75,7 +75,9 @@
 //! accelerometer (thrust) enters the prediction (`thrust_only_when_flying`); while not
 //! flying, roll/pitch/yaw are pulled towards the initial attitude by
 //! `attitude_reversion` (0.001 per prediction) — the firmware's guard against drift on
-//! the ground. Not modelled: accelerometer/gyro biases, ground effect. The firmware's ToF
+//! the ground. Deliberate differences: optical flow is refused while not flying
+//! (crazyflie-firmware #617), and a variance above `cov_max` scales its row and column
+//! instead of being clamped alone (#320; see `bound_covariance`). Not modelled: accelerometer/gyro biases, ground effect. The firmware's ToF
 //! field-of-view correction (`z / cos(α − 7.5°)`) is optional
 //! ([`MekfConfig::tof_cone_half_angle`]); the default is the generated `z / R22`.
 
@@ -804,8 +806,16 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_non_finite);
             return [UpdateOutcome::Rejected(RejectReason::NonFinite); 2];
         }
+        // On the ground the PMW3901 sees the floor from below its focus range and a
+        // stuck or dark-floor sensor reports motion (crazyflie-firmware #617): flow is
+        // refused while the vehicle is not flagged as flying, counted as out of range.
         let m = self.config.flow_max_pixels;
-        if check_dt(dt).is_err() || dpx.abs() > m || dpy.abs() > m || self.r[(2, 2)] <= T::ZERO {
+        if !self.flying
+            || check_dt(dt).is_err()
+            || dpx.abs() > m
+            || dpy.abs() > m
+            || self.r[(2, 2)] <= T::ZERO
+        {
             bump(&mut self.stats.rejected_out_of_range);
             return [UpdateOutcome::Rejected(RejectReason::OutOfRange); 2];
         }
@@ -997,12 +1007,42 @@ impl<T: Real> Mekf<T> {
     }
 
     /// Bounds (see the module docs) on the whole matrix.
+    ///
+    /// A variance above `cov_max` scales its whole row and column by `√(cov_max/P_ii)`
+    /// (the congruence `D P D`, which keeps `P` positive semi-definite) instead of
+    /// clamping the diagonal entry alone as the firmware does: the entry-wise clamp left
+    /// correlations above 1 after a long outage (crazyflie-firmware #320), and a fused
+    /// z position then moved x by metres. Every off-diagonal entry is also held to
+    /// `|P_ij| ≤ √(P_ii P_jj)` (a correlation of at most 1). Both are no-ops on the
+    /// covariance of a normal flight.
     fn bound_covariance(&mut self) {
         let (lo, hi, tiny) = self.bounds();
+        let mut scale = [T::ONE; 9];
+        let mut scaled = false;
+        for (i, s) in scale.iter_mut().enumerate() {
+            let d = self.p.data[i][i];
+            if d > hi && d.is_finite() {
+                *s = (hi / d).sqrt();
+                scaled = true;
+            }
+        }
+        if scaled {
+            for (i, row) in self.p.data.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = *v * scale[i] * scale[j];
+                }
+            }
+        }
         for i in 0..9 {
             self.p.data[i][i] = bound_diag(self.p.data[i][i], lo, hi);
+        }
+        for i in 0..9 {
             for j in (i + 1)..9 {
-                let b = bound_off(self.p.data[i][j], hi, tiny);
+                let mut b = bound_off(self.p.data[i][j], hi, tiny);
+                let limit2 = self.p.data[i][i] * self.p.data[j][j];
+                if b * b > limit2 {
+                    b = limit2.sqrt().copysign(b);
+                }
                 self.p.data[i][j] = b;
                 self.p.data[j][i] = b;
             }
@@ -1241,8 +1281,11 @@ mod tests {
         assert_eq!(f.fuse(&h, 0.01, 1e-4), UpdateOutcome::Fused);
         let (lo, hi) = (f.config.cov_min, f.config.cov_max);
         let p = f.covariance();
-        assert_eq!(p.data[3][4], hi, "NaN becomes cov_max");
-        assert_eq!(p.data[0][1], -hi, "clamped to −cov_max");
+        // NaN becomes +cov_max, −1e3 is clamped to −cov_max; both are then held to a
+        // correlation of at most 1.
+        let limit = |i: usize, j: usize| (p.data[i][i] * p.data[j][j]).sqrt().min(hi);
+        assert_eq!(p.data[3][4], limit(3, 4), "NaN becomes the positive bound");
+        assert_eq!(p.data[0][1], -limit(0, 1), "clamped to the negative bound");
         assert_eq!(p.data[5][5], lo, "diagonal floor");
         for i in 0..9 {
             for j in 0..9 {

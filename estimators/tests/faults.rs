@@ -269,26 +269,36 @@ fn positioning_lost_60_s_stays_bounded_firmware_320() {
     );
 }
 
-/// crazyflie-firmware #320, second half — FAILS on rfr (reported): when positions return
-/// after the 60 s outage the filter must re-converge without a correction larger than the
-/// gate admits (`gate_sigma · σ_prior` on every axis). Measured: the dead-reckoned
-/// estimate drifted ≈110 m, beyond the gate at the capped covariance (5 · √100 = 50 m),
-/// so x/y are gated on every return, never re-converge, while the fused z scalars move x
-/// by ≈10 m per update through a correlation the clamp left at |P_xz| = 100 = P_zz with
-/// P_xx ≈ 1 — the clamped covariance is not positive semi-definite (correlation > 1).
+/// crazyflie-firmware #320, second half: when positions return after the 60 s outage the
+/// filter must re-converge, and no fused measurement may move the estimate further than
+/// the gate admits (`gate_sigma · σ_prior` on every axis). Found by this suite: the
+/// entry-wise covariance clamp left correlations above 1 (|P_xz| = 100 = P_zz with
+/// P_xx ≈ 1), so fused z scalars moved x by ≈10 m per update, while x/y — dead-reckoned
+/// ≈110 m away, beyond the gate at the capped covariance (5 · √100 = 50 m) — were gated
+/// for good. Fixed: the bound pass scales rows/columns (P stays positive semi-definite),
+/// and the supervisor re-initialises at the measured position once position scalars
+/// keep being gated. That re-initialisation is the one jump allowed: it is counted in
+/// `supervisor_resets` (exactly one here) and it moves the estimate onto the measurement
+/// rather than by a fused innovation.
 #[test]
-#[ignore = "bug: MEKF bound_covariance clamps entries independently (P loses positive \
-            semi-definiteness, correlations > 1) and a position beyond the capped gate is \
-            refused forever — no re-convergence after a 60 s outage (reported)"]
 fn positioning_restored_after_60_s_reconverges_firmware_320() {
     let (mut f, truth, mut rng, worst_corr) = outage_60_s();
+    assert!(
+        worst_corr <= 1.0 + 1e-3,
+        "covariance not positive semi-definite during the outage: correlation {worst_corr}"
+    );
     let gate = f.config().gate_sigma;
+    let resets_before = f.stats().supervisor_resets;
     for ms in 0..5000 {
         noisy_hover_imu(&mut f, &mut rng);
         if ms % 10 == 0 {
             let sigma: Vec<f32> = (0..3).map(|i| f.covariance().data[i][i].sqrt()).collect();
             let before = f.position();
+            let resets = f.stats().supervisor_resets;
             let out = f.update_position(&mocap(truth, &mut rng), 0.01);
+            if f.stats().supervisor_resets != resets {
+                continue; // the counted re-initialisation onto the measurement
+            }
             let jump = f.position() - before;
             for i in 0..3 {
                 assert!(
@@ -300,9 +310,10 @@ fn positioning_restored_after_60_s_reconverges_firmware_320() {
             }
         }
     }
-    assert!(
-        worst_corr <= 1.0 + 1e-3,
-        "covariance not positive semi-definite: correlation {worst_corr}"
+    assert_eq!(
+        f.stats().supervisor_resets - resets_before,
+        1,
+        "expected exactly one supervisor re-initialisation after the outage"
     );
     let err = (f.position() - truth).norm();
     assert!(
@@ -422,16 +433,12 @@ fn short_zero_imu_burst_recovers_firmware_635() {
     );
 }
 
-/// #635 — FAILS on rfr (reported): a 2 s burst of all-zero IMU packets drives the
-/// estimate to ≈ −20 m/s; afterwards the mocap and ToF scalars are beyond the innovation
-/// gate. Since a994a7d the MEKF re-acquires the height after 8 gated ToF readings (149
-/// times in these 10 s), but the vertical velocity stays at −19.4 m/s, so the height
-/// saw-tooths between re-acquisitions (0.81 m at the end, 19 cm off) and 2222 scalars are
-/// gated. The firmware's kalman supervisor resets the filter when |p| > 100 m or
-/// |v| > 10 m/s; rfr's MEKF and the firmware app have no velocity bound or reset.
+/// #635: a 2 s burst of all-zero IMU packets drives the estimate to ≈ −20 m/s, beyond
+/// the innovation gate of the mocap and ToF scalars. Found by this suite (the height
+/// saw-toothed between ToF re-acquisitions for good); fixed by the MEKF's state
+/// supervisor (`supervisor_max_velocity`, the firmware's kalman supervisor, plus the
+/// gated-position and ToF re-loss triggers; `estimators/tests/supervisor.rs`).
 #[test]
-#[ignore = "bug: after a 2 s zero-IMU burst the velocity stays at -19 m/s; ToF height \
-            re-acquisition alone cannot recover it — no velocity bound / reset (reported)"]
 fn long_zero_imu_burst_recovers_firmware_635() {
     let err = zero_imu_burst(2000);
     assert!(
@@ -487,13 +494,11 @@ fn stuck_flow_on_the_ground_firmware_617() {
     assert_sane(&f, "after 10 s of stuck flow");
 }
 
-/// #617 — FAILS on rfr (reported): standing on the ground (not flying, ToF 1 cm), 10 s
-/// of a stuck flow sensor moves the horizontal estimate ≈8 m (measured 8.3 m), so the
-/// vehicle would take off chasing it. The firmware's #617 answer is to distrust flow on
-/// the ground; rfr fuses it (height clamped at 0.1 m, no flying/height check).
+/// #617: standing on the ground (not flying, ToF 1 cm), 10 s of a stuck flow sensor
+/// moved the horizontal estimate ≈8 m (measured 8.3 m) when rfr fused flow on the
+/// ground, so the vehicle would have taken off chasing it. Fixed: flow is refused while
+/// not flying (counted as out of range).
 #[test]
-#[ignore = "bug: MEKF fuses optical flow while not flying / below flow_min_height — a \
-            stuck flow sensor on the ground drifts the estimate ≈8 m in 10 s (reported)"]
 fn stuck_flow_on_the_ground_does_not_move_the_estimate_firmware_617() {
     let mut f = Mekf::new(
         MekfConfig::<f32>::default(),

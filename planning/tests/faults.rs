@@ -206,14 +206,11 @@ proptest! {
     }
 }
 
-/// Huge but finite yaw rates (a corrupted trajectory file, a planner overflow) —
-/// FAILS on rfr (reported): `flat_state` with ψ̇ = 1e300 rad/s (everything else zero)
-/// returns non-finite ω̇/torque/motor forces without setting `invalid_input`, because
-/// ψ̇² overflows after the finiteness check of the input.
+/// Huge but finite yaw rates (a corrupted trajectory file, a planner overflow): found by
+/// this suite — `flat_state` with ψ̇ = 1e300 rad/s returned non-finite ω̇/torque/motor
+/// forces without setting `invalid_input`, because ψ̇² overflowed after the finiteness
+/// check of the input. Fixed in planning (outputs checked, flagged hover fallback).
 #[test]
-#[ignore = "bug: planning::flat_state checks only that the flat output is finite, not that \
-            its products are — ψ̇ = 1e300 gives non-finite ω̇, torque and motor forces \
-            unflagged (reported)"]
 fn flat_state_with_huge_yaw_rate_is_finite_or_flagged() {
     let vehicle = Vehicle::<f64>::crazyflie21(0.027).unwrap();
     for yaw_rate in [1e150, 1e300, f64::MAX] {
