@@ -62,6 +62,10 @@ static uint32_t used(uint32_t *top) {
  * where Mekf::new returns the filter by value. It must still fit the stabilizer task. */
 #define FIRST_INIT "rfr_estimator_init (first: builds the filter)"
 #define STABILIZER_STACK 1800u
+/* IMU pushes while the MEKF's state supervisor re-initialises the filter (absurd
+ * acceleration): reported against the budget in the README, checked here against the
+ * stabilizer task's stack like the first init. */
+#define SUPERVISOR "rfr_estimator_push_measurement (MEKF supervisor re-init)"
 
 struct stack_max {
   const char *name;
@@ -357,6 +361,19 @@ int main(void) {
     burst_ok &= push(&g) && push(&a);
   }
   check(burst_ok, "a burst of 40 queue entries drained");
+  /* 1 s of 29 G upwards (inside the accepted range): the estimate's velocity leaves the
+   * MEKF's bounds and its supervisor re-initialises it inside an IMU push; measured as
+   * its own entry, the deepest estimator path that input can reach. */
+  {
+    for (int i = 0; i < 1000; ++i) {
+      RfrMeasurement g = imu(MEAS_GYROSCOPE, 0.0f, 0.0f, 0.0f);
+      RfrMeasurement a = imu(MEAS_ACCELERATION, 0.0f, 0.0f, 29.0f);
+      push(&g);
+      MEASURE(SUPERVISOR, rfr_estimator_push_measurement(&a));
+    }
+    rfr_estimator_step(&state, 2100);
+    check(is_fin(state.position.z) && is_fin(state.velocity.z), "29 G for 1 s: the estimate stays finite (MEKF supervisor)");
+  }
   RfrState bad = state;
   bad.velocity.x = __builtin_nanf("");
   for (uint32_t t = 3002; t < 3400; ++t) rfr_controller_step(&control, &sp, &sensors, &bad, t);
@@ -382,7 +399,8 @@ int main(void) {
   int budget_ok = 1;
   for (int i = 0; i < n_stacks; ++i) {
     if (stacks[i].bytes > worst) worst = stacks[i].bytes;
-    uint32_t limit = strcmp(stacks[i].name, FIRST_INIT) == 0 ? STABILIZER_STACK : STACK_BUDGET;
+    int known_over = strcmp(stacks[i].name, FIRST_INIT) == 0 || strcmp(stacks[i].name, SUPERVISOR) == 0;
+    uint32_t limit = known_over ? STABILIZER_STACK : STACK_BUDGET;
     if (stacks[i].bytes > limit) {
       semihost_puts("  over budget: ");
       semihost_puts(stacks[i].name);
