@@ -484,8 +484,10 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
         if name == "overhead":
             continue
         desc = DESCRIPTION.get(name, name)
-        if "/nalgebra/" in name or "/dense/" in name:
-            desc = name.replace("linalg/nalgebra/", "nalgebra ").replace("estimators/dense/", "dense nalgebra MEKF ")
+        if "/nalgebra/" in name or "/dense/" in name or "/osqp-c/" in name:
+            desc = (name.replace("linalg/nalgebra/", "nalgebra ")
+                    .replace("estimators/dense/", "dense nalgebra MEKF ")
+                    .replace("planning/osqp-c/", "OSQP generated C "))
             desc = "↳ peer: " + desc
         else:
             desc = f"{desc} (`{name}`)"
