@@ -938,18 +938,14 @@ impl<T: Real> Mekf<T> {
         // Bounds in the same pass: the subnormal flush as a select, the ±cov_max/NaN
         // check as a flag (the full pass runs if it fails), the diagonal rule after.
         let (lo, hi, tiny) = self.bounds();
-        let mut in_bounds = true;
-        for (i, row) in self.p.data.iter_mut().enumerate() {
-            let (ki, phi) = (k[i], ph[i]);
-            for ((p, kj), phj) in row.iter_mut().zip(&k).zip(&ph) {
-                let v = *p - (ki * *phj + phi * *kj) + (ki * *kj) * s;
-                let a = v.abs();
-                // False for NaN too.
-                in_bounds &= a <= hi;
-                *p = if a < tiny { T::ZERO } else { v };
-            }
-            row[i] = bound_diag(row[i], lo, hi);
-        }
+        // Same entries, bit for bit, either way (`joseph_paths_are_bit_identical`): full
+        // rows vectorise on the host; the Cortex-M4 has no SIMD for f32, so there the
+        // upper triangle and a mirror store do 45 entries' arithmetic instead of 81.
+        let in_bounds = if cfg!(target_arch = "arm") {
+            joseph_upper_mirror(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+        } else {
+            joseph_full_rows(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+        };
         if !in_bounds {
             self.bound_covariance();
         }
@@ -1048,6 +1044,60 @@ impl<T: Real> Mekf<T> {
             }
         }
     }
+}
+
+/// The expanded Joseph update of `fuse` over full rows; returns whether every entry is
+/// within `±hi` (false for NaN). Needs a symmetric `p`; keeps it exactly symmetric.
+#[inline(always)]
+fn joseph_full_rows<T: Real>(
+    p: &mut Matrix9<T>,
+    k: &[T; 9],
+    ph: &[T; 9],
+    s: T,
+    (lo, hi, tiny): (T, T, T),
+) -> bool {
+    let mut in_bounds = true;
+    for (i, row) in p.data.iter_mut().enumerate() {
+        let (ki, phi) = (k[i], ph[i]);
+        for ((p, kj), phj) in row.iter_mut().zip(k).zip(ph) {
+            let v = *p - (ki * *phj + phi * *kj) + (ki * *kj) * s;
+            let a = v.abs();
+            // False for NaN too.
+            in_bounds &= a <= hi;
+            *p = if a < tiny { T::ZERO } else { v };
+        }
+        row[i] = bound_diag(row[i], lo, hi);
+    }
+    in_bounds
+}
+
+/// [`joseph_full_rows`] on the upper triangle, mirrored: the same value in every entry
+/// (each entry's expression is symmetric under the swap of i and j, and IEEE addition
+/// and multiplication commute).
+#[inline(always)]
+fn joseph_upper_mirror<T: Real>(
+    p: &mut Matrix9<T>,
+    k: &[T; 9],
+    ph: &[T; 9],
+    s: T,
+    (lo, hi, tiny): (T, T, T),
+) -> bool {
+    let mut in_bounds = true;
+    for i in 0..9 {
+        let (ki, phi) = (k[i], ph[i]);
+        let d = p.data[i][i] - (ki * ph[i] + phi * k[i]) + (ki * k[i]) * s;
+        in_bounds &= d.abs() <= hi;
+        p.data[i][i] = bound_diag(if d.abs() < tiny { T::ZERO } else { d }, lo, hi);
+        for j in (i + 1)..9 {
+            let v = p.data[i][j] - (ki * ph[j] + phi * k[j]) + (ki * k[j]) * s;
+            let a = v.abs();
+            in_bounds &= a <= hi;
+            let v = if a < tiny { T::ZERO } else { v };
+            p.data[i][j] = v;
+            p.data[j][i] = v;
+        }
+    }
+    in_bounds
 }
 
 /// A diagonal entry bounded to `[lo, hi]`; NaN becomes `hi` (the firmware's rule).
@@ -1256,6 +1306,49 @@ mod tests {
                     reference[(i, j)]
                 );
                 assert_eq!(p.data[i][j].to_bits(), p.data[j][i].to_bits());
+            }
+        }
+    }
+
+    /// The host and the Cortex-M4 run different loops of the same Joseph update; they
+    /// must give the same bits (the on-target golden cases pin the M4's results to the
+    /// host's).
+    #[test]
+    fn joseph_paths_are_bit_identical() {
+        let base = correlated_covariance();
+        let mut seed = 0x2545_f491_u32;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            f64::from(seed) / f64::from(u32::MAX) - 0.5
+        };
+        for case in 0..200 {
+            let mut k = [0.0; 9];
+            let mut ph = [0.0; 9];
+            for i in 0..9 {
+                k[i] = next() * 2.0;
+                ph[i] = next() * 3.0;
+            }
+            let s = 0.1 + next().abs();
+            let bounds = (1e-6, 100.0, 1e-6 * f64::EPSILON * f64::EPSILON);
+            let (mut a, mut b) = (base, base);
+            if case % 7 == 0 {
+                a.data[2][5] = 1e3; // out of range: both must report it
+                a.data[5][2] = 1e3;
+                b = a;
+            }
+            let ra = joseph_full_rows(&mut a, &k, &ph, s, bounds);
+            let rb = joseph_upper_mirror(&mut b, &k, &ph, s, bounds);
+            assert_eq!(ra, rb, "case {case}: in-bounds flags differ");
+            for i in 0..9 {
+                for j in 0..9 {
+                    assert_eq!(
+                        a.data[i][j].to_bits(),
+                        b.data[i][j].to_bits(),
+                        "case {case} ({i},{j})"
+                    );
+                }
             }
         }
     }
