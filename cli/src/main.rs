@@ -60,7 +60,10 @@ struct PlanArgs {
 
 #[derive(Args)]
 struct SysidArgs {
-    /// Data folder holding crazyflie/thrust-stand/ and crazyflie/flights/.
+    /// Data folder holding crazyflie/thrust-stand/ and crazyflie/flights/ (the full
+    /// identification), or one file: a thrust-stand CSV (thrust coefficient and PWM maps
+    /// onto the stock parameters) or a uSD flight log with motion capture (thrust
+    /// coefficient, torque offset, velocity moment and drag from that flight alone).
     data: PathBuf,
     /// Output folder (params.toml, sysid.md).
     #[arg(long, short, default_value = "out/sysid")]
@@ -674,6 +677,9 @@ fn plan(a: &PlanArgs) -> Result<()> {
 }
 
 fn sysid(a: &SysidArgs) -> Result<()> {
+    if a.data.is_file() {
+        return sysid_file(a);
+    }
     let id = sysid::report::identify(&a.data)
         .with_context(|| format!("identification on {} failed", a.data.display()))?;
     let params = a.out.join("params.toml");
@@ -687,6 +693,84 @@ fn sysid(a: &SysidArgs) -> Result<()> {
     println!("torque offset        {:?} N·m", p.torque_offset);
     println!("linear drag          {:?} N/(m/s)", p.linear_drag);
     println!("wrote {} and sysid.md", params.display());
+    Ok(())
+}
+
+/// `rfr sysid FILE`: identification from one thrust-stand CSV or one flight log.
+fn sysid_file(a: &SysidArgs) -> Result<()> {
+    use sim::QuadrotorParams;
+    let path = &a.data;
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let (params, header) = if is_csv {
+        let rows = sysid::stand::read_stand(path)
+            .with_context(|| format!("cannot read thrust-stand CSV {}", path.display()))?;
+        let kf = sysid::stand::fit_kf(&rows)
+            .with_context(|| format!("thrust-coefficient fit on {} failed", path.display()))?;
+        println!(
+            "thrust coefficient   {:.4e} N/rpm² (R² {:.4}, {} rows)",
+            kf.kf, kf.r2, kf.n
+        );
+        let mut maps = String::new();
+        for m in sysid::stand::PwmModel::ALL {
+            let f = sysid::stand::fit_pwm(&rows, m)
+                .with_context(|| format!("PWM map fit on {} failed", path.display()))?;
+            println!(
+                "PWM map {:<40} rms {:.4} N, cross-validated {:.4} N",
+                m.formula(),
+                f.rms,
+                f.cv_rms
+            );
+            maps.push_str(&format!(
+                "#   {} : coefficients {:?} (rms {:.4} N)\n",
+                m.formula(),
+                f.coef,
+                f.rms
+            ));
+        }
+        let mut p = QuadrotorParams::crazyflie21_stock();
+        p.thrust_coefficient = kf.kf;
+        let header = format!(
+            "# Crazyflie 2.1 stock parameters with the thrust coefficient fitted by\n\
+             #   rfr sysid {}\n\
+             # (thrust stand; everything else from sim::params::crazyflie21_stock()).\n\
+             # PWM -> thrust maps (not used by the simulator, which takes rpm):\n{maps}",
+            path.display()
+        );
+        (p, header)
+    } else {
+        let f = sysid::flight::Flight::load(path)
+            .with_context(|| format!("cannot load flight log {}", path.display()))?;
+        let base = QuadrotorParams::crazyflie21_logging();
+        let fit = sysid::fit::fit_aero(&[&f], &base)
+            .with_context(|| format!("identification on {} failed", path.display()))?;
+        let p = fit.params(&base);
+        let header = format!(
+            "# Crazyflie 2.1 logging configuration identified from one flight by\n\
+             #   rfr sysid {}\n\
+             # (thrust coefficient, torque offset, velocity moment, linear drag; the rest\n\
+             # from sim::params::crazyflie21_logging()). One flight: no held-out check —\n\
+             # `rfr sysid DATA` on a folder fits all flights with leave-one-out residuals.\n",
+            path.display()
+        );
+        (p, header)
+    };
+    params
+        .validate()
+        .map_err(|e| anyhow::anyhow!("identified parameters are not valid: {e}"))?;
+    let body = params
+        .to_toml_string()
+        .map_err(|e| anyhow::anyhow!("cannot write parameters: {e}"))?;
+    let out = a.out.join("params.toml");
+    sysid::report::write_file(&out, &format!("{header}{body}"))?;
+    println!(
+        "thrust coefficient   {:.4e} N/rpm²",
+        params.thrust_coefficient
+    );
+    println!("torque offset        {:?} N·m", params.torque_offset);
+    println!("linear drag          {:?} N/(m/s)", params.linear_drag);
+    println!("wrote {}", out.display());
     Ok(())
 }
 

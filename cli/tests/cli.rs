@@ -450,3 +450,80 @@ fn every_subcommand_has_help() {
         assert!(out.contains(must), "{sub} --help lacks {must}: {out}");
     }
 }
+
+/// The `thrust_coefficient` of a params.toml written by `rfr sysid`.
+fn toml_kf(path: &std::path::Path) -> f64 {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("thrust_coefficient = "))
+        .unwrap_or_else(|| panic!("no thrust_coefficient in {text}"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn sysid_takes_a_thrust_stand_csv_or_one_flight_log() {
+    let Some(data) = data_dir("sysid_takes_a_thrust_stand_csv_or_one_flight_log") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (stand, flight) = (dir.path().join("stand"), dir.path().join("flight"));
+    for (input, out) in [
+        ("crazyflie/thrust-stand/cf2.1-stock-prop.csv", &stand),
+        ("crazyflie/flights/jana00", &flight),
+    ] {
+        let r = rfr(&[
+            "sysid",
+            &data.join(input).display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ]);
+        assert!(
+            r.status.success(),
+            "{input}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        // The file is a parameter set the simulator takes.
+        let p = out.join("params.toml").display().to_string();
+        let fly = rfr(&[
+            "fly",
+            "--params",
+            &p,
+            "--duration",
+            "0.5",
+            "--estimator",
+            "truth",
+            "--out",
+            &out.join("fly").display().to_string(),
+        ]);
+        assert!(
+            fly.status.success(),
+            "{input}: {}",
+            String::from_utf8_lossy(&fly.stderr)
+        );
+    }
+    // Two independent measurements of one quantity: the stand's load cell and the hover
+    // balance of a flight (m a_z = kf Σ rpm²) agree within 10 % (the pooled flights give
+    // 6 % below the stand, docs/sysid.md).
+    let (ks, kf) = (
+        toml_kf(&stand.join("params.toml")),
+        toml_kf(&flight.join("params.toml")),
+    );
+    assert!(
+        (kf / ks - 1.0).abs() < 0.10,
+        "stand {ks:e} vs flight {kf:e}"
+    );
+    // A CSV without the stand's columns: one line, exit 2.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "a,b\n1,2\n").unwrap();
+    let r = rfr(&[
+        "sysid",
+        &bad.display().to_string(),
+        "--out",
+        &dir.path().join("x").display().to_string(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
