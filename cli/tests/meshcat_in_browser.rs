@@ -8,20 +8,12 @@
 //! the server's path.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is a failed test
 
+mod common;
+
+use common::browser::{chromium, pixels, screenshot};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-
-fn chromium() -> Option<&'static str> {
-    ["chromium", "chromium-browser", "google-chrome"]
-        .into_iter()
-        .find(|b| {
-            Command::new(b)
-                .arg("--version")
-                .output()
-                .is_ok_and(|o| o.status.success())
-        })
-}
 
 fn server_path() -> PathBuf {
     std::env::var_os("RFR_MESHCAT_SERVER").map_or_else(
@@ -39,44 +31,17 @@ impl Drop for Server {
     }
 }
 
+/// Screenshots the viewer at `url` (800×600, 4 s of virtual time so that it loads,
+/// connects its websocket and renders a few frames) and returns its pixels.
 fn shot(browser: &str, url: &str, dir: &Path, name: &str) -> Vec<[u8; 3]> {
-    let png = dir.join(format!("{name}.png"));
-    let profile = dir.join(format!("profile-{name}"));
-    let out = Command::new("timeout")
-        .arg("90")
-        .arg(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--window-size=800,600",
-            // Let the viewer load, connect its websocket and render a few frames.
-            "--virtual-time-budget=4000",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(format!("--screenshot={}", png.display()))
-        .arg(url)
-        .output()
-        .expect("run chromium");
-    assert!(
-        png.is_file(),
-        "no screenshot: {}",
-        String::from_utf8_lossy(&out.stderr)
+    let (png, _) = screenshot(
+        browser,
+        url,
+        dir,
+        name,
+        &["--window-size=800,600", "--virtual-time-budget=4000"],
     );
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    let ch = info.color_type.samples();
-    buf[..info.buffer_size()]
-        .chunks(ch)
-        .map(|p| [p[0], p[1], p[2]])
-        .collect()
+    pixels(&png)
 }
 
 /// Pixels whose colour differs by more than 24 (of 255) in some channel.

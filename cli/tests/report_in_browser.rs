@@ -5,61 +5,29 @@
 //! test fails under CI (`CI` set) and is skipped with a message elsewhere.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is a failed test
 
+mod common;
+
+use common::browser::{chromium, pixels};
 use std::path::Path;
 use std::process::Command;
 
-fn chromium() -> Option<&'static str> {
-    ["chromium", "chromium-browser", "google-chrome"]
-        .into_iter()
-        .find(|b| {
-            Command::new(b)
-                .arg("--version")
-                .output()
-                .is_ok_and(|o| o.status.success())
-        })
-}
-
-/// Screenshots `page` and returns (PNG path, browser stderr).
-fn screenshot(browser: &str, page: &Path, dir: &Path) -> (std::path::PathBuf, String) {
-    let png = dir.join("shot.png");
-    let out = Command::new("timeout")
-        .arg("90")
-        .arg(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--v=0",
-            "--window-size=800,3000",
-        ])
-        .arg(format!("--user-data-dir={}", dir.join("profile").display()))
-        .arg(format!("--screenshot={}", png.display()))
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("run chromium");
-    (png, String::from_utf8_lossy(&out.stderr).into_owned())
+/// Screenshots `page` (an 800×3000 window, console logged to stderr) and returns
+/// (PNG path, browser stderr).
+fn screenshot(browser: &str, page: &Path, dir: &Path, name: &str) -> (std::path::PathBuf, String) {
+    common::browser::screenshot(
+        browser,
+        &format!("file://{}", page.display()),
+        dir,
+        name,
+        &["--enable-logging=stderr", "--v=0", "--window-size=800,3000"],
+    )
 }
 
 /// Fraction of pixels that are not (near) white.
 fn ink(png: &Path) -> f64 {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    let ch = info.color_type.samples();
-    let px = &buf[..info.buffer_size()];
-    let n = px.len() / ch;
-    let dark = px
-        .chunks(ch)
-        .filter(|p| p.iter().take(3).any(|&c| c < 200))
-        .count();
-    dark as f64 / n as f64
+    let px = pixels(png);
+    let dark = px.iter().filter(|p| p.iter().any(|&c| c < 200)).count();
+    dark as f64 / px.len() as f64
 }
 
 #[test]
@@ -88,7 +56,7 @@ fn report_renders_plots_without_console_errors() {
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(html.matches("<svg").count() >= 10, "report lacks its plots");
 
-    let (png, log) = screenshot(browser, &page, dir.path());
+    let (png, log) = screenshot(browser, &page, dir.path(), "fly");
     let consoles: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
     assert!(consoles.is_empty(), "console messages: {consoles:?}");
     let f = ink(&png);
@@ -116,7 +84,7 @@ fn report_renders_plots_without_console_errors() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    let (png, log) = screenshot(browser, &sw.join("report.html"), dir.path());
+    let (png, log) = screenshot(browser, &sw.join("report.html"), dir.path(), "sweep");
     let consoles: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
     assert!(consoles.is_empty(), "sweep report console: {consoles:?}");
     let f = ink(&png);
@@ -129,7 +97,7 @@ fn report_renders_plots_without_console_errors() {
         "<html><body><script>console.error('x')</script></body></html>",
     )
     .unwrap();
-    let (blank_png, log) = screenshot(browser, &bad, dir.path());
+    let (blank_png, log) = screenshot(browser, &bad, dir.path(), "bad");
     assert!(log.contains(":CONSOLE"), "console detector is blind");
     assert!(ink(&blank_png) < 0.001, "blank detector is blind");
 }
