@@ -688,12 +688,16 @@ fn sysid(a: &SysidArgs) -> Result<()> {
         &a.out.join("sysid.md"),
         &sysid::report::identification_markdown(&id),
     )?;
-    let p = &id.params;
+    print_identified(&id.params);
+    println!("wrote {} and sysid.md", params.display());
+    Ok(())
+}
+
+/// The identified quantities of a parameter set, one per line.
+fn print_identified(p: &sim::QuadrotorParams) {
     println!("thrust coefficient   {:.4e} N/rpm²", p.thrust_coefficient);
     println!("torque offset        {:?} N·m", p.torque_offset);
     println!("linear drag          {:?} N/(m/s)", p.linear_drag);
-    println!("wrote {} and sysid.md", params.display());
-    Ok(())
 }
 
 /// `rfr sysid FILE`: identification from one thrust-stand CSV or one flight log.
@@ -764,12 +768,7 @@ fn sysid_file(a: &SysidArgs) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot write parameters: {e}"))?;
     let out = a.out.join("params.toml");
     sysid::report::write_file(&out, &format!("{header}{body}"))?;
-    println!(
-        "thrust coefficient   {:.4e} N/rpm²",
-        params.thrust_coefficient
-    );
-    println!("torque offset        {:?} N·m", params.torque_offset);
-    println!("linear drag          {:?} N/(m/s)", params.linear_drag);
+    print_identified(&params);
     println!("wrote {}", out.display());
     Ok(())
 }

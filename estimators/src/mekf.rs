@@ -560,7 +560,7 @@ impl<T: Real> Mekf<T> {
         let v = self.velocity_body();
         // Covariance first: F is evaluated at the prior (R, v).
         mekf_predict::predict_covariance(&self.r, &v, omega, &a, dt, &qn, &mut self.p);
-        self.mirror_and_bound();
+        self.bound_covariance();
         let (p, vn, mut q) = propagate(&self.position(), &v, &self.q, omega, &a, dt);
         if !self.flying && self.config.attitude_reversion > T::ZERO {
             let k = self.config.attitude_reversion;
@@ -723,7 +723,7 @@ impl<T: Real> Mekf<T> {
                 self.p.data[i][j] = v;
             }
         }
-        self.mirror_and_bound();
+        self.bound_covariance();
         self.x += dx;
         self.stats.fused = self.stats.fused.saturating_add(3);
         self.reset_attitude();
@@ -984,12 +984,6 @@ impl<T: Real> Mekf<T> {
             self.bound_covariance();
         }
         self.x.set_fixed_rows::<3, 6>(&Vector3::zeros());
-    }
-
-    /// Copies the upper triangle into the lower one and applies the bounds (the bound
-    /// pass reads the upper triangle and writes both).
-    fn mirror_and_bound(&mut self) {
-        self.bound_covariance();
     }
 
     /// `(cov_min, cov_max, tiny)`: the bounds of the module docs; off-diagonal entries
