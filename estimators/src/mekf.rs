@@ -47,14 +47,16 @@
 //!   place (counted in [`MekfStats::supervisor_resets`]; other counters, the flying flag
 //!   and the configuration kept). The attitude is kept if finite and non-zero
 //!   (re-normalised; else identity) and becomes the reversion target; the position is the
-//!   current estimate clamped into ±`supervisor_max_position` (origin if non-finite);
+//!   current estimate if it is finite and within ±`supervisor_max_position`, else the
+//!   position of the last (re-)initialisation, as the firmware resets to its configured
+//!   initial position (clamped onto the bound, a drifting estimate was reset again at
+//!   every prediction);
 //!   velocity zero; covariance the initial one except the velocity variance, which is
 //!   widened to `supervisor_max_velocity²` (the velocity is unknown, not at rest: with
 //!   the initial 0.01 m/s the measurements are gated again). Consequence: the position
 //!   error built up before the trigger is kept, and only the initial variances (100 m horizontal, 1 m
 //!   vertical) let the next measurements pull it back; a height error beyond
-//!   `gate_sigma · init_std_z` (5 m) is refused until the ToF re-acquisition fires. The
-//!   firmware instead resets to its configured initial position. Caught only at a
+//!   `gate_sigma · init_std_z` (5 m) is refused until the ToF re-acquisition fires. Caught only at a
 //!   prediction: a measurement cannot push the state out of bounds by more than its gate.
 //!   Cannot tell a real 10 m/s flight from a diverged one: raise the bound for that.
 //!   Second trigger (not in the firmware): when the balance of [`Mekf::update_position`]
@@ -304,6 +306,9 @@ pub struct Mekf<T> {
     x: Vector9<T>,
     q: Quaternion<T>,
     q_init: Quaternion<T>,
+    /// Position given to the last (re-)initialisation: where a supervisor reset puts a
+    /// position that has left its bound.
+    p_init: Vector3<T>,
     r: Matrix3<T>,
     p: Matrix9<T>,
     gyro_sum: Vector3<T>,
@@ -345,6 +350,7 @@ impl<T: Real> Mekf<T> {
             x: Vector9::zeros(),
             q: Quaternion::identity(),
             q_init: Quaternion::identity(),
+            p_init: Vector3::zeros(),
             r: Matrix3::identity(),
             p: Matrix9::zeros(),
             gyro_sum: Vector3::zeros(),
@@ -407,6 +413,7 @@ impl<T: Real> Mekf<T> {
         self.x.set_fixed_rows::<3, 0>(&position);
         self.q = q;
         self.q_init = q;
+        self.p_init = position;
         self.r = q.to_rotation_matrix();
         self.gyro_sum = Vector3::zeros();
         self.acc_sum = Vector3::zeros();
@@ -609,7 +616,10 @@ impl<T: Real> Mekf<T> {
     }
 
     /// The state supervisor's reset (module docs), in place, at `at` (a measured
-    /// position) or else the current position; both clamped into the position bound.
+    /// position) or else the current position. A position that is not finite or outside
+    /// the bound goes back to the initial one (as the firmware's supervisor does):
+    /// clamped onto the bound, a drifting estimate crossed it again at the next
+    /// prediction and was reset on every prediction.
     /// Keeps the counters (plus one reset), the flying flag and the config. Out of line
     /// and cold: its copies (config, counters) stay off the stack of the common path.
     #[cold]
@@ -618,8 +628,8 @@ impl<T: Real> Mekf<T> {
         let bp = self.config.supervisor_max_position;
         let bp = if bp > T::ZERO { bp } else { T::INFINITY };
         let mut pos = at.unwrap_or_else(|| self.position());
-        if !pos.is_finite() {
-            pos = Vector3::zeros();
+        if !pos.is_finite() || pos.amax() > bp {
+            pos = self.p_init;
         }
         for i in 0..3 {
             pos[i] = pos[i].max(-bp).min(bp);

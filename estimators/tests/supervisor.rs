@@ -177,7 +177,7 @@ fn zero_imu_burst_with_flow_reconverges_after_a_reset() {
 }
 
 /// A reset keeps the other counters and the flying flag, counts itself, keeps the
-/// attitude, and clamps the position into the bound.
+/// attitude, and puts a position beyond the bound back at the initial position.
 #[test]
 fn position_bound_resets_and_keeps_counters_and_attitude() {
     let q = Quaternion::new(0.9f32, 0.1, -0.2, 0.3).normalize();
@@ -193,8 +193,11 @@ fn position_bound_resets_and_keeps_counters_and_attitude() {
         if first_reset_at.is_none() && f.stats().supervisor_resets == 1 {
             first_reset_at = Some(k);
             let p = f.position();
-            assert!(p.amax() <= 100.0, "position {p:?} not clamped");
-            assert!(p.norm() > 90.0, "position {p:?} not kept");
+            assert_eq!(
+                p,
+                Vector3::new(0.0, 0.0, 1.0),
+                "not back at the initial position"
+            );
             assert_eq!(f.velocity_body(), Vector3::zeros());
             assert!((f.attitude().dot(&q)).abs() > 1.0 - tol::SUPERVISOR_ATTITUDE_KEPT);
             assert!(f.stats().predictions > 1000, "counters cleared");
@@ -303,4 +306,35 @@ fn each_lock_out_trigger_is_needed_and_sufficient_for_its_sensor_set() {
     assert!(o
         .settled_after_s
         .is_some_and(|t| t < tol::SUPERVISOR_RECONVERGE_S));
+}
+
+/// A filter that keeps drifting (no position source, a tilted specific force the
+/// thrust-only prediction turns into horizontal acceleration) resets each time it
+/// reaches a bound, not on every prediction. Found by the CPU-time example: a position
+/// clamped onto the bound crossed it again at the next prediction, so the filter reset
+/// 100 times a second (and ran the reset's deeper stack each time).
+#[test]
+fn a_drifting_filter_resets_once_per_excursion() {
+    let mut f = Mekf::new(
+        MekfConfig::<f32>::default(),
+        Vector3::new(0.1, -0.2, 1.0),
+        Quaternion::from_euler(0.05, -0.03, 0.4),
+    )
+    .unwrap();
+    // 0.05 rad of roll and the specific force of hover along body z: ≈0.5 m/s²
+    // horizontally; from rest 10 m/s (and ≈100 m) are reached after ≈20 s.
+    for _ in 0..300_000 {
+        f.add_imu(&Vector3::zeros(), &Vector3::new(0.0, 0.0, G), 0.001)
+            .unwrap();
+    }
+    let resets = f.stats().supervisor_resets;
+    println!("300 s of drift: {resets} supervisor resets");
+    assert!(
+        resets >= 5,
+        "the bounds were never reached ({resets} resets): test too weak"
+    );
+    assert!(
+        resets <= 30,
+        "{resets} resets in 300 s: resetting on every prediction"
+    );
 }
