@@ -5,7 +5,7 @@
 
 The QP is the one planning's generated Rust solver solves (codegen/rfr_codegen/qp.py:
 the slalom problem with the equalities eliminated, x = X·b + Z·ξ): the reduced P̄, Ā
-and per-axis bounds, ρ chosen by the generator's own sweep, the generator's settings with
+and per-axis bounds, the generator's pinned ρ, the generator's settings with
 the f32 tolerances (ε = 1e-4), as rfr's f32 tables. osqp's `codegen()` (embedded mode 1,
 `use_float=True`) writes the C sources into <out dir>/gen; they are compiled with
 arm-none-eabi-gcc -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 together
@@ -29,15 +29,8 @@ CFLAGS = ["-O2", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-s
 
 
 def reduced():
-    q = Q.slalom()
-    p, a, lo, hi, eq, fixed, ine, xmap, z = Q.reduce(q)
-    x0 = [xmap @ lo[ax][fixed] for ax in range(3)]
-    pr = z.T @ p @ z
-    pr = 0.5 * (pr + pr.T)
-    ar = a[ine] @ z
-    lr = [lo[ax][ine] - a[ine] @ x0[ax] for ax in range(3)]
-    ur = [hi[ax][ine] - a[ine] @ x0[ax] for ax in range(3)]
-    return pr, ar, lr, ur
+    red = Q.reduce(Q.slalom())
+    return np.array(red.pr), np.array(red.ar), [np.array(v) for v in red.lr], [np.array(v) for v in red.ur]
 
 
 def c_array(v) -> str:
@@ -57,7 +50,7 @@ def main() -> int:
     gen = os.path.join(out, "gen")
     os.makedirs(out, exist_ok=True)
     pr, ar, lr, ur = reduced()
-    rho = Q.choose_rho(pr, ar, lr, ur)
+    rho = Q.rho_of(Q.PINNED["slalom"][0])
     st = dict(Q.SETTINGS, eps_abs=Q.F32_EPS, eps_rel=Q.F32_EPS)
     iters = []
     for ax in range(3):

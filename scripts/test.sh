@@ -24,6 +24,8 @@ if ! command -v cargo >/dev/null 2>&1 && [ -f "$HOME/.cargo/env" ]; then
     . "$HOME/.cargo/env"
 fi
 command -v cargo >/dev/null 2>&1 || { echo "test.sh: cargo not found — install rustup (https://rustup.rs)" >&2; exit 1; }
+command -v rustup >/dev/null 2>&1 || { echo "test.sh: rustup not found — install rustup (https://rustup.rs); a distribution's cargo cannot add the thumbv7em target" >&2; exit 1; }
+command -v python3 >/dev/null 2>&1 || { echo "test.sh: python3 not found — install Python 3.11+ (Debian: apt-get install python3)" >&2; exit 1; }
 
 EMBEDDED_TARGET=thumbv7em-none-eabihf
 APT_PACKAGES=(qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi cmake chromium fonts-dejavu-core)
@@ -155,6 +157,26 @@ setup_python() {
     "$VENV/bin/python" -m pip freeze --quiet | sed 's/^/  /'
 }
 
+check_prerequisites() {
+    # After setup: every tool a later step runs, each missing one named on one line with
+    # what provides it (setup installs them on Debian; elsewhere install them by hand).
+    local missing=0 t pkg
+    for t in cc:gcc qemu-system-arm:qemu-system-arm arm-none-eabi-gcc:gcc-arm-none-eabi \
+        arm-none-eabi-objdump:binutils-arm-none-eabi arm-none-eabi-readelf:binutils-arm-none-eabi \
+        cmake:cmake make:make; do
+        pkg="${t#*:}"
+        t="${t%%:*}"
+        command -v "$t" >/dev/null 2>&1 || { echo "test.sh: missing $t — install the Debian package $pkg" >&2; missing=1; }
+    done
+    command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 ||
+        { echo "test.sh: missing chromium — install the Debian package chromium (the browser tests need it)" >&2; missing=1; }
+    [ -x "$VENV/bin/python" ] || { echo "test.sh: missing $VENV — run without RFR_SKIP_SETUP=1 (needs python3-venv)" >&2; missing=1; }
+    rustup target list --installed | grep -qx "$EMBEDDED_TARGET" ||
+        { echo "test.sh: missing rustup target $EMBEDDED_TARGET — rustup target add $EMBEDDED_TARGET" >&2; missing=1; }
+    [ "$missing" -eq 0 ] && echo "all prerequisites present"
+    return "$missing"
+}
+
 report_data() {
     if [ -z "${RFR_DATA:-}" ]; then
         echo "RFR_DATA is unset: real-data tests will be skipped (they print why)."
@@ -188,7 +210,10 @@ check_tests() {
 }
 
 check_codegen() {
-    (cd codegen && ../.venv/bin/python -m rfr_codegen --check)
+    # Committed generated code current (fixtures within their tolerance, no orphan files),
+    # and byte-identical under several numerical back-ends (OpenBLAS core types, numpy's
+    # SIMD dispatch off): the stand-in for another CPU.
+    (cd codegen && ../.venv/bin/python -m rfr_codegen --check --backends)
 }
 
 check_no_std() {
@@ -262,7 +287,7 @@ check_fuzz() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi fuzz"
+STEP_IDS="fmt codegen clippy test nostd asm target-host qemu bench-target c-abi fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -274,12 +299,15 @@ if [ "${RFR_SKIP_SETUP:-0}" != 1 ]; then
     step setup "setup: Rust toolchain" setup_rust
     step setup "setup: Python venv" setup_python
 fi
+step data "prerequisites" check_prerequisites
 step data "RFR_DATA" report_data
 ONLY=("${ONLY_SAVED[@]}")
+# Cheap checks first (seconds), so a stale file or a formatting slip fails before the
+# long compiles.
 step fmt "cargo fmt --check" check_fmt
+step codegen "codegen --check (+ back-ends)" check_codegen
 step clippy "cargo clippy -D warnings" check_clippy
 step test "cargo test --workspace --exclude benches" check_tests
-step codegen "codegen --check" check_codegen
 step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std
 step asm "target asm (vsqrt/vfma)" check_target_asm
 step target-host "on-target runner: host side" check_on_target_host_side

@@ -3,6 +3,8 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+#[rustfmt::skip]
+mod fixtures;
 mod minsnap_common;
 
 use linalg::Vector3;
@@ -26,20 +28,20 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 #[test]
-fn course_example_kkt_matches_numpy_and_meets_the_gate() {
+fn course_example_kkt_matches_the_exact_solve_and_meets_the_gate() {
     let p = qp_course::build::<f64>().expect("build");
     assert_eq!(p.equalities(), 22);
     assert_eq!(p.unknowns(), 24);
     let kkt = KktSolver::<f64, 46>::new(&p).expect("factor");
     let s = kkt.solve(&p).expect("solve");
-    let scale = qp_course::KKT_X
+    let scale = fixtures::qp_course::KKT_X
         .iter()
         .flatten()
         .fold(0.0f64, |m, v| m.max(v.abs()));
     for a in 0..3 {
         for i in 0..24 {
-            let d = (s.coef[a][i] - qp_course::KKT_X[a][i]).abs();
-            assert!(d < tol::KKT_VS_NUMPY * scale, "axis {a} coef {i}: {d}");
+            let d = (s.coef[a][i] - fixtures::qp_course::KKT_X[a][i]).abs();
+            assert!(d < tol::KKT_VS_EXACT * scale, "axis {a} coef {i}: {d}");
         }
     }
     // the gate: position and the 60° tilt acceleration at t = 1 s, from both sides
@@ -99,13 +101,15 @@ fn equality_only_slalom_matches_generator_kkt_fixture() {
     let kkt =
         KktSolver::<f64, { qp_slalom::N + qp_slalom::M - qp_slalom::MI }>::new(&p).expect("factor");
     let s = kkt.solve(&p).expect("solve");
-    let scale = qp_slalom::KKT_X
+    let scale = fixtures::qp_slalom::KKT_X
         .iter()
         .flatten()
         .fold(0.0f64, |m, v| m.max(v.abs()));
     for a in 0..3 {
         for i in 0..qp_slalom::N {
-            assert!((s.coef[a][i] - qp_slalom::KKT_X[a][i]).abs() < tol::KKT_VS_NUMPY * scale);
+            assert!(
+                (s.coef[a][i] - fixtures::qp_slalom::KKT_X[a][i]).abs() < tol::KKT_VS_EXACT * scale
+            );
         }
     }
 }
@@ -161,10 +165,10 @@ fn admm_f64_matches_python_osqp_and_clarabel() {
         let it = solver.axis(a).iterations();
         println!(
             "axis {a}: f64 ADMM {it} iterations (Python OSQP {})",
-            qp_slalom::OSQP_ITER[a]
+            fixtures::qp_slalom::OSQP_ITER[a]
         );
         for i in 0..qp_slalom::N {
-            let d = (s.coef[a][i] - qp_slalom::OSQP_X[a][i]).abs();
+            let d = (s.coef[a][i] - fixtures::qp_slalom::OSQP_X[a][i]).abs();
             assert!(d < tol::ADMM_VS_OSQP, "axis {a} coef {i}: {d}");
         }
         let (_, c_ref) = clarabel_axis(&p, a);

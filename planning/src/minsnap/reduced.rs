@@ -9,7 +9,8 @@
 //! Why: the full-space ADMM spends hundreds of iterations enforcing the ~50 equalities
 //! through ρ alone (and more in f32); in the reduced space only the inequalities remain,
 //! the cold start ξ = 0 is the equality optimum, and the iteration count is that of the
-//! active corridor rows. X, Z and G come from the generator (f64 numpy, rounded per type).
+//! active corridor rows. X, Z and G come from the generator (exact rational arithmetic,
+//! rounded once per precision).
 //!
 //! Limits: the generated structure (durations, rows) is fixed; only values may change.
 

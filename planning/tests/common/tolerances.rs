@@ -92,10 +92,10 @@ pub const OPENLOOP_SMOOTH_POS_F32: f64 = 1e-5;
 
 /// Tolerances of the minimum-snap tests, each with its reason.
 pub mod minsnap {
-    /// Rust KKT (LU, f64) vs the numpy KKT solve in the generator: both are backward
-    /// stable on an equilibrated system of condition ≈1e8 (Bernstein basis, T⁻⁴ snap rows):
-    /// 1e-16 × 1e8 ≈ 1e-8 relative to the largest coefficient.
-    pub const KKT_VS_NUMPY: f64 = 1e-7;
+    /// Rust KKT (LU, f64) vs the generator's exact rational solve (rounded once): the LU is
+    /// backward stable on an equilibrated system of condition ≈1e8 (Bernstein basis, T⁻⁴
+    /// snap rows): 1e-16 × 1e8 ≈ 1e-8 relative to the largest coefficient.
+    pub const KKT_VS_EXACT: f64 = 1e-7;
     /// Issue requirement: Rust f64 ADMM = Python OSQP on the same data.
     pub const ADMM_VS_OSQP: f64 = 1e-6;
     /// Issue requirement: optimal cost = Clarabel's, relative.
