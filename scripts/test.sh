@@ -28,7 +28,7 @@ command -v rustup >/dev/null 2>&1 || { echo "test.sh: rustup not found — insta
 command -v python3 >/dev/null 2>&1 || { echo "test.sh: python3 not found — install Python 3.11+ (Debian: apt-get install python3)" >&2; exit 1; }
 
 EMBEDDED_TARGET=thumbv7em-none-eabihf
-APT_PACKAGES=(qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi cmake chromium fonts-dejavu-core)
+APT_PACKAGES=(qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi cmake make xz-utils chromium fonts-dejavu-core)
 VENV="$root/.venv"
 FW="$root/firmware/stm32f405"
 
