@@ -218,6 +218,15 @@ check_c_abi() {
     bash firmware/c-test/run.sh
 }
 
+check_fw_real() {
+    # The stock Crazyflie firmware and the firmware with rfr's app, built from the real
+    # firmware (../shared/vendor snapshot, or CRAZYFLIE_BASE), and the linked cf2.elf
+    # checked against the stock one: stack per task, symbols, flash/RAM, param/log
+    # tables (firmware/fw-check). Skips with a reason when there is no firmware, unless
+    # CI is set.
+    bash firmware/fw-check/run.sh
+}
+
 check_qemu() {
     # Runs every on-target case on the emulated STM32F405; the exit status comes from
     # semihosting (0 only if the closing line says 0 failed).
@@ -262,7 +271,7 @@ check_fuzz() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi fuzz"
+STEP_IDS="fmt clippy test codegen nostd asm target-host qemu bench-target c-abi fw-real fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -286,6 +295,7 @@ step target-host "on-target runner: host side" check_on_target_host_side
 step qemu "QEMU on-target tests" check_qemu
 step bench-target "on-target benchmark harness (QEMU)" check_bench_target
 step c-abi "C program linking the firmware staticlib (QEMU)" check_c_abi
+step fw-real "real Crazyflie firmware: build + cf2.elf checks" check_fw_real
 step fuzz "fuzz corpus replay (fuzz/)" check_fuzz
 summary
 echo

@@ -11,7 +11,11 @@ endif
 
 OOT ?= $(CURDIR)
 OOT_CONFIG := $(OOT)/app-config
+# The firmware crate (this folder's parent); the Kbuild rule builds it with cargo.
+# Overridable for a copy of this folder outside the repository (firmware/fw-check).
+RFR_CRATE ?= $(abspath $(OOT)/..)
+export RFR_CRATE
 # The generated C header of the Rust ABI.
-EXTRA_CFLAGS += -I$(OOT)/../include
+EXTRA_CFLAGS += -I$(RFR_CRATE)/include
 
 include $(CRAZYFLIE_BASE)/tools/make/oot.mk
