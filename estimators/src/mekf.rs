@@ -331,6 +331,75 @@ fn bump(c: &mut u32) {
 }
 
 impl<T: Real> Mekf<T> {
+    /// A placeholder, not a usable filter: every field zero (an invalid, all-zero
+    /// configuration), for a `static` that [`Self::reinit`] initialises in place before
+    /// any use. With it the ≈0.6 KB filter is never built on a stack (the Crazyflie's
+    /// first estimator init runs on its 1.2 KB system task), and the static, all bytes
+    /// zero, costs RAM in `.bss` but no flash for an initial value. Updates on the
+    /// placeholder are not meaningful; the caller tracks whether `reinit` succeeded.
+    pub const fn unset() -> Self {
+        let z = T::ZERO;
+        let v3 = Vector3::new(z, z, z);
+        Self {
+            config: MekfConfig {
+                predict_rate_hz: z,
+                proc_noise_acc_xy: z,
+                proc_noise_acc_z: z,
+                proc_noise_vel: z,
+                proc_noise_pos: z,
+                proc_noise_att: z,
+                meas_noise_gyro_roll_pitch: z,
+                meas_noise_gyro_yaw: z,
+                init_std_xy: z,
+                init_std_z: z,
+                init_std_vel: z,
+                init_std_roll_pitch: z,
+                init_std_yaw: z,
+                attitude_reversion: z,
+                thrust_only_when_flying: false,
+                gate_sigma: z,
+                cov_min: z,
+                cov_max: z,
+                tof_cone_half_angle: z,
+                tof_max_range: z,
+                tof_min_r22: z,
+                tof_reacquire_after: 0,
+                flow_min_height: z,
+                flow_max_pixels: z,
+                max_abs_position: z,
+                supervisor_max_position: z,
+                supervisor_max_velocity: z,
+                supervisor_gated_positions: 0,
+                supervisor_tof_relosses: 0,
+            },
+            x: Matrix::from_rows([[z]; 9]),
+            q: Quaternion::new(z, z, z, z),
+            q_init: Quaternion::new(z, z, z, z),
+            p_init: v3,
+            r: Matrix::from_rows([[z; 3]; 3]),
+            p: Matrix::from_rows([[z; 9]; 9]),
+            gyro_sum: v3,
+            acc_sum: v3,
+            imu_count: 0,
+            imu_time: z,
+            gyro_latest: v3,
+            flying: false,
+            tof_gated_run: 0,
+            position_gated_run: 0,
+            tof_reloss_run: 0,
+            stats: MekfStats {
+                predictions: 0,
+                fused: 0,
+                gated: 0,
+                rejected_non_finite: 0,
+                rejected_out_of_range: 0,
+                rejected_numeric: 0,
+                tof_reacquired: 0,
+                supervisor_resets: 0,
+            },
+        }
+    }
+
     /// A filter at `position` (world, m) and `attitude` (body → world, normalised), at
     /// rest, with the configured initial covariance; flagged as flying. Returns the
     /// ≈0.6 KB (f32) struct by value: where stack is short (the Crazyflie's stabilizer

@@ -29,10 +29,11 @@ use control::{
     Reference, Setpoint, State,
 };
 use core::cell::UnsafeCell;
+use core::mem::MaybeUninit;
 use core::ptr::{addr_of, addr_of_mut};
 use core::sync::atomic::{AtomicBool, Ordering};
 use estimators::mekf::UpdateOutcome;
-use estimators::{FilterError, Mekf, MekfConfig};
+use estimators::{Mekf, MekfConfig};
 use linalg::{Quaternion, Vector3};
 
 /// Controller period in stabilizer ticks (1 kHz / 500 Hz).
@@ -318,7 +319,30 @@ struct Ctrl {
     last_run: Option<u32>,
 }
 
-static CONTROLLER: StabilizerCell<Option<Ctrl>> = StabilizerCell::new(None);
+/// The controller's static: `(initialised, controller)`. Uninitialised bytes and a
+/// `false` flag, so the static sits in `.bss` (an `Option<Ctrl>` would be in `.data`:
+/// its `None` is a niche value, and its ≈300 B would cost flash).
+struct CtrlSlot {
+    ready: bool,
+    ctrl: MaybeUninit<Ctrl>,
+}
+
+impl CtrlSlot {
+    fn get(&mut self) -> Option<&mut Ctrl> {
+        // SAFETY: `ready` is set only after `ctrl` was written (`set`).
+        self.ready.then(|| unsafe { self.ctrl.assume_init_mut() })
+    }
+
+    fn set(&mut self, c: Ctrl) {
+        self.ctrl.write(c);
+        self.ready = true;
+    }
+}
+
+static CONTROLLER: StabilizerCell<CtrlSlot> = StabilizerCell::new(CtrlSlot {
+    ready: false,
+    ctrl: MaybeUninit::uninit(),
+});
 
 /// `controllerOutOfTreeInit`: a fresh controller with the current parameters (the
 /// firmware defaults on the first call).
@@ -332,7 +356,7 @@ pub fn controller_init() {
     });
     let lee = LeeController::new(gains, Params::crazyflie(mass), Config::default());
     CONTROLLER.with(|c| {
-        *c = Some(Ctrl {
+        c.set(Ctrl {
             lee,
             mixer: Mixer::crazyflie(),
             applied: p,
@@ -344,7 +368,7 @@ pub fn controller_init() {
 
 /// `controllerOutOfTreeTest`: initialised.
 pub fn controller_test() -> bool {
-    CONTROLLER.with(|c| c.is_some())
+    CONTROLLER.with(|c| c.ready)
 }
 
 fn write_command(control: &mut RfrControl, cmd: &Command<f32>) {
@@ -356,7 +380,7 @@ fn write_command(control: &mut RfrControl, cmd: &Command<f32>) {
 /// Inputs missing (null pointer on the C side): zero thrust, counted.
 pub fn controller_missing_input(control: &mut RfrControl) {
     CONTROLLER.with(|c| {
-        if let Some(c) = c {
+        if let Some(c) = c.get() {
             c.cmd = Command::zero();
         }
     });
@@ -440,7 +464,7 @@ pub fn controller_step(
     tick: u32,
 ) {
     let cmd = CONTROLLER.with(|c| {
-        let c = c.as_mut()?;
+        let c = c.get()?;
         if tick % CONTROL_DIVIDER == 0 {
             controller_run(c, sp, sensors, state, tick);
         }
@@ -527,15 +551,27 @@ fn log_command(mixer: &Mixer<f32>, cmd: &Command<f32>, faults: u32) {
 
 // ------------------------------------------------------------------------- estimator
 
+/// The estimator's static. Every field is zero before the first `estimator_init` (the
+/// static sits in `.bss`: no flash for an initial value), and the filter is only ever
+/// initialised in place (`Mekf::reinit` on [`Mekf::unset`]), never built on the stack
+/// and moved in.
 struct Est {
-    /// The filter, built by the first `estimator_init` and re-initialised in place
-    /// afterwards; `Err` before (a `Result` rather than an `Option` so that `Mekf::new`'s
-    /// result is stored as it is returned, without a conversion copy on the stack).
-    mekf: Result<Mekf<f32>, FilterError>,
-    pending_gyro: Option<Vector3<f32>>,
+    /// `mekf` holds a valid filter (a `reinit` succeeded).
+    ready: bool,
+    mekf: Mekf<f32>,
+    /// A gyro entry waits for its accelerometer entry (`pending_gyro`).
+    has_pending: bool,
+    pending_gyro: Vector3<f32>,
     last_gyro: Vector3<f32>,
     last_acc: Vector3<f32>,
     last_state: RfrState,
+}
+
+impl Est {
+    /// The filter when `ready`.
+    fn filter(&mut self) -> Option<&mut Mekf<f32>> {
+        self.ready.then_some(&mut self.mekf)
+    }
 }
 
 const LEVEL_AT_ORIGIN: RfrState = RfrState {
@@ -566,12 +602,33 @@ const ZERO_VEC3: RfrVec3 = RfrVec3 {
 /// Specific force at rest (m/s²): the `state_t.acc` source before the first IMU pair.
 const REST_ACC: Vector3<f32> = Vector3::new(0.0, 0.0, 9.81);
 
+const ZERO_STATE: RfrState = RfrState {
+    attitude: RfrAttitude {
+        timestamp: 0,
+        roll: 0.0,
+        pitch: 0.0,
+        yaw: 0.0,
+    },
+    attitude_quaternion: RfrQuaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 0.0,
+    },
+    position: ZERO_VEC3,
+    velocity: ZERO_VEC3,
+    acc: ZERO_VEC3,
+};
+
+/// All zero (see [`Est`]); `reset_aux` sets the fields beside the filter at init.
 const NO_ESTIMATOR: Est = Est {
-    mekf: Err(FilterError::InvalidConfig),
-    pending_gyro: None,
+    ready: false,
+    mekf: Mekf::unset(),
+    has_pending: false,
+    pending_gyro: Vector3::new(0.0, 0.0, 0.0),
     last_gyro: Vector3::new(0.0, 0.0, 0.0),
-    last_acc: REST_ACC,
-    last_state: LEVEL_AT_ORIGIN,
+    last_acc: Vector3::new(0.0, 0.0, 0.0),
+    last_state: ZERO_STATE,
 };
 
 static ESTIMATOR: StabilizerCell<Est> = StabilizerCell::new(NO_ESTIMATOR);
@@ -628,9 +685,8 @@ fn param_rejected() {
     update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
 }
 
-/// Re-initialises an existing filter in place (never builds one: the paths inside
-/// `estimator_step` use this, so they stay out of [`build_first`]'s frame); the
-/// defaults (counted) when the parameters are invalid.
+/// Re-initialises an existing filter in place (never a first init: the paths inside
+/// `estimator_step` use this); the defaults (counted) when the parameters are invalid.
 fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     if !reinit_with(&current_noise(), at, q) {
         param_rejected();
@@ -638,14 +694,16 @@ fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     }
 }
 
-/// `Mekf::reinit` on the existing filter if there is one (no second ≈0.6 KB filter on
-/// the stack), else the very first filter ([`build_first`]).
+/// `Mekf::reinit` in the static, the first time too (on the all-zero placeholder): no
+/// second ≈0.6 KB filter on the stack.
 #[inline(never)]
 fn init_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    if ESTIMATOR.with(|e| e.mekf.is_ok()) {
-        return reinit_with(n, at, q);
-    }
-    let ok = build_first(n, at, q);
+    let ok = ESTIMATOR.with(|e| {
+        // A failed reinit leaves the filter unchanged: a ready filter stays ready.
+        let ok = e.mekf.reinit(&mekf_config(n), at, q).is_ok();
+        e.ready |= ok;
+        ok
+    });
     if ok {
         reset_aux();
     }
@@ -665,7 +723,8 @@ fn reinit_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
 /// The state beside the filter, as after `estimator_init`.
 fn reset_aux() {
     ESTIMATOR.with(|e| {
-        e.pending_gyro = None;
+        e.has_pending = false;
+        e.pending_gyro = Vector3::zeros();
         e.last_gyro = Vector3::zeros();
         e.last_acc = REST_ACC;
         e.last_state = LEVEL_AT_ORIGIN;
@@ -674,26 +733,7 @@ fn reset_aux() {
 
 #[inline(never)]
 fn reinit_in_place(cfg: &MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    ESTIMATOR.with(|e| e.mekf.as_mut().is_ok_and(|m| m.reinit(cfg, at, q).is_ok()))
-}
-
-/// The first filter, from [`new_mekf`] into the static. `Mekf::new` returns it by
-/// value and the optimiser keeps a copy of the result here as well as the one `new`
-/// builds: ≈1.2 KB, once per boot, the one call over the 1 KB budget (README,
-/// "Memory"). A constructor in `estimators` usable in a `static` initialiser (so that
-/// only `reinit` ever runs here) would remove it.
-#[inline(never)]
-fn build_first(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    ESTIMATOR.with(|e| {
-        e.mekf = new_mekf(n, at, q);
-        e.mekf.is_ok()
-    })
-}
-
-/// `Mekf::new` in its own frame (≈0.6 KB: the filter it builds before returning it).
-#[inline(never)]
-fn new_mekf(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> Result<Mekf<f32>, FilterError> {
-    Mekf::new(mekf_config(n), at, q)
+    ESTIMATOR.with(|e| e.filter().is_some_and(|m| m.reinit(cfg, at, q).is_ok()))
 }
 
 /// `estimatorOutOfTreeInit`: a fresh MEKF at the origin, level, with the current noise
@@ -705,13 +745,13 @@ pub fn estimator_init() {
 
 /// `estimatorOutOfTreeTest`: initialised.
 pub fn estimator_test() -> bool {
-    ESTIMATOR.with(|e| e.mekf.is_ok())
+    ESTIMATOR.with(|e| e.ready)
 }
 
 /// Tells the MEKF whether the vehicle flies (`supervisorIsFlying()`).
 pub fn estimator_set_flying(flying: bool) {
     ESTIMATOR.with(|e| {
-        if let Ok(m) = e.mekf.as_mut() {
+        if let Some(m) = e.filter() {
             m.set_flying(flying);
         }
     });
@@ -730,10 +770,11 @@ pub fn push_gyro(g: &RfrAxis3) -> bool {
     }
     let w = convert::gyro(g);
     ESTIMATOR.with(|e| {
-        if e.mekf.is_err() {
+        if !e.ready {
             return false;
         }
-        e.pending_gyro = Some(w);
+        e.has_pending = true;
+        e.pending_gyro = w;
         e.last_gyro = w;
         true
     })
@@ -749,8 +790,16 @@ pub fn push_acc(a: &RfrAxis3) -> bool {
     }
     let acc = convert::acc(a);
     let ok = ESTIMATOR.with(|e| {
-        let m = e.mekf.as_mut().ok()?;
-        let g = e.pending_gyro.take().unwrap_or(e.last_gyro);
+        if !e.ready {
+            return None;
+        }
+        let g = if e.has_pending {
+            e.pending_gyro
+        } else {
+            e.last_gyro
+        };
+        e.has_pending = false;
+        let m = &mut e.mekf;
         let ok = m.add_imu(&g, &acc, IMU_DT).is_ok();
         if ok {
             e.last_acc = acc;
@@ -771,18 +820,16 @@ fn any_fused(o: &[UpdateOutcome]) -> bool {
 pub fn push_flow(f: &RfrFlow) -> bool {
     let (dpx, dpy, std) = convert::flow(f);
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| any_fused(&m.update_flow(dpx, dpy, std, f.dt)))
+        e.filter()
+            .is_some_and(|m| any_fused(&m.update_flow(dpx, dpy, std, f.dt)))
     })
 }
 
 /// A ToF entry (m). Returns whether it was fused.
 pub fn push_tof(t: &RfrTof) -> bool {
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| m.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
+        e.filter()
+            .is_some_and(|m| m.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
     })
 }
 
@@ -790,9 +837,8 @@ pub fn push_tof(t: &RfrTof) -> bool {
 pub fn push_position(p: &RfrPosition) -> bool {
     let v = Vector3::new(p.x, p.y, p.z);
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| any_fused(&m.update_position(&v, p.std_dev)))
+        e.filter()
+            .is_some_and(|m| any_fused(&m.update_position(&v, p.std_dev)))
     })
 }
 
@@ -838,12 +884,15 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
     let p = params();
     if p.est_reset != 0 {
         set_params(&RfrParams { est_reset: 0, ..p });
-        if let Some(at) = ESTIMATOR.with(|e| e.mekf.as_ref().ok().map(|m| m.position())) {
+        if let Some(at) = ESTIMATOR.with(|e| e.filter().map(|m| m.position())) {
             reinit_estimator(at, Quaternion::identity());
         }
     }
     let out = ESTIMATOR.with(|e| {
-        let m = e.mekf.as_ref().ok()?;
+        if !e.ready {
+            return None;
+        }
+        let m = &e.mekf;
         let q = m.attitude();
         let s = RfrState {
             attitude: convert::legacy_euler_deg(&q, tick),
@@ -881,7 +930,7 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
 
 /// Clears every static (controller, estimator, parameters, log): for tests.
 pub fn reset_all() {
-    CONTROLLER.with(|c| *c = None);
+    CONTROLLER.with(|c| c.ready = false);
     ESTIMATOR.with(|e| *e = NO_ESTIMATOR);
     PARAMS_SET.store(false, Ordering::Relaxed);
     set_params(&RfrParams::default());
