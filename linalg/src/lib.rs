@@ -1,6 +1,6 @@
 //! `linalg`: the const-generic, `no_std`, allocation-free math of rfr.
 //!
-//! * [`Real`] — the scalar trait (f32, f64), `libm`-backed, with FPU `vsqrt.f32` /
+//! * [`Real`] — the scalar trait (f32, f64), `libm`-backed (f32 sine and cosine: [`trig`]), with FPU `vsqrt.f32` /
 //!   `vfma.f32` on the Cortex-M4F;
 //! * [`Matrix`] / [`Vector`] — fixed-size, row-major, `Copy`;
 //! * [`Quaternion`] — Hamilton, `(w, x, y, z)`, body → world;
@@ -19,6 +19,9 @@ mod matrix;
 pub mod quaternion;
 mod real;
 pub mod so3;
+#[doc(hidden)]
+pub mod tolerances;
+pub mod trig;
 
 pub use matrix::*;
 pub use quaternion::Quaternion;

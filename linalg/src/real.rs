@@ -320,9 +320,10 @@ impl_real!(
     f32,
     hw::sqrtf,
     hw::fmaf,
-    libm::sinf,
-    libm::cosf,
-    libm::sincosf,
+    // Not libm's: no large-argument reduction on the flight code's stack (crate::trig).
+    crate::trig::sinf,
+    crate::trig::cosf,
+    crate::trig::sin_cos_f32,
     libm::tanf,
     libm::asinf,
     libm::acosf,
