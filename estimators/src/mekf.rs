@@ -94,6 +94,15 @@ use linalg::{Matrix, Matrix3, Matrix9, Quaternion, Real, Vector3, Vector9};
 /// A generated scalar measurement model: `h(x, R)`, writing ∂h/∂x.
 type ScalarModel<T> = fn(&Vector9<T>, &Matrix3<T>, &mut [T; 9]) -> T;
 
+/// Largest accepted |‖q‖ − 1| of a measured attitude ([`Mekf::update_attitude`]):
+/// accepts a float-rounded or decompressed unit quaternion (cflib's packed full pose
+/// keeps ≈1e-3), refuses a zero, scaled or garbage one.
+pub const ATTITUDE_UNIT_TOLERANCE: f64 = 0.01;
+
+/// Consecutive attitude measurements with a gated scalar after which the attitude is
+/// re-acquired from the measurement (8: 80 ms of 100 Hz motion capture).
+pub const ATTITUDE_REACQUIRE_AFTER: u32 = 8;
+
 /// Gravity used by the prediction (m/s², the firmware's value; matches the generator).
 const GRAVITY: f64 = 9.81;
 
@@ -296,6 +305,9 @@ pub struct MekfStats {
     pub tof_reacquired: u32,
     /// Re-initialisations by the state supervisor (see the module docs).
     pub supervisor_resets: u32,
+    /// Attitude re-acquisitions after [`ATTITUDE_REACQUIRE_AFTER`] consecutive attitude
+    /// measurements with a gated scalar ([`Mekf::update_attitude`]).
+    pub attitude_reacquired: u32,
 }
 
 /// The MEKF. About 150 scalars (≈0.6 KB in f32, the 9×9 covariance included), all in
@@ -323,6 +335,8 @@ pub struct Mekf<T> {
     position_gated_run: u32,
     /// ToF re-acquisitions with no plainly fused ToF reading in between.
     tof_reloss_run: u32,
+    /// Consecutive attitude measurements with a gated scalar.
+    att_gated_run: u32,
     stats: MekfStats,
 }
 
@@ -387,6 +401,7 @@ impl<T: Real> Mekf<T> {
             tof_gated_run: 0,
             position_gated_run: 0,
             tof_reloss_run: 0,
+            att_gated_run: 0,
             stats: MekfStats {
                 predictions: 0,
                 fused: 0,
@@ -396,6 +411,7 @@ impl<T: Real> Mekf<T> {
                 rejected_numeric: 0,
                 tof_reacquired: 0,
                 supervisor_resets: 0,
+                attitude_reacquired: 0,
             },
         }
     }
@@ -431,6 +447,7 @@ impl<T: Real> Mekf<T> {
             tof_gated_run: 0,
             position_gated_run: 0,
             tof_reloss_run: 0,
+            att_gated_run: 0,
             stats: MekfStats::default(),
         };
         f.reinit(&config, position, attitude)?;
@@ -493,6 +510,7 @@ impl<T: Real> Mekf<T> {
         self.tof_gated_run = 0;
         self.position_gated_run = 0;
         self.tof_reloss_run = 0;
+        self.att_gated_run = 0;
         self.stats = MekfStats::default();
         self.bound_covariance();
         Ok(())
@@ -918,6 +936,106 @@ impl<T: Real> Mekf<T> {
         }
         self.reset_attitude();
         out
+    }
+
+    /// Absolute height (world z, m) with standard deviation `std` (m): one scalar
+    /// update of the position's z (the firmware's `MeasurementTypeAbsoluteHeight`,
+    /// `kalmanCoreUpdateWithAbsoluteHeight`), then the attitude reset. Refused (counted)
+    /// when non-finite, `std` ≤ 0, or |z| beyond `max_abs_position`.
+    pub fn update_height(&mut self, z: T, std: T) -> UpdateOutcome {
+        if let Some(reason) = self.check_position(&Vector3::new(T::ZERO, T::ZERO, z), std) {
+            return UpdateOutcome::Rejected(reason);
+        }
+        let mut h = [T::ZERO; 9];
+        let pred = mekf_position::position_z(&self.x, &self.r, &mut h);
+        let y = z - pred - self.pending_attitude(&h);
+        let out = self.fuse(&h, y, std * std);
+        self.reset_attitude();
+        out
+    }
+
+    /// Measured attitude `q_meas` (body → world, e.g. motion capture's full pose) with
+    /// standard deviation `std` (rad) per axis of the attitude error: fused as a
+    /// measurement of the error state's `δ`, not as Euler angles. The residual rotation
+    /// in the body frame, `q⁻¹ ⊗ q_meas` (the MEKF's `q_true = q ⊗ exp(δ)`; sign chosen
+    /// for the shorter rotation), becomes the rotation vector `δ_m` (exact log map, so
+    /// large errors are not distorted; the firmware's `kalmanCoreUpdateWithPose` uses
+    /// the small-angle `2·v/w`, a world-frame residual and the same `stdDevQuat`
+    /// semantics); then three scalar updates with `h = e_δi`, innovation `δ_m,i − δ_i`,
+    /// and one attitude reset.
+    ///
+    /// Refused (counted, nothing fused): a non-finite quaternion or `std`, `std` ≤ 0
+    /// (non-finite), a quaternion whose norm differs from 1 by more than
+    /// [`ATTITUDE_UNIT_TOLERANCE`] (zero included; out of range).
+    ///
+    /// Re-acquisition: the gate alone would lock out a vehicle whose attitude is far
+    /// from the estimate (placed at 90° yaw with the initial 0.01 rad yaw prior: every
+    /// yaw scalar is 100σ off). After [`ATTITUDE_REACQUIRE_AFTER`] consecutive
+    /// measurements with a gated scalar the measured attitude is taken (counted in
+    /// [`MekfStats::attitude_reacquired`]), as the ToF height and the position
+    /// supervisor do: the external attitude reference wins.
+    pub fn update_attitude(&mut self, q_meas: &Quaternion<T>, std: T) -> [UpdateOutcome; 3] {
+        let finite = q_meas.is_finite() && std.is_finite() && std > T::ZERO;
+        if !finite {
+            bump(&mut self.stats.rejected_non_finite);
+            return [UpdateOutcome::Rejected(RejectReason::NonFinite); 3];
+        }
+        let n = q_meas.norm();
+        if !((n - T::ONE).abs() <= T::from_f64(ATTITUDE_UNIT_TOLERANCE)) {
+            bump(&mut self.stats.rejected_out_of_range);
+            return [UpdateOutcome::Rejected(RejectReason::OutOfRange); 3];
+        }
+        let qm = Quaternion::new(q_meas.w / n, q_meas.x / n, q_meas.y / n, q_meas.z / n);
+        let mut res = self.q.conjugate() * qm;
+        if res.w < T::ZERO {
+            res = -res;
+        }
+        let v = Vector3::new(res.x, res.y, res.z);
+        let s = v.norm();
+        // Rotation vector: angle 2·atan2(|v|, w) about v/|v| (→ 2v as |v| → 0).
+        let k = if s > T::ZERO {
+            T::TWO * s.atan2(res.w) / s
+        } else {
+            T::TWO
+        };
+        let mut out = [UpdateOutcome::Fused; 3];
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut h = [T::ZERO; 9];
+            h[6 + i] = T::ONE;
+            let y = k * v[i] - self.pending_attitude(&h);
+            *o = self.fuse(&h, y, std * std);
+        }
+        self.reset_attitude();
+        if out.contains(&UpdateOutcome::Gated) {
+            bump(&mut self.att_gated_run);
+            if self.att_gated_run >= ATTITUDE_REACQUIRE_AFTER {
+                self.reacquire_attitude(&qm, std);
+            }
+        } else {
+            self.att_gated_run = 0;
+        }
+        out
+    }
+
+    /// The attitude is lost (module docs of [`Self::update_attitude`]): take the
+    /// measured one, attitude variances `max(std², cov_min)`, correlations with the other
+    /// states dropped. The body-frame velocity is kept.
+    #[cold]
+    #[inline(never)]
+    fn reacquire_attitude(&mut self, qm: &Quaternion<T>, std: T) {
+        self.q = *qm;
+        self.r = qm.to_rotation_matrix();
+        for i in 6..9 {
+            self.x[i] = T::ZERO;
+            for j in 0..9 {
+                self.p.data[i][j] = T::ZERO;
+                self.p.data[j][i] = T::ZERO;
+            }
+            self.p.data[i][i] = (std * std).max(self.config.cov_min);
+        }
+        self.bound_covariance();
+        self.att_gated_run = 0;
+        bump(&mut self.stats.attitude_reacquired);
     }
 
     /// Yaw (rad) with standard deviation `std` (rad); the innovation is wrapped to
@@ -1484,5 +1602,120 @@ mod tests {
         assert_eq!(*f.state(), x0);
         assert_eq!(f.stats().rejected_numeric, 1);
         assert!(f.covariance().is_finite());
+    }
+
+    /// Yaw of a quaternion (rad).
+    fn yaw_of(q: &Quaternion<f64>) -> f64 {
+        q.to_euler().2
+    }
+
+    #[test]
+    fn attitude_measurement_pulls_the_attitude() {
+        let mut f = Mekf::<f64>::new(
+            MekfConfig::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        // Widen the attitude prior so that the measurement dominates.
+        let mut p = *f.covariance();
+        for i in 6..9 {
+            p.data[i][i] = 0.1;
+        }
+        f.set_covariance(&p);
+        // 0.3 rad about z and 0.1 rad about x: not a small angle, no gating.
+        let qm = Quaternion::from_euler(0.1, 0.0, 0.3);
+        for _ in 0..20 {
+            let out = f.update_attitude(&qm, 0.01);
+            assert_eq!(out, [UpdateOutcome::Fused; 3]);
+        }
+        let e = f.attitude().conjugate() * qm;
+        let err = 2.0 * linalg::Real::acos(e.w.abs().min(1.0));
+        assert!(err < 1e-3, "attitude error after 20 updates: {err} rad");
+        assert!((yaw_of(&f.attitude()) - 0.3).abs() < 1e-3);
+        // The attitude variance shrank towards the measurement's.
+        assert!(f.covariance().data[8][8] < 1e-3);
+        // q and −q are the same attitude: no jump.
+        let before = f.attitude();
+        f.update_attitude(&(-qm), 0.01);
+        assert!(f.attitude().dot(&before).abs() > 1.0 - 1e-9);
+    }
+
+    #[test]
+    fn height_measurement_pulls_z() {
+        let mut f = Mekf::<f64>::new(
+            MekfConfig::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        assert_eq!(f.update_height(0.8, 0.05), UpdateOutcome::Fused);
+        assert!((f.position()[2] - 0.8).abs() < 0.01, "{}", f.position()[2]);
+        assert_eq!(f.position()[0], 0.0);
+    }
+
+    #[test]
+    fn bad_attitude_and_height_are_refused_and_counted() {
+        let mut f = Mekf::<f32>::new(
+            MekfConfig::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        let snap = snapshot(&f);
+        let nf = RejectReason::NonFinite;
+        let oor = RejectReason::OutOfRange;
+        let q = Quaternion::<f32>::identity();
+        let cases: [(Quaternion<f32>, f32, RejectReason); 6] = [
+            (Quaternion::new(0.0, 0.0, 0.0, 0.0), 0.01, oor),
+            (Quaternion::new(2.0, 0.0, 0.0, 0.0), 0.01, oor),
+            (Quaternion::new(f32::NAN, 0.0, 0.0, 0.0), 0.01, nf),
+            (Quaternion::new(1.0, f32::INFINITY, 0.0, 0.0), 0.01, nf),
+            (q, -0.01, nf),
+            (q, 0.0, nf),
+        ];
+        for (qm, std, why) in cases {
+            assert_eq!(
+                f.update_attitude(&qm, std),
+                [UpdateOutcome::Rejected(why); 3]
+            );
+        }
+        for (z, std, why) in [
+            (f32::NAN, 0.1, nf),
+            (1.0, -0.1, nf),
+            (1.0, f32::NAN, nf),
+            (1e6, 0.1, oor),
+        ] {
+            assert_eq!(f.update_height(z, std), UpdateOutcome::Rejected(why));
+        }
+        let st = f.stats();
+        assert_eq!(st.rejected_non_finite, 4 + 3);
+        assert_eq!(st.rejected_out_of_range, 2 + 1);
+        assert_eq!(st.fused, 0);
+        // Nothing but the counters changed.
+        let after = snapshot(&f);
+        assert_eq!((after.0, after.1, after.2), (snap.0, snap.1, snap.2));
+    }
+
+    #[test]
+    fn far_attitude_is_reacquired_not_locked_out() {
+        let mut f = Mekf::<f64>::new(
+            MekfConfig::default(),
+            Vector3::zeros(),
+            Quaternion::identity(),
+        )
+        .unwrap();
+        // 1.5 rad of yaw against the 0.01 rad prior: gated.
+        let qm = Quaternion::from_euler(0.0, 0.0, 1.5);
+        for k in 1..ATTITUDE_REACQUIRE_AFTER {
+            let out = f.update_attitude(&qm, 0.01);
+            assert!(out.contains(&UpdateOutcome::Gated), "update {k}: {out:?}");
+            assert_eq!(f.stats().attitude_reacquired, 0);
+        }
+        f.update_attitude(&qm, 0.01);
+        assert_eq!(f.stats().attitude_reacquired, 1);
+        assert!((yaw_of(&f.attitude()) - 1.5).abs() < 1e-9);
+        // From now on it is tracked: the next measurement fuses.
+        assert_eq!(f.update_attitude(&qm, 0.01), [UpdateOutcome::Fused; 3]);
     }
 }

@@ -44,7 +44,7 @@ CFLAGS=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -Os -g3 -std=
         -Wall -Wextra -Werror -ffunction-sections -fdata-sections -fno-common)
 # The app's glue is compiled as is, against stand-in firmware headers (fw-mock/).
 arm-none-eabi-gcc "${CFLAGS[@]}" -I"$root/firmware/include" -I"$here/fw-mock" \
-    -nostartfiles -T "$here/link.ld" -Wl,--gc-sections -Wl,-Map="$out/c-test.map" \
+    -nostartfiles -T "$here/link.ld" -Wl,--gc-sections -Wl,-Map="$out/c-test.map" -Wl,-z,noexecstack \
     "$here/startup.c" "$here/main.c" "$app/src/rfr_app.c" \
     "$obj" -lm -lc -lgcc \
     -o "$out/c-test.elf"

@@ -27,9 +27,24 @@
 #define CONTROL_MODE_FORCE_TORQUE 1
 
 /**
+ * `MeasurementTypeTDOA` (not used: counted in `est_ign_tdoa`).
+ */
+#define MEAS_TDOA 0
+
+/**
  * `MeasurementTypePosition`.
  */
 #define MEAS_POSITION 1
+
+/**
+ * `MeasurementTypePose`.
+ */
+#define MEAS_POSE 2
+
+/**
+ * `MeasurementTypeDistance` (UWB two-way ranging; not used: `est_ign_dist`).
+ */
+#define MEAS_DISTANCE 3
 
 /**
  * `MeasurementTypeTOF`.
@@ -37,9 +52,24 @@
 #define MEAS_TOF 4
 
 /**
+ * `MeasurementTypeAbsoluteHeight`.
+ */
+#define MEAS_ABSOLUTE_HEIGHT 5
+
+/**
  * `MeasurementTypeFlow`.
  */
 #define MEAS_FLOW 6
+
+/**
+ * `MeasurementTypeYawError`.
+ */
+#define MEAS_YAW_ERROR 7
+
+/**
+ * `MeasurementTypeSweepAngle` (Lighthouse; not used: `est_ign_sweep`).
+ */
+#define MEAS_SWEEP_ANGLE 8
 
 /**
  * `MeasurementTypeGyroscope`.
@@ -50,6 +80,11 @@
  * `MeasurementTypeAcceleration`.
  */
 #define MEAS_ACCELERATION 10
+
+/**
+ * `MeasurementTypeBarometer` (not used: `est_ign_baro`).
+ */
+#define MEAS_BAROMETER 11
 
 /**
  * Controller period in stabilizer ticks (1 kHz / 500 Hz).
@@ -424,6 +459,74 @@ typedef struct RfrPosition {
 } RfrPosition;
 
 /**
+ * `poseMeasurement_t`: position and attitude, e.g. motion capture's full pose
+ * (cflib's `send_extpose`).
+ */
+typedef struct RfrPose {
+  /**
+   * x (m).
+   */
+  float x;
+  /**
+   * y (m).
+   */
+  float y;
+  /**
+   * z (m).
+   */
+  float z;
+  /**
+   * Attitude, body → world (`quaternion_t`: x, y, z, w).
+   */
+  struct RfrQuaternion quat;
+  /**
+   * Std of each position component (m).
+   */
+  float std_dev_pos;
+  /**
+   * Std of each attitude-error component (rad).
+   */
+  float std_dev_quat;
+} RfrPose;
+
+/**
+ * `yawErrorMeasurement_t`: estimated minus true yaw (rad), as the firmware's Kalman
+ * filter reads it (`kalmanCoreUpdateWithYawError`: innovation `D2 − yawError`).
+ */
+typedef struct RfrYawError {
+  /**
+   * Timestamp.
+   */
+  uint32_t timestamp;
+  /**
+   * Estimated − true yaw (rad).
+   */
+  float yaw_error;
+  /**
+   * Std (rad).
+   */
+  float std_dev;
+} RfrYawError;
+
+/**
+ * `heightMeasurement_t`: absolute height (world z, m).
+ */
+typedef struct RfrHeight {
+  /**
+   * Timestamp.
+   */
+  uint32_t timestamp;
+  /**
+   * Height (m).
+   */
+  float height;
+  /**
+   * Std (m).
+   */
+  float std_dev;
+} RfrHeight;
+
+/**
  * The 44-byte payload union of `measurement_t`.
  */
 typedef union RfrMeasurementData {
@@ -439,6 +542,18 @@ typedef union RfrMeasurementData {
    * `MeasurementTypePosition`.
    */
   struct RfrPosition position;
+  /**
+   * `MeasurementTypePose`.
+   */
+  struct RfrPose pose;
+  /**
+   * `MeasurementTypeYawError`.
+   */
+  struct RfrYawError yaw_error;
+  /**
+   * `MeasurementTypeAbsoluteHeight`.
+   */
+  struct RfrHeight height;
   /**
    * `MeasurementTypeGyroscope` (deg/s).
    */
@@ -614,9 +729,25 @@ typedef struct RfrLog {
    */
   uint32_t est_faults;
   /**
-   * Queue entries of types rfr does not use.
+   * Queue entries of types rfr does not use (all of them, the four below included).
    */
   uint32_t est_ignored;
+  /**
+   * Ignored `MeasurementTypeTDOA` entries (UWB TDoA).
+   */
+  uint32_t est_ign_tdoa;
+  /**
+   * Ignored `MeasurementTypeDistance` entries (UWB two-way ranging).
+   */
+  uint32_t est_ign_dist;
+  /**
+   * Ignored `MeasurementTypeSweepAngle` entries (Lighthouse).
+   */
+  uint32_t est_ign_sweep;
+  /**
+   * Ignored `MeasurementTypeBarometer` entries.
+   */
+  uint32_t est_ign_baro;
 } RfrLog;
 
 #ifdef __cplusplus

@@ -224,6 +224,50 @@ pub struct RfrPosition {
     pub source: u8,
 }
 
+/// `poseMeasurement_t`: position and attitude, e.g. motion capture's full pose
+/// (cflib's `send_extpose`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RfrPose {
+    /// x (m).
+    pub x: f32,
+    /// y (m).
+    pub y: f32,
+    /// z (m).
+    pub z: f32,
+    /// Attitude, body → world (`quaternion_t`: x, y, z, w).
+    pub quat: RfrQuaternion,
+    /// Std of each position component (m).
+    pub std_dev_pos: f32,
+    /// Std of each attitude-error component (rad).
+    pub std_dev_quat: f32,
+}
+
+/// `yawErrorMeasurement_t`: estimated minus true yaw (rad), as the firmware's Kalman
+/// filter reads it (`kalmanCoreUpdateWithYawError`: innovation `D2 − yawError`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RfrYawError {
+    /// Timestamp.
+    pub timestamp: u32,
+    /// Estimated − true yaw (rad).
+    pub yaw_error: f32,
+    /// Std (rad).
+    pub std_dev: f32,
+}
+
+/// `heightMeasurement_t`: absolute height (world z, m).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RfrHeight {
+    /// Timestamp.
+    pub timestamp: u32,
+    /// Height (m).
+    pub height: f32,
+    /// Std (m).
+    pub std_dev: f32,
+}
+
 /// The 44-byte payload union of `measurement_t`.
 #[repr(C)]
 #[derive(Clone, Copy)]
@@ -234,6 +278,12 @@ pub union RfrMeasurementData {
     pub tof: RfrTof,
     /// `MeasurementTypePosition`.
     pub position: RfrPosition,
+    /// `MeasurementTypePose`.
+    pub pose: RfrPose,
+    /// `MeasurementTypeYawError`.
+    pub yaw_error: RfrYawError,
+    /// `MeasurementTypeAbsoluteHeight`.
+    pub height: RfrHeight,
     /// `MeasurementTypeGyroscope` (deg/s).
     pub gyroscope: RfrAxis3,
     /// `MeasurementTypeAcceleration` (G).
@@ -268,16 +318,30 @@ impl RfrMeasurement {
     }
 }
 
+/// `MeasurementTypeTDOA` (not used: counted in `est_ign_tdoa`).
+pub const MEAS_TDOA: u8 = 0;
 /// `MeasurementTypePosition`.
 pub const MEAS_POSITION: u8 = 1;
+/// `MeasurementTypePose`.
+pub const MEAS_POSE: u8 = 2;
+/// `MeasurementTypeDistance` (UWB two-way ranging; not used: `est_ign_dist`).
+pub const MEAS_DISTANCE: u8 = 3;
 /// `MeasurementTypeTOF`.
 pub const MEAS_TOF: u8 = 4;
+/// `MeasurementTypeAbsoluteHeight`.
+pub const MEAS_ABSOLUTE_HEIGHT: u8 = 5;
 /// `MeasurementTypeFlow`.
 pub const MEAS_FLOW: u8 = 6;
+/// `MeasurementTypeYawError`.
+pub const MEAS_YAW_ERROR: u8 = 7;
+/// `MeasurementTypeSweepAngle` (Lighthouse; not used: `est_ign_sweep`).
+pub const MEAS_SWEEP_ANGLE: u8 = 8;
 /// `MeasurementTypeGyroscope`.
 pub const MEAS_GYROSCOPE: u8 = 9;
 /// `MeasurementTypeAcceleration`.
 pub const MEAS_ACCELERATION: u8 = 10;
+/// `MeasurementTypeBarometer` (not used: `est_ign_baro`).
+pub const MEAS_BAROMETER: u8 = 11;
 
 // ------------------------------------------------------- layout checks (CRAZYFLIE.md)
 const _: () = {
@@ -326,4 +390,12 @@ const _: () = {
     assert!(offset_of!(RfrTof, std_dev) == 8);
     assert!(offset_of!(RfrPosition, std_dev) == 12);
     assert!(offset_of!(RfrPosition, source) == 16);
+    assert!(size_of::<RfrPose>() == 36);
+    assert!(offset_of!(RfrPose, quat) == 12);
+    assert!(offset_of!(RfrPose, std_dev_pos) == 28);
+    assert!(offset_of!(RfrPose, std_dev_quat) == 32);
+    assert!(offset_of!(RfrYawError, yaw_error) == 4);
+    assert!(offset_of!(RfrYawError, std_dev) == 8);
+    assert!(offset_of!(RfrHeight, height) == 4);
+    assert!(offset_of!(RfrHeight, std_dev) == 8);
 };

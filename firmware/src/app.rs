@@ -9,7 +9,8 @@
 //!   counter restarted) zeroes its integrators first.
 //! * Estimator: each gyro + accelerometer pair pushed is one IMU sample of
 //!   [`IMU_DT`]; the MEKF accumulates them and predicts at its configured rate (100 Hz);
-//!   flow, ToF and position entries are fused when pushed. `estimator_step` only writes
+//!   flow, ToF, position, full pose (position + attitude), yaw-error and absolute-height
+//!   entries are fused when pushed. `estimator_step` only writes
 //!   `state_t`.
 //! * Bad input: non-finite values are never fused and are counted ([`RfrLog`]); IMU
 //!   entries beyond the BMI088's range are refused like non-finite ones, and setpoint
@@ -19,8 +20,8 @@
 //!   filter is re-initialised there). Nothing here can panic.
 //!
 //! Cannot: run from two tasks (see [`StabilizerCell`]), re-read estimator noise
-//! parameters without a reset (`est_reset`), or use TDOA, UWB, sweep-angle, yaw-error or
-//! barometer entries (ignored and counted).
+//! parameters without a reset (`est_reset`), or use TDoA, UWB distance, sweep-angle or
+//! barometer entries (ignored; counted in `est_ignored` and per type in `est_ign_*`).
 
 use crate::abi::*;
 use crate::convert;
@@ -155,8 +156,16 @@ pub struct RfrLog {
     pub est_rejected: u32,
     /// ABI-level estimator faults: non-finite IMU entries, non-finite estimate.
     pub est_faults: u32,
-    /// Queue entries of types rfr does not use.
+    /// Queue entries of types rfr does not use (all of them, the four below included).
     pub est_ignored: u32,
+    /// Ignored `MeasurementTypeTDOA` entries (UWB TDoA).
+    pub est_ign_tdoa: u32,
+    /// Ignored `MeasurementTypeDistance` entries (UWB two-way ranging).
+    pub est_ign_dist: u32,
+    /// Ignored `MeasurementTypeSweepAngle` entries (Lighthouse).
+    pub est_ign_sweep: u32,
+    /// Ignored `MeasurementTypeBarometer` entries.
+    pub est_ign_baro: u32,
 }
 
 /// The parameters (C name `rfr_params`).
@@ -203,6 +212,10 @@ pub static mut rfr_log: RfrLog = RfrLog {
     est_rejected: 0,
     est_faults: 0,
     est_ignored: 0,
+    est_ign_tdoa: 0,
+    est_ign_dist: 0,
+    est_ign_sweep: 0,
+    est_ign_baro: 0,
 };
 
 static PARAMS_SET: AtomicBool = AtomicBool::new(false);
@@ -565,6 +578,9 @@ struct Est {
     last_gyro: Vector3<f32>,
     last_acc: Vector3<f32>,
     last_state: RfrState,
+    /// Measurements refused here before reaching the filter (a pose with any bad part),
+    /// counted into `est_rej` beside the filter's own refusals.
+    refused: u32,
 }
 
 impl Est {
@@ -629,6 +645,7 @@ const NO_ESTIMATOR: Est = Est {
     last_gyro: Vector3::new(0.0, 0.0, 0.0),
     last_acc: Vector3::new(0.0, 0.0, 0.0),
     last_state: ZERO_STATE,
+    refused: 0,
 };
 
 static ESTIMATOR: StabilizerCell<Est> = StabilizerCell::new(NO_ESTIMATOR);
@@ -724,6 +741,7 @@ fn reinit_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
 fn reset_aux() {
     ESTIMATOR.with(|e| {
         e.has_pending = false;
+        e.refused = 0;
         e.pending_gyro = Vector3::zeros();
         e.last_gyro = Vector3::zeros();
         e.last_acc = REST_ACC;
@@ -842,6 +860,87 @@ pub fn push_position(p: &RfrPosition) -> bool {
     })
 }
 
+/// Whether a pose entry is fit to fuse: finite, standard deviations > 0, position
+/// within the filter's range, a unit quaternion (within
+/// [`estimators::mekf::ATTITUDE_UNIT_TOLERANCE`]; zero and scaled ones are refused).
+pub fn pose_valid(p: &RfrPose) -> bool {
+    let q = &p.quat;
+    let n2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+    let tol = estimators::mekf::ATTITUDE_UNIT_TOLERANCE as f32;
+    let max = MekfConfig::<f32>::default().max_abs_position;
+    convert::finite(&[p.x, p.y, p.z, q.x, q.y, q.z, q.w, p.std_dev_pos, p.std_dev_quat])
+        && p.std_dev_pos > 0.0
+        && p.std_dev_quat > 0.0
+        && [p.x, p.y, p.z].iter().all(|v| v.abs() <= max)
+        // |‖q‖ − 1| ≤ tol, on the squared norm: (1 ± tol)².
+        && n2 >= (1.0 - tol) * (1.0 - tol)
+        && n2 <= (1.0 + tol) * (1.0 + tol)
+}
+
+/// A full pose (motion capture, `MeasurementTypePose`): position (three scalars, std
+/// `stdDevPos`) and attitude as a measurement of the MEKF's attitude error (three
+/// scalars, std `stdDevQuat`, rad; `Mekf::update_attitude`). Refused as a whole,
+/// counted in `est_rej`, when any part is bad ([`pose_valid`]). Returns whether at least
+/// one scalar was fused.
+pub fn push_pose(p: &RfrPose) -> bool {
+    let valid = pose_valid(p);
+    let v = Vector3::new(p.x, p.y, p.z);
+    let q = convert::quat_from_abi(&p.quat);
+    ESTIMATOR.with(|e| {
+        if !e.ready {
+            return false;
+        }
+        if !valid {
+            e.refused = e.refused.saturating_add(1);
+            return false;
+        }
+        let m = &mut e.mekf;
+        let pos = any_fused(&m.update_position(&v, p.std_dev_pos));
+        let att = any_fused(&m.update_attitude(&q, p.std_dev_quat));
+        pos || att
+    })
+}
+
+/// A yaw error (estimated − true yaw, rad; `MeasurementTypeYawError`, e.g. from the
+/// Lighthouse deck): fused as the yaw `ψ_est − yawError` with std `stdDev` (refused and
+/// counted by the filter when non-finite, std ≤ 0, or beyond ±4π). Returns whether it
+/// was fused.
+pub fn push_yaw_error(y: &RfrYawError) -> bool {
+    ESTIMATOR.with(|e| {
+        e.filter().is_some_and(|m| {
+            let yaw = current_yaw(&m.attitude());
+            m.update_yaw(yaw - y.yaw_error, y.std_dev) == UpdateOutcome::Fused
+        })
+    })
+}
+
+/// An absolute height (world z, m; `MeasurementTypeAbsoluteHeight`). Returns whether it
+/// was fused.
+pub fn push_height(h: &RfrHeight) -> bool {
+    ESTIMATOR.with(|e| {
+        e.filter()
+            .is_some_and(|m| m.update_height(h.height, h.std_dev) == UpdateOutcome::Fused)
+    })
+}
+
+/// Counts an entry of a type rfr does not use, and which type it was.
+#[inline(never)]
+fn ignored(kind: u8) {
+    update_log(|l| {
+        l.est_ignored = l.est_ignored.saturating_add(1);
+        let per_type = match kind {
+            MEAS_TDOA => Some(&mut l.est_ign_tdoa),
+            MEAS_DISTANCE => Some(&mut l.est_ign_dist),
+            MEAS_SWEEP_ANGLE => Some(&mut l.est_ign_sweep),
+            MEAS_BAROMETER => Some(&mut l.est_ign_baro),
+            _ => None,
+        };
+        if let Some(c) = per_type {
+            *c = c.saturating_add(1);
+        }
+    });
+}
+
 /// One `measurement_t` from the firmware's queue, dispatched on its type.
 pub fn push_measurement(m: &RfrMeasurement) -> bool {
     // SAFETY (all reads below): every union member is plain old data (f32/u32/u8), so
@@ -852,8 +951,11 @@ pub fn push_measurement(m: &RfrMeasurement) -> bool {
         MEAS_FLOW => push_flow(&unsafe { m.data.flow }),
         MEAS_TOF => push_tof(&unsafe { m.data.tof }),
         MEAS_POSITION => push_position(&unsafe { m.data.position }),
-        _ => {
-            update_log(|l| l.est_ignored = l.est_ignored.saturating_add(1));
+        MEAS_POSE => push_pose(&unsafe { m.data.pose }),
+        MEAS_YAW_ERROR => push_yaw_error(&unsafe { m.data.yaw_error }),
+        MEAS_ABSOLUTE_HEIGHT => push_height(&unsafe { m.data.height }),
+        k => {
+            ignored(k);
             false
         }
     }
@@ -906,9 +1008,9 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
             e.last_state = s;
         }
         let st = *m.stats();
-        Some((e.last_state, ok, st))
+        Some((e.last_state, ok, st, e.refused))
     });
-    let Some((s, ok, st)) = out else {
+    let Some((s, ok, st, refused)) = out else {
         return;
     };
     if !ok {
@@ -923,7 +1025,8 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
         l.est_rejected = st
             .rejected_non_finite
             .saturating_add(st.rejected_out_of_range)
-            .saturating_add(st.rejected_numeric);
+            .saturating_add(st.rejected_numeric)
+            .saturating_add(refused);
     });
     *state = s;
 }

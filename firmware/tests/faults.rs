@@ -165,7 +165,7 @@ fn bursts_of_20_mixed_entries_and_empty_ticks() {
             2 => tof(1.0, 0.0025),
             3 => flow(0.5, -0.5, 2.0, 0.01),
             4 => position(0.0, 0.0, 1.0, 0.01),
-            _ => RfrMeasurement::zeroed([2u8, 3, 7][i / 6]), // TDOA, angle, … : unused
+            _ => RfrMeasurement::zeroed([MEAS_TDOA, MEAS_DISTANCE, MEAS_SWEEP_ANGLE][i / 6]), // unused
         })
         .collect();
     let fused0 = app::log().est_fused;

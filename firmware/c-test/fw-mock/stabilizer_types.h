@@ -110,6 +110,16 @@ typedef struct {
   float dt;
 } flowMeasurement_t;
 
+typedef struct {
+  union { struct { float x; float y; float z; }; float pos[3]; };
+  quaternion_t quat;
+  float stdDevPos;
+  float stdDevQuat;
+} poseMeasurement_t;
+
+typedef struct { uint32_t timestamp; float height; float stdDev; } heightMeasurement_t;
+typedef struct { uint32_t timestamp; float yawError; float stdDev; } yawErrorMeasurement_t;
+
 typedef struct { Axis3f gyro; } gyroscopeMeasurement_t;
 typedef struct { Axis3f acc; } accelerationMeasurement_t;
 
@@ -118,6 +128,9 @@ typedef struct {
   union {
     tdoaMeasurement_t tdoa;
     positionMeasurement_t position;
+    poseMeasurement_t pose;
+    heightMeasurement_t height;
+    yawErrorMeasurement_t yawError;
     tofMeasurement_t tof;
     flowMeasurement_t flow;
     gyroscopeMeasurement_t gyroscope;

@@ -66,11 +66,26 @@ RFR_SAME(measurement_t, data.flow.dt, RfrMeasurement, data.flow.dt);
 RFR_SAME(measurement_t, data.tof.distance, RfrMeasurement, data.tof.distance);
 RFR_SAME(measurement_t, data.tof.stdDev, RfrMeasurement, data.tof.std_dev);
 RFR_SAME(measurement_t, data.position.stdDev, RfrMeasurement, data.position.std_dev);
+RFR_SAME(measurement_t, data.pose.x, RfrMeasurement, data.pose.x);
+RFR_SAME(measurement_t, data.pose.z, RfrMeasurement, data.pose.z);
+RFR_SAME(measurement_t, data.pose.quat.x, RfrMeasurement, data.pose.quat.x);
+RFR_SAME(measurement_t, data.pose.quat.w, RfrMeasurement, data.pose.quat.w);
+RFR_SAME(measurement_t, data.pose.stdDevPos, RfrMeasurement, data.pose.std_dev_pos);
+RFR_SAME(measurement_t, data.pose.stdDevQuat, RfrMeasurement, data.pose.std_dev_quat);
+RFR_SAME(measurement_t, data.yawError.yawError, RfrMeasurement, data.yaw_error.yaw_error);
+RFR_SAME(measurement_t, data.yawError.stdDev, RfrMeasurement, data.yaw_error.std_dev);
+RFR_SAME(measurement_t, data.height.height, RfrMeasurement, data.height.height);
+RFR_SAME(measurement_t, data.height.stdDev, RfrMeasurement, data.height.std_dev);
 RFR_SAME(measurement_t, data.gyroscope.gyro.z, RfrMeasurement, data.gyroscope.z);
 RFR_SAME(measurement_t, data.acceleration.acc.z, RfrMeasurement, data.acceleration.z);
 _Static_assert(MeasurementTypePosition == MEAS_POSITION && MeasurementTypeTOF == MEAS_TOF &&
                    MeasurementTypeFlow == MEAS_FLOW && MeasurementTypeGyroscope == MEAS_GYROSCOPE &&
-                   MeasurementTypeAcceleration == MEAS_ACCELERATION,
+                   MeasurementTypeAcceleration == MEAS_ACCELERATION &&
+                   MeasurementTypePose == MEAS_POSE && MeasurementTypeYawError == MEAS_YAW_ERROR &&
+                   MeasurementTypeAbsoluteHeight == MEAS_ABSOLUTE_HEIGHT &&
+                   MeasurementTypeTDOA == MEAS_TDOA && MeasurementTypeDistance == MEAS_DISTANCE &&
+                   MeasurementTypeSweepAngle == MEAS_SWEEP_ANGLE &&
+                   MeasurementTypeBarometer == MEAS_BAROMETER,
                "measurement type numbers");
 _Static_assert(controlModeForceTorque == CONTROL_MODE_FORCE_TORQUE && modeAbs == MODE_ABS &&
                    modeVelocity == MODE_VELOCITY,
@@ -152,4 +167,8 @@ LOG_ADD(LOG_UINT32, est_gated, &rfr_log.est_gated)
 LOG_ADD(LOG_UINT32, est_rej, &rfr_log.est_rejected)
 LOG_ADD(LOG_UINT32, est_faults, &rfr_log.est_faults)
 LOG_ADD(LOG_UINT32, est_ignored, &rfr_log.est_ignored)
+LOG_ADD(LOG_UINT32, ign_tdoa, &rfr_log.est_ign_tdoa)
+LOG_ADD(LOG_UINT32, ign_dist, &rfr_log.est_ign_dist)
+LOG_ADD(LOG_UINT32, ign_sweep, &rfr_log.est_ign_sweep)
+LOG_ADD(LOG_UINT32, ign_baro, &rfr_log.est_ign_baro)
 LOG_GROUP_STOP(rfr)
