@@ -58,9 +58,8 @@ static uint32_t used(uint32_t *top) {
 
 /* The stack budget of every call (issue 8): 1 KB of the stabilizer task's 1.8 KB. */
 #define STACK_BUDGET 1024u
-/* The one call known to exceed it (README, "Memory"): the very first estimator init,
- * where Mekf::new returns the filter by value. It must still fit the stabilizer task. */
-#define FIRST_INIT "rfr_estimator_init (first: builds the filter)"
+/* The very first estimator init (on the firmware's 1.2 KB system task) initialises the
+ * filter in place in its static, as every later one: held to the 1 KB budget too. */
 #define STABILIZER_STACK 1800u
 /* IMU pushes while the MEKF's state supervisor re-initialises the filter (absurd
  * acceleration): reported against the budget in the README, checked here against the
@@ -255,7 +254,7 @@ static int glue_tests(void) {
 int main(void) {
   semihost_puts("rfr C ABI test (arm-none-eabi-gcc, -mcpu=cortex-m4 -mfloat-abi=hard)\n");
 
-  MEASURE(FIRST_INIT, rfr_estimator_init());
+  MEASURE("rfr_estimator_init (first: builds the filter in place)", rfr_estimator_init());
   MEASURE("rfr_estimator_init", rfr_estimator_init()); /* in place from now on */
   MEASURE("rfr_controller_init", rfr_controller_init());
   check(rfr_controller_test() && rfr_estimator_test(), "init and test hooks");
@@ -399,7 +398,7 @@ int main(void) {
   int budget_ok = 1;
   for (int i = 0; i < n_stacks; ++i) {
     if (stacks[i].bytes > worst) worst = stacks[i].bytes;
-    int known_over = strcmp(stacks[i].name, FIRST_INIT) == 0 || strcmp(stacks[i].name, SUPERVISOR) == 0;
+    int known_over = strcmp(stacks[i].name, SUPERVISOR) == 0;
     uint32_t limit = known_over ? STABILIZER_STACK : STACK_BUDGET;
     if (stacks[i].bytes > limit) {
       semihost_puts("  over budget: ");
@@ -409,7 +408,7 @@ int main(void) {
     }
   }
   check(worst < PAINT_WORDS * 4u, "stack measurement inside the painted area");
-  check(budget_ok, "every call within 1 KB of stack (the first estimator init within 1.8 KB)");
+  check(budget_ok, "every call within 1 KB of stack (a supervisor re-init within 1.8 KB)");
 
   put_u((uint32_t)passed);
   semihost_puts(" passed, ");
