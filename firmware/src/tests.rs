@@ -667,7 +667,8 @@ fn pose_pulls_position_and_attitude() {
 fn pose_far_from_the_estimate_is_reacquired() {
     let _g = fresh();
     // 90° of yaw against the initial 0.01 rad prior: gated at first, then re-acquired.
-    let (st, _) = at_rest_with(&|_| pose_entry([0.0, 0.0, 0.5], 1.5708, 0.01, 0.01));
+    let (st, _) =
+        at_rest_with(&|_| pose_entry([0.0, 0.0, 0.5], core::f32::consts::FRAC_PI_2, 0.01, 0.01));
     assert!(
         (st.attitude.yaw - 90.0).abs() < 0.5,
         "yaw {} deg",

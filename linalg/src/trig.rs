@@ -27,7 +27,7 @@ const PIO2_2: f64 = 7.549_789_415_861_596e-8;
 /// π/2 − `PIO2_1` − `PIO2_2`, to f64 precision.
 const PIO2_3: f64 = 5.390_302_858_158_119e-15;
 /// 2/π.
-const FRAC_2_PI: f64 = 0.636_619_772_367_581_4;
+const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
 /// 2π (f64).
 const TAU: f64 = core::f64::consts::TAU;
 /// 1/(2π) (f64).
@@ -65,7 +65,8 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
     // At most two passes for any finite f32 (each leaves |xd| ≤ 2π + ulp(xd)/2, and
     // ulp(f32::MAX as f64) = 2⁷⁵); the bound on the loop is a guard only.
     let mut passes = 0;
-    while !(xd.abs() < MEDIUM) && passes < 4 {
+    // (x is finite here, so no NaN reaches the comparison.)
+    while xd.abs() >= MEDIUM && passes < 4 {
         let q = libm::trunc(xd * FRAC_1_TAU);
         xd -= q * TAU;
         passes += 1;
