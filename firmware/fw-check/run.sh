@@ -51,6 +51,11 @@ else
 fi
 echo "fw-check: firmware from the $src_id; build folder $build"
 
+# Untracked files under firmware/ before the builds (compared at the end: the builds must
+# not leave outputs in the source tree).
+untracked() { git -C "$root" status --porcelain --untracked-files=all -- firmware 2>/dev/null | grep "^??" || true; }
+untracked_before="$(untracked)"
+
 jobs="${RFR_FW_JOBS:-2}"
 # The stock image, built out of tree (the firmware's kbuild honours KBUILD_OUTPUT).
 # Same path length as the app's output ($build/app/build): __FILE__ strings of the
@@ -84,5 +89,14 @@ make --no-print-directory -C "$app" CRAZYFLIE_BASE="$base" RFR_CRATE="$root/firm
 }
 echo "fw-check: app image $app/build/cf2.elf (every _Static_assert of rfr_app.c held against the real headers)"
 
+rc=0
 python3 "$here/fw_check.py" --stock "$stock" --app "$app" --base "$base" --build-log "$build/app.log" \
-    --report "$build/report.md"
+    --report "$build/report.md" || rc=$?
+if [ "$(untracked)" != "$untracked_before" ]; then
+    echo "fw-check: FAIL  the builds changed the source tree under firmware/:" >&2
+    diff <(echo "$untracked_before") <(untracked) >&2 || true
+    rc=1
+else
+    echo "fw-check: source tree under firmware/ unchanged by the builds"
+fi
+exit "$rc"
