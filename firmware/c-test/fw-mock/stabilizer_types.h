@@ -1,7 +1,9 @@
 /* Stand-in for the Crazyflie firmware's stabilizer_types.h, written from the layouts in
  * the design notes (CRAZYFLIE.md) with the firmware's enum types, so that gcc (1-byte
- * enums on arm-none-eabi) lays them out independently of the Rust mirrors and the glue's
- * _Static_asserts compare the two. Only what the glue uses. */
+ * enums on arm-none-eabi) lays them out independently of the Rust mirrors. Only what the
+ * glue uses, and only for the C test program, which runs under QEMU where the real
+ * firmware cannot: the glue's _Static_asserts are checked against the real headers by
+ * the real-firmware build (firmware/fw-check, CI step fw-real). */
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
