@@ -297,8 +297,11 @@ def check_tables(app_elf, glue):
         groups = table(e, start, stop, size, kind)
         want = declared(glue, kind.upper())
         got = groups.get("rfr", [])
-        s = e.symbol(sym)
-        inside = all(s["value"] <= t < s["value"] + s["size"] for _, _, t in got)
+        try:
+            s = e.symbol(sym)
+            inside = all(s["value"] <= t < s["value"] + s["size"] for _, _, t in got)
+        except KeyError:
+            inside = False  # no rfr_params / rfr_log in the image
         check(bool(want) and [n for n, _, _ in got] == want and inside,
               f".{kind}: group rfr with {len(got)} entries {'=' if [n for n, _, _ in got] == want else '≠'} "
               f"the {len(want)} rfr_app.c declares, all inside {sym}: {inside} "
