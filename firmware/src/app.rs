@@ -9,7 +9,8 @@
 //!   counter restarted) zeroes its integrators first.
 //! * Estimator: each gyro + accelerometer pair pushed is one IMU sample of
 //!   [`IMU_DT`]; the MEKF accumulates them and predicts at its configured rate (100 Hz);
-//!   flow, ToF and position entries are fused when pushed. `estimator_step` only writes
+//!   flow, ToF, position, full pose (position + attitude), yaw-error and absolute-height
+//!   entries are fused when pushed. `estimator_step` only writes
 //!   `state_t`.
 //! * Bad input: non-finite values are never fused and are counted ([`RfrLog`]); IMU
 //!   entries beyond the BMI088's range are refused like non-finite ones, and setpoint
@@ -19,8 +20,8 @@
 //!   filter is re-initialised there). Nothing here can panic.
 //!
 //! Cannot: run from two tasks (see [`StabilizerCell`]), re-read estimator noise
-//! parameters without a reset (`est_reset`), or use TDOA, UWB, sweep-angle, yaw-error or
-//! barometer entries (ignored and counted).
+//! parameters without a reset (`est_reset`), or use TDoA, UWB distance, sweep-angle or
+//! barometer entries (ignored; counted in `est_ignored` and per type in `est_ign_*`).
 
 use crate::abi::*;
 use crate::convert;
@@ -29,10 +30,11 @@ use control::{
     Reference, Setpoint, State,
 };
 use core::cell::UnsafeCell;
+use core::mem::MaybeUninit;
 use core::ptr::{addr_of, addr_of_mut};
 use core::sync::atomic::{AtomicBool, Ordering};
 use estimators::mekf::UpdateOutcome;
-use estimators::{FilterError, Mekf, MekfConfig};
+use estimators::{Mekf, MekfConfig};
 use linalg::{Quaternion, Vector3};
 
 /// Controller period in stabilizer ticks (1 kHz / 500 Hz).
@@ -154,8 +156,16 @@ pub struct RfrLog {
     pub est_rejected: u32,
     /// ABI-level estimator faults: non-finite IMU entries, non-finite estimate.
     pub est_faults: u32,
-    /// Queue entries of types rfr does not use.
+    /// Queue entries of types rfr does not use (all of them, the four below included).
     pub est_ignored: u32,
+    /// Ignored `MeasurementTypeTDOA` entries (UWB TDoA).
+    pub est_ign_tdoa: u32,
+    /// Ignored `MeasurementTypeDistance` entries (UWB two-way ranging).
+    pub est_ign_dist: u32,
+    /// Ignored `MeasurementTypeSweepAngle` entries (Lighthouse).
+    pub est_ign_sweep: u32,
+    /// Ignored `MeasurementTypeBarometer` entries.
+    pub est_ign_baro: u32,
 }
 
 /// The parameters (C name `rfr_params`).
@@ -202,6 +212,10 @@ pub static mut rfr_log: RfrLog = RfrLog {
     est_rejected: 0,
     est_faults: 0,
     est_ignored: 0,
+    est_ign_tdoa: 0,
+    est_ign_dist: 0,
+    est_ign_sweep: 0,
+    est_ign_baro: 0,
 };
 
 static PARAMS_SET: AtomicBool = AtomicBool::new(false);
@@ -318,7 +332,30 @@ struct Ctrl {
     last_run: Option<u32>,
 }
 
-static CONTROLLER: StabilizerCell<Option<Ctrl>> = StabilizerCell::new(None);
+/// The controller's static: `(initialised, controller)`. Uninitialised bytes and a
+/// `false` flag, so the static sits in `.bss` (an `Option<Ctrl>` would be in `.data`:
+/// its `None` is a niche value, and its ≈300 B would cost flash).
+struct CtrlSlot {
+    ready: bool,
+    ctrl: MaybeUninit<Ctrl>,
+}
+
+impl CtrlSlot {
+    fn get(&mut self) -> Option<&mut Ctrl> {
+        // SAFETY: `ready` is set only after `ctrl` was written (`set`).
+        self.ready.then(|| unsafe { self.ctrl.assume_init_mut() })
+    }
+
+    fn set(&mut self, c: Ctrl) {
+        self.ctrl.write(c);
+        self.ready = true;
+    }
+}
+
+static CONTROLLER: StabilizerCell<CtrlSlot> = StabilizerCell::new(CtrlSlot {
+    ready: false,
+    ctrl: MaybeUninit::uninit(),
+});
 
 /// `controllerOutOfTreeInit`: a fresh controller with the current parameters (the
 /// firmware defaults on the first call).
@@ -332,7 +369,7 @@ pub fn controller_init() {
     });
     let lee = LeeController::new(gains, Params::crazyflie(mass), Config::default());
     CONTROLLER.with(|c| {
-        *c = Some(Ctrl {
+        c.set(Ctrl {
             lee,
             mixer: Mixer::crazyflie(),
             applied: p,
@@ -344,7 +381,7 @@ pub fn controller_init() {
 
 /// `controllerOutOfTreeTest`: initialised.
 pub fn controller_test() -> bool {
-    CONTROLLER.with(|c| c.is_some())
+    CONTROLLER.with(|c| c.ready)
 }
 
 fn write_command(control: &mut RfrControl, cmd: &Command<f32>) {
@@ -356,7 +393,7 @@ fn write_command(control: &mut RfrControl, cmd: &Command<f32>) {
 /// Inputs missing (null pointer on the C side): zero thrust, counted.
 pub fn controller_missing_input(control: &mut RfrControl) {
     CONTROLLER.with(|c| {
-        if let Some(c) = c {
+        if let Some(c) = c.get() {
             c.cmd = Command::zero();
         }
     });
@@ -440,7 +477,7 @@ pub fn controller_step(
     tick: u32,
 ) {
     let cmd = CONTROLLER.with(|c| {
-        let c = c.as_mut()?;
+        let c = c.get()?;
         if tick % CONTROL_DIVIDER == 0 {
             controller_run(c, sp, sensors, state, tick);
         }
@@ -527,15 +564,30 @@ fn log_command(mixer: &Mixer<f32>, cmd: &Command<f32>, faults: u32) {
 
 // ------------------------------------------------------------------------- estimator
 
+/// The estimator's static. Every field is zero before the first `estimator_init` (the
+/// static sits in `.bss`: no flash for an initial value), and the filter is only ever
+/// initialised in place (`Mekf::reinit` on [`Mekf::unset`]), never built on the stack
+/// and moved in.
 struct Est {
-    /// The filter, built by the first `estimator_init` and re-initialised in place
-    /// afterwards; `Err` before (a `Result` rather than an `Option` so that `Mekf::new`'s
-    /// result is stored as it is returned, without a conversion copy on the stack).
-    mekf: Result<Mekf<f32>, FilterError>,
-    pending_gyro: Option<Vector3<f32>>,
+    /// `mekf` holds a valid filter (a `reinit` succeeded).
+    ready: bool,
+    mekf: Mekf<f32>,
+    /// A gyro entry waits for its accelerometer entry (`pending_gyro`).
+    has_pending: bool,
+    pending_gyro: Vector3<f32>,
     last_gyro: Vector3<f32>,
     last_acc: Vector3<f32>,
     last_state: RfrState,
+    /// Measurements refused here before reaching the filter (a pose with any bad part),
+    /// counted into `est_rej` beside the filter's own refusals.
+    refused: u32,
+}
+
+impl Est {
+    /// The filter when `ready`.
+    fn filter(&mut self) -> Option<&mut Mekf<f32>> {
+        self.ready.then_some(&mut self.mekf)
+    }
 }
 
 const LEVEL_AT_ORIGIN: RfrState = RfrState {
@@ -566,12 +618,34 @@ const ZERO_VEC3: RfrVec3 = RfrVec3 {
 /// Specific force at rest (m/s²): the `state_t.acc` source before the first IMU pair.
 const REST_ACC: Vector3<f32> = Vector3::new(0.0, 0.0, 9.81);
 
+const ZERO_STATE: RfrState = RfrState {
+    attitude: RfrAttitude {
+        timestamp: 0,
+        roll: 0.0,
+        pitch: 0.0,
+        yaw: 0.0,
+    },
+    attitude_quaternion: RfrQuaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 0.0,
+    },
+    position: ZERO_VEC3,
+    velocity: ZERO_VEC3,
+    acc: ZERO_VEC3,
+};
+
+/// All zero (see [`Est`]); `reset_aux` sets the fields beside the filter at init.
 const NO_ESTIMATOR: Est = Est {
-    mekf: Err(FilterError::InvalidConfig),
-    pending_gyro: None,
+    ready: false,
+    mekf: Mekf::unset(),
+    has_pending: false,
+    pending_gyro: Vector3::new(0.0, 0.0, 0.0),
     last_gyro: Vector3::new(0.0, 0.0, 0.0),
-    last_acc: REST_ACC,
-    last_state: LEVEL_AT_ORIGIN,
+    last_acc: Vector3::new(0.0, 0.0, 0.0),
+    last_state: ZERO_STATE,
+    refused: 0,
 };
 
 static ESTIMATOR: StabilizerCell<Est> = StabilizerCell::new(NO_ESTIMATOR);
@@ -628,9 +702,8 @@ fn param_rejected() {
     update_log(|l| l.param_rejects = l.param_rejects.saturating_add(1));
 }
 
-/// Re-initialises an existing filter in place (never builds one: the paths inside
-/// `estimator_step` use this, so they stay out of [`build_first`]'s frame); the
-/// defaults (counted) when the parameters are invalid.
+/// Re-initialises an existing filter in place (never a first init: the paths inside
+/// `estimator_step` use this); the defaults (counted) when the parameters are invalid.
 fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     if !reinit_with(&current_noise(), at, q) {
         param_rejected();
@@ -638,14 +711,16 @@ fn reinit_estimator(at: Vector3<f32>, q: Quaternion<f32>) {
     }
 }
 
-/// `Mekf::reinit` on the existing filter if there is one (no second ≈0.6 KB filter on
-/// the stack), else the very first filter ([`build_first`]).
+/// `Mekf::reinit` in the static, the first time too (on the all-zero placeholder): no
+/// second ≈0.6 KB filter on the stack.
 #[inline(never)]
 fn init_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    if ESTIMATOR.with(|e| e.mekf.is_ok()) {
-        return reinit_with(n, at, q);
-    }
-    let ok = build_first(n, at, q);
+    let ok = ESTIMATOR.with(|e| {
+        // A failed reinit leaves the filter unchanged: a ready filter stays ready.
+        let ok = e.mekf.reinit(&mekf_config(n), at, q).is_ok();
+        e.ready |= ok;
+        ok
+    });
     if ok {
         reset_aux();
     }
@@ -665,7 +740,9 @@ fn reinit_with(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
 /// The state beside the filter, as after `estimator_init`.
 fn reset_aux() {
     ESTIMATOR.with(|e| {
-        e.pending_gyro = None;
+        e.has_pending = false;
+        e.refused = 0;
+        e.pending_gyro = Vector3::zeros();
         e.last_gyro = Vector3::zeros();
         e.last_acc = REST_ACC;
         e.last_state = LEVEL_AT_ORIGIN;
@@ -674,26 +751,7 @@ fn reset_aux() {
 
 #[inline(never)]
 fn reinit_in_place(cfg: &MekfConfig<f32>, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    ESTIMATOR.with(|e| e.mekf.as_mut().is_ok_and(|m| m.reinit(cfg, at, q).is_ok()))
-}
-
-/// The first filter, from [`new_mekf`] into the static. `Mekf::new` returns it by
-/// value and the optimiser keeps a copy of the result here as well as the one `new`
-/// builds: ≈1.2 KB, once per boot, the one call over the 1 KB budget (README,
-/// "Memory"). A constructor in `estimators` usable in a `static` initialiser (so that
-/// only `reinit` ever runs here) would remove it.
-#[inline(never)]
-fn build_first(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> bool {
-    ESTIMATOR.with(|e| {
-        e.mekf = new_mekf(n, at, q);
-        e.mekf.is_ok()
-    })
-}
-
-/// `Mekf::new` in its own frame (≈0.6 KB: the filter it builds before returning it).
-#[inline(never)]
-fn new_mekf(n: &Noise, at: Vector3<f32>, q: Quaternion<f32>) -> Result<Mekf<f32>, FilterError> {
-    Mekf::new(mekf_config(n), at, q)
+    ESTIMATOR.with(|e| e.filter().is_some_and(|m| m.reinit(cfg, at, q).is_ok()))
 }
 
 /// `estimatorOutOfTreeInit`: a fresh MEKF at the origin, level, with the current noise
@@ -705,13 +763,13 @@ pub fn estimator_init() {
 
 /// `estimatorOutOfTreeTest`: initialised.
 pub fn estimator_test() -> bool {
-    ESTIMATOR.with(|e| e.mekf.is_ok())
+    ESTIMATOR.with(|e| e.ready)
 }
 
 /// Tells the MEKF whether the vehicle flies (`supervisorIsFlying()`).
 pub fn estimator_set_flying(flying: bool) {
     ESTIMATOR.with(|e| {
-        if let Ok(m) = e.mekf.as_mut() {
+        if let Some(m) = e.filter() {
             m.set_flying(flying);
         }
     });
@@ -730,10 +788,11 @@ pub fn push_gyro(g: &RfrAxis3) -> bool {
     }
     let w = convert::gyro(g);
     ESTIMATOR.with(|e| {
-        if e.mekf.is_err() {
+        if !e.ready {
             return false;
         }
-        e.pending_gyro = Some(w);
+        e.has_pending = true;
+        e.pending_gyro = w;
         e.last_gyro = w;
         true
     })
@@ -749,8 +808,16 @@ pub fn push_acc(a: &RfrAxis3) -> bool {
     }
     let acc = convert::acc(a);
     let ok = ESTIMATOR.with(|e| {
-        let m = e.mekf.as_mut().ok()?;
-        let g = e.pending_gyro.take().unwrap_or(e.last_gyro);
+        if !e.ready {
+            return None;
+        }
+        let g = if e.has_pending {
+            e.pending_gyro
+        } else {
+            e.last_gyro
+        };
+        e.has_pending = false;
+        let m = &mut e.mekf;
         let ok = m.add_imu(&g, &acc, IMU_DT).is_ok();
         if ok {
             e.last_acc = acc;
@@ -771,18 +838,16 @@ fn any_fused(o: &[UpdateOutcome]) -> bool {
 pub fn push_flow(f: &RfrFlow) -> bool {
     let (dpx, dpy, std) = convert::flow(f);
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| any_fused(&m.update_flow(dpx, dpy, std, f.dt)))
+        e.filter()
+            .is_some_and(|m| any_fused(&m.update_flow(dpx, dpy, std, f.dt)))
     })
 }
 
 /// A ToF entry (m). Returns whether it was fused.
 pub fn push_tof(t: &RfrTof) -> bool {
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| m.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
+        e.filter()
+            .is_some_and(|m| m.update_tof(t.distance, t.std_dev) == UpdateOutcome::Fused)
     })
 }
 
@@ -790,10 +855,90 @@ pub fn push_tof(t: &RfrTof) -> bool {
 pub fn push_position(p: &RfrPosition) -> bool {
     let v = Vector3::new(p.x, p.y, p.z);
     ESTIMATOR.with(|e| {
-        e.mekf
-            .as_mut()
-            .is_ok_and(|m| any_fused(&m.update_position(&v, p.std_dev)))
+        e.filter()
+            .is_some_and(|m| any_fused(&m.update_position(&v, p.std_dev)))
     })
+}
+
+/// Whether a pose entry is fit to fuse: finite, standard deviations > 0, position
+/// within the filter's range, a unit quaternion (within
+/// [`estimators::mekf::ATTITUDE_UNIT_TOLERANCE`]; zero and scaled ones are refused).
+pub fn pose_valid(p: &RfrPose) -> bool {
+    let q = &p.quat;
+    let n2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+    let tol = estimators::mekf::ATTITUDE_UNIT_TOLERANCE as f32;
+    let max = MekfConfig::<f32>::default().max_abs_position;
+    convert::finite(&[p.x, p.y, p.z, q.x, q.y, q.z, q.w, p.std_dev_pos, p.std_dev_quat])
+        && p.std_dev_pos > 0.0
+        && p.std_dev_quat > 0.0
+        && [p.x, p.y, p.z].iter().all(|v| v.abs() <= max)
+        // |‖q‖ − 1| ≤ tol, on the squared norm: (1 ± tol)².
+        && n2 >= (1.0 - tol) * (1.0 - tol)
+        && n2 <= (1.0 + tol) * (1.0 + tol)
+}
+
+/// A full pose (motion capture, `MeasurementTypePose`): position (three scalars, std
+/// `stdDevPos`) and attitude as a measurement of the MEKF's attitude error (three
+/// scalars, std `stdDevQuat`, rad; `Mekf::update_attitude`). Refused as a whole,
+/// counted in `est_rej`, when any part is bad ([`pose_valid`]). Returns whether at least
+/// one scalar was fused.
+pub fn push_pose(p: &RfrPose) -> bool {
+    let valid = pose_valid(p);
+    let v = Vector3::new(p.x, p.y, p.z);
+    let q = convert::quat_from_abi(&p.quat);
+    ESTIMATOR.with(|e| {
+        if !e.ready {
+            return false;
+        }
+        if !valid {
+            e.refused = e.refused.saturating_add(1);
+            return false;
+        }
+        let m = &mut e.mekf;
+        let pos = any_fused(&m.update_position(&v, p.std_dev_pos));
+        let att = any_fused(&m.update_attitude(&q, p.std_dev_quat));
+        pos || att
+    })
+}
+
+/// A yaw error (estimated − true yaw, rad; `MeasurementTypeYawError`, e.g. from the
+/// Lighthouse deck): fused as the yaw `ψ_est − yawError` with std `stdDev` (refused and
+/// counted by the filter when non-finite, std ≤ 0, or beyond ±4π). Returns whether it
+/// was fused.
+pub fn push_yaw_error(y: &RfrYawError) -> bool {
+    ESTIMATOR.with(|e| {
+        e.filter().is_some_and(|m| {
+            let yaw = current_yaw(&m.attitude());
+            m.update_yaw(yaw - y.yaw_error, y.std_dev) == UpdateOutcome::Fused
+        })
+    })
+}
+
+/// An absolute height (world z, m; `MeasurementTypeAbsoluteHeight`). Returns whether it
+/// was fused.
+pub fn push_height(h: &RfrHeight) -> bool {
+    ESTIMATOR.with(|e| {
+        e.filter()
+            .is_some_and(|m| m.update_height(h.height, h.std_dev) == UpdateOutcome::Fused)
+    })
+}
+
+/// Counts an entry of a type rfr does not use, and which type it was.
+#[inline(never)]
+fn ignored(kind: u8) {
+    update_log(|l| {
+        l.est_ignored = l.est_ignored.saturating_add(1);
+        let per_type = match kind {
+            MEAS_TDOA => Some(&mut l.est_ign_tdoa),
+            MEAS_DISTANCE => Some(&mut l.est_ign_dist),
+            MEAS_SWEEP_ANGLE => Some(&mut l.est_ign_sweep),
+            MEAS_BAROMETER => Some(&mut l.est_ign_baro),
+            _ => None,
+        };
+        if let Some(c) = per_type {
+            *c = c.saturating_add(1);
+        }
+    });
 }
 
 /// One `measurement_t` from the firmware's queue, dispatched on its type.
@@ -806,8 +951,11 @@ pub fn push_measurement(m: &RfrMeasurement) -> bool {
         MEAS_FLOW => push_flow(&unsafe { m.data.flow }),
         MEAS_TOF => push_tof(&unsafe { m.data.tof }),
         MEAS_POSITION => push_position(&unsafe { m.data.position }),
-        _ => {
-            update_log(|l| l.est_ignored = l.est_ignored.saturating_add(1));
+        MEAS_POSE => push_pose(&unsafe { m.data.pose }),
+        MEAS_YAW_ERROR => push_yaw_error(&unsafe { m.data.yaw_error }),
+        MEAS_ABSOLUTE_HEIGHT => push_height(&unsafe { m.data.height }),
+        k => {
+            ignored(k);
             false
         }
     }
@@ -838,12 +986,15 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
     let p = params();
     if p.est_reset != 0 {
         set_params(&RfrParams { est_reset: 0, ..p });
-        if let Some(at) = ESTIMATOR.with(|e| e.mekf.as_ref().ok().map(|m| m.position())) {
+        if let Some(at) = ESTIMATOR.with(|e| e.filter().map(|m| m.position())) {
             reinit_estimator(at, Quaternion::identity());
         }
     }
     let out = ESTIMATOR.with(|e| {
-        let m = e.mekf.as_ref().ok()?;
+        if !e.ready {
+            return None;
+        }
+        let m = &e.mekf;
         let q = m.attitude();
         let s = RfrState {
             attitude: convert::legacy_euler_deg(&q, tick),
@@ -857,9 +1008,9 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
             e.last_state = s;
         }
         let st = *m.stats();
-        Some((e.last_state, ok, st))
+        Some((e.last_state, ok, st, e.refused))
     });
-    let Some((s, ok, st)) = out else {
+    let Some((s, ok, st, refused)) = out else {
         return;
     };
     if !ok {
@@ -874,14 +1025,15 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
         l.est_rejected = st
             .rejected_non_finite
             .saturating_add(st.rejected_out_of_range)
-            .saturating_add(st.rejected_numeric);
+            .saturating_add(st.rejected_numeric)
+            .saturating_add(refused);
     });
     *state = s;
 }
 
 /// Clears every static (controller, estimator, parameters, log): for tests.
 pub fn reset_all() {
-    CONTROLLER.with(|c| *c = None);
+    CONTROLLER.with(|c| c.ready = false);
     ESTIMATOR.with(|e| *e = NO_ESTIMATOR);
     PARAMS_SET.store(false, Ordering::Relaxed);
     set_params(&RfrParams::default());

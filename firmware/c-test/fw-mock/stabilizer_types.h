@@ -1,7 +1,9 @@
 /* Stand-in for the Crazyflie firmware's stabilizer_types.h, written from the layouts in
  * the design notes (CRAZYFLIE.md) with the firmware's enum types, so that gcc (1-byte
- * enums on arm-none-eabi) lays them out independently of the Rust mirrors and the glue's
- * _Static_asserts compare the two. Only what the glue uses. */
+ * enums on arm-none-eabi) lays them out independently of the Rust mirrors. Only what the
+ * glue uses, and only for the C test program, which runs under QEMU where the real
+ * firmware cannot: the glue's _Static_asserts are checked against the real headers by
+ * the real-firmware build (firmware/fw-check, CI step fw-real). */
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
@@ -110,6 +112,16 @@ typedef struct {
   float dt;
 } flowMeasurement_t;
 
+typedef struct {
+  union { struct { float x; float y; float z; }; float pos[3]; };
+  quaternion_t quat;
+  float stdDevPos;
+  float stdDevQuat;
+} poseMeasurement_t;
+
+typedef struct { uint32_t timestamp; float height; float stdDev; } heightMeasurement_t;
+typedef struct { uint32_t timestamp; float yawError; float stdDev; } yawErrorMeasurement_t;
+
 typedef struct { Axis3f gyro; } gyroscopeMeasurement_t;
 typedef struct { Axis3f acc; } accelerationMeasurement_t;
 
@@ -118,6 +130,9 @@ typedef struct {
   union {
     tdoaMeasurement_t tdoa;
     positionMeasurement_t position;
+    poseMeasurement_t pose;
+    heightMeasurement_t height;
+    yawErrorMeasurement_t yawError;
     tofMeasurement_t tof;
     flowMeasurement_t flow;
     gyroscopeMeasurement_t gyroscope;
