@@ -32,6 +32,8 @@ const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
 const TAU: f64 = core::f64::consts::TAU;
 /// 1/(2π) (f64).
 const FRAC_1_TAU: f64 = 1.0 / core::f64::consts::TAU;
+/// π/4 (f64): below it no reduction is needed.
+const FRAC_PI_4: f64 = core::f64::consts::FRAC_PI_4;
 /// Beyond this |x| the reduction by `k·π/2` would need |k| ≥ 2²⁸.
 const MEDIUM: f64 = 268_435_456.0;
 
@@ -62,6 +64,12 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         return (x, 1.0);
     }
     let mut xd = f64::from(x);
+    if xd.abs() <= FRAC_PI_4 {
+        // k = 0: the reduction below would give r = x exactly; skip its soft-float work
+        // (the yaw angles and half-angles of flight code mostly land here).
+        let (s, c) = kernel(xd);
+        return (s as f32, c as f32);
+    }
     // At most two passes for any finite f32 (each leaves |xd| ≤ 2π + ulp(xd)/2, and
     // ulp(f32::MAX as f64) = 2⁷⁵); the bound on the loop is a guard only.
     let mut passes = 0;
