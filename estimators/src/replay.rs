@@ -7,8 +7,10 @@
 //!   order, and the estimate is compared with the on-board `stateEstimate.*` at each
 //!   `fixedFrequency` row ([`replay_flow_tof`]);
 //! * **IMU + motion capture** (`crazyflie/flights/*`): the `fixedFrequency` IMU and the
-//!   motion-capture poses of `estPose` (positions fused, [`replay_mocap`]); compared with
-//!   the pose (just before fusing it) and with the on-board estimate.
+//!   motion-capture poses of `estPose`, fused as the lab sent them ([`MocapFusion`]:
+//!   position and quaternion, the firmware's full pose, or position only;
+//!   [`replay_mocap_with`]); compared with the pose (just before fusing it) and with the
+//!   on-board estimate.
 //!
 //! Units are converted by [`crate::units`] only. Samples the filter refuses (a time step
 //! of zero or above 1 s, non-finite values) are skipped and counted, never fatal; a log
@@ -84,6 +86,10 @@ pub struct Replay {
     /// The estimate against each motion-capture pose, before that pose is fused (empty
     /// for flow + ToF replays).
     pub vs_mocap: Vec<Row>,
+    /// The on-board estimate (last row at or before the pose) against each pose, the
+    /// same instants as [`Self::vs_mocap`]: the on-board filter's own error, for
+    /// comparison (empty for flow + ToF replays).
+    pub onboard_vs_mocap: Vec<Row>,
     /// The filter's counters at the end.
     pub stats: MekfStats,
     /// IMU samples and measurements the filter refused (bad time step, non-finite).
@@ -194,9 +200,25 @@ pub fn flow_tof_config() -> MekfConfig<f64> {
     }
 }
 
-/// Standard deviation of a motion-capture position used by [`replay_mocap`], m (the
-/// firmware's default for external positions).
+/// Standard deviation of a motion-capture position used by [`replay_mocap_with`], m (the
+/// firmware's default for external positions, `extPosStdDev`).
 pub const MOCAP_STD_M: f64 = 0.01;
+
+/// Standard deviation of a motion-capture attitude used by [`replay_mocap_with`] with
+/// [`MocapFusion::Pose`], rad per axis of the attitude error (the firmware's default for
+/// an external pose's quaternion, `extQuatStdDev` in `crtp_localization_service.c`).
+pub const MOCAP_QUAT_STD_RAD: f64 = 4.5e-3;
+
+/// What a motion-capture replay fuses of each `estPose` pose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MocapFusion {
+    /// Position and quaternion (what a lab sending "full pose", cflib's extpose, gives
+    /// the on-board filter): the position with [`MOCAP_STD_M`], the quaternion as an
+    /// attitude-error measurement with [`MOCAP_QUAT_STD_RAD`] ([`Mekf::update_attitude`]).
+    Pose,
+    /// Position only (extpos); the yaw is then observed only through the accelerations.
+    Position,
+}
 
 struct Onboard<'a> {
     cols: [&'a [f64]; 10],
@@ -322,15 +344,27 @@ pub fn replay_flow_tof(
     Ok(out)
 }
 
-/// IMU + motion-capture replay: the `fixedFrequency` IMU and the `estPose` positions
-/// (std [`MOCAP_STD_M`]) through an MEKF with `config`, started at the first pose with
-/// the on-board velocity of the closest earlier row. [`Replay::vs_mocap`] compares with
-/// each new pose before fusing it (its velocity reference is the on-board estimate's),
+/// [`replay_mocap_with`] fusing positions only ([`MocapFusion::Position`]).
+///
+/// # Errors
+/// As [`replay_mocap_with`].
+pub fn replay_mocap(log: &Log, config: &MekfConfig<f64>) -> Result<Replay, ReplayError> {
+    replay_mocap_with(log, config, MocapFusion::Position)
+}
+
+/// IMU + motion-capture replay: the `fixedFrequency` IMU and the `estPose` poses (as
+/// `fusion` says) through an MEKF with `config`, started at the first pose with the
+/// on-board velocity of the closest earlier row. [`Replay::vs_mocap`] compares with each
+/// new pose before fusing it (its velocity reference is the on-board estimate's),
 /// [`Replay::vs_onboard`] with the on-board estimate at each row from the first pose on.
 ///
 /// # Errors
 /// A missing event or column, no pose, or a first pose the filter refuses.
-pub fn replay_mocap(log: &Log, config: &MekfConfig<f64>) -> Result<Replay, ReplayError> {
+pub fn replay_mocap_with(
+    log: &Log,
+    config: &MekfConfig<f64>,
+    fusion: MocapFusion,
+) -> Result<Replay, ReplayError> {
     let ff = log.get_event("fixedFrequency")?;
     let pose = log.get_event("estPose")?;
     let onboard = Onboard::new(ff)?;
@@ -374,11 +408,23 @@ pub fn replay_mocap(log: &Log, config: &MekfConfig<f64>) -> Result<Replay, Repla
         if kind == 0 {
             let (p, q) = mocap(i);
             if i > 0 && t != last_pose_t {
-                let (_, rv, _) = onboard.at(before(t));
-                out.vs_mocap.push(row(&f, micros(t, t0), (p, rv, q)));
+                let ob = onboard.at(before(t));
+                out.vs_mocap.push(row(&f, micros(t, t0), (p, ob.1, q)));
+                out.onboard_vs_mocap.push(Row {
+                    t: micros(t, t0),
+                    p: ob.0,
+                    v: ob.1,
+                    q: ob.2,
+                    ref_p: p,
+                    ref_v: ob.1,
+                    ref_q: q,
+                });
             }
             last_pose_t = t;
             f.update_position(&p, MOCAP_STD_M);
+            if fusion == MocapFusion::Pose {
+                f.update_attitude(&q, MOCAP_QUAT_STD_RAD);
+            }
         } else {
             if let Some(tp) = last_imu {
                 let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);

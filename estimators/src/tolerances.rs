@@ -68,6 +68,10 @@ pub const FLIGHT_VS_MOCAP_POSITION_M: f64 = 0.01;
 /// through the accelerations, and jana00 starts with the mocap's own attitude noise. (The
 /// on-board estimate itself differs from mocap by 4.1–8.0° RMS on these flights.)
 pub const FLIGHT_VS_MOCAP_ATTITUDE_DEG: f64 = 4.0;
+/// Flights, full pose fused (position + quaternion, the firmware's extpose defaults):
+/// attitude vs motion capture at each pose before fusing it (deg). The goal a lab sets
+/// for a motion-capture-aided filter: 1°, tighter than the position-only 4° above.
+pub const POSE_REPLAY_ATTITUDE_DEG: f64 = 1.0;
 /// Flights: position vs on-board (m). Measured 2.2–6.5 mm (both fuse the same mocap).
 pub const FLIGHT_VS_ONBOARD_POSITION_M: f64 = 0.01;
 /// Flights: velocity vs on-board (m/s). Measured 13–18 mm/s.

@@ -86,3 +86,65 @@ fn flights_imu_mocap_replay() {
         );
     }
 }
+
+/// Motion capture as labs send it: with the full pose (position + quaternion, the
+/// firmware's extpose standard deviations) fused, the MEKF's attitude at each pose
+/// (before fusing it) must be within [`tol::POSE_REPLAY_ATTITUDE_DEG`] of motion capture
+/// and no worse than the on-board Kalman filter's of the same flight, on every shared
+/// flight — including `jana01`, which turns continuously (position-only fusion lets its
+/// yaw drift: 13° RMS, printed beside).
+///
+/// Not asserted, because it does not hold: position at least as good as the on-board
+/// filter's. Measured 4–12 mm with the pose against the on-board filter's 1–2 mm (and
+/// 2–7 mm with positions only). The on-board attitude itself is 2–8° from the mocap
+/// quaternion, so the mocap body frame and the IMU frame are likely not aligned: holding
+/// the filter on the mocap attitude then mis-subtracts gravity. The frame offset is
+/// not calibrated yet.
+#[test]
+fn pose_replay_attitude_matches_mocap_on_every_flight() {
+    use estimators::replay::{replay_mocap_with, rms as rms_of, MocapFusion};
+    let Some(dir) = data_dir("pose replay") else {
+        return;
+    };
+    for name in ["jana00", "jana01", "jana10", "jana20", "jana23"] {
+        let path = dir.join("crazyflie/flights").join(name);
+        assert!(
+            path.exists(),
+            "RFR_DATA is set but {} is missing",
+            path.display()
+        );
+        let log = flightlog::Log::from_file(&path).expect("log");
+        let cfg = estimators::MekfConfig::default();
+        let pose = replay_mocap_with(&log, &cfg, MocapFusion::Pose).expect("pose replay");
+        let posn = replay_mocap_with(&log, &cfg, MocapFusion::Position).expect("position replay");
+        let ours = rms_of(&pose.vs_mocap).expect("rows");
+        let onb = rms_of(&pose.onboard_vs_mocap).expect("rows");
+        let pos_only = rms_of(&posn.vs_mocap).expect("rows");
+        println!(
+            "{name}: pose fusion: attitude {:.3} deg, position {:.4} m; on-board: attitude {:.3} deg, \
+             position {:.4} m; position-only fusion: attitude {:.3} deg, position {:.4} m ({} poses)",
+            ours.attitude_deg,
+            ours.position_m,
+            onb.attitude_deg,
+            onb.position_m,
+            pos_only.attitude_deg,
+            pos_only.position_m,
+            pose.vs_mocap.len()
+        );
+        assert_eq!(
+            pose.stats.rejected_non_finite + pose.stats.rejected_out_of_range,
+            0
+        );
+        assert!(
+            ours.attitude_deg <= tol::POSE_REPLAY_ATTITUDE_DEG,
+            "{name}: attitude {} deg vs mocap",
+            ours.attitude_deg
+        );
+        assert!(
+            ours.attitude_deg <= onb.attitude_deg,
+            "{name}: attitude {} deg, on-board {} deg",
+            ours.attitude_deg,
+            onb.attitude_deg
+        );
+    }
+}
