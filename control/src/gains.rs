@@ -6,6 +6,7 @@
 //! `m (−kp∘eₓ − kd∘eᵥ − ki∘∫eₓ + a_ref + g e₃)`. The attitude gains are torques.
 
 use linalg::{Real, Vector3};
+use vehicle::cf21::{GRAVITY, INERTIA_DIAG, MASS_FIRMWARE, THRUST_MAX};
 
 /// Controller gains. `Default` = the firmware's `ctrlLee` defaults (CRAZYFLIE.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,10 +114,10 @@ impl<T: Real> Params<T> {
     pub fn crazyflie(mass: T) -> Self {
         Self {
             mass,
-            inertia: v3(16.571710e-6, 16.655602e-6, 29.261652e-6),
-            gravity: T::from_f64(9.81),
-            max_thrust: T::from_f64(4.0 * crate::power::THRUST_MAX),
-            min_vertical_acc: T::from_f64(0.3 * 9.81),
+            inertia: v3(INERTIA_DIAG[0], INERTIA_DIAG[1], INERTIA_DIAG[2]),
+            gravity: T::from_f64(GRAVITY),
+            max_thrust: T::from_f64(4.0 * THRUST_MAX),
+            min_vertical_acc: T::from_f64(0.3 * GRAVITY),
             max_tilt_tan: T::from_f64(1.7320508075688772),
         }
     }
@@ -125,7 +126,7 @@ impl<T: Real> Params<T> {
 impl<T: Real> Default for Params<T> {
     /// Crazyflie 2.1 at the firmware's default mass 0.029 kg.
     fn default() -> Self {
-        Self::crazyflie(T::from_f64(0.029))
+        Self::crazyflie(T::from_f64(MASS_FIRMWARE))
     }
 }
 

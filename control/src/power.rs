@@ -18,19 +18,10 @@
 //! distorted by the clamp; there is no "air mode" (thrust is never raised).
 
 use linalg::{Real, Vector3};
+use vehicle::XMixer;
 
-/// Per-motor maximum thrust (N) at PWM 65535, firmware `THRUST_MAX`.
-pub const THRUST_MAX: f64 = 0.12;
-/// Centre-to-motor arm (m), firmware `ARM_LENGTH`.
-pub const ARM_LENGTH: f64 = 0.046;
-/// Yaw torque per unit thrust (m), firmware `THRUST2TORQUE` (2.1+ propellers).
-pub const THRUST2TORQUE: f64 = 0.0069929;
-/// Cubic fit thrust(V) = Σ cₖ Vᵏ of a motor (N against motor volts), firmware
-/// `VMOTOR2THRUST0..3`.
-pub const VMOTOR2THRUST: [f64; 4] = [-0.024765, 0.065238, -0.026793, 0.0067768];
-/// Battery compensation is skipped below this supply voltage (V), as the firmware does
-/// (a reading this low means a broken measurement, not a flat battery).
-pub const MIN_COMPENSATION_VOLTAGE: f64 = 2.0;
+pub use vehicle::cf21::{ARM_LENGTH, THRUST2TORQUE, THRUST_MAX};
+pub use vehicle::motor::{compensate, MIN_COMPENSATION_VOLTAGE, VMOTOR2THRUST};
 
 /// Geometry and limits of the mixer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,7 +73,7 @@ impl<T: Real> Mixer<T> {
     /// The Crazyflie 2.1 with 2.1+ propellers, yaw-priority mixing.
     pub fn crazyflie() -> Self {
         Self {
-            arm: T::from_f64(core::f64::consts::FRAC_1_SQRT_2 * ARM_LENGTH),
+            arm: T::from_f64(vehicle::cf21::LEVER),
             thrust_to_torque: T::from_f64(THRUST2TORQUE),
             thrust_max: T::from_f64(THRUST_MAX),
             mixing: Mixing::YawPriority,
@@ -91,15 +82,11 @@ impl<T: Real> Mixer<T> {
 
     /// Thrust and torque produced by four motor forces (the forward map).
     pub fn wrench(&self, f: &[T; 4]) -> (T, Vector3<T>) {
-        let [f1, f2, f3, f4] = *f;
-        (
-            f1 + f2 + f3 + f4,
-            Vector3::new(
-                self.arm * (-f1 - f2 + f3 + f4),
-                self.arm * (-f1 + f2 + f3 - f4),
-                self.thrust_to_torque * (-f1 + f2 - f3 + f4),
-            ),
-        )
+        XMixer {
+            lever: self.arm,
+            kappa: self.thrust_to_torque,
+        }
+        .wrench(f)
     }
 
     /// Thrust (N) and torque (N·m) → motor forces and PWM. `battery_voltage` (V), if
@@ -137,7 +124,7 @@ impl<T: Real> Mixer<T> {
         }
         let mut saturated = yaw_scale < T::ONE;
         // Clamp at zero, PWM scale, shift down on overflow (the firmware's order).
-        let full = T::from_f64(65535.0);
+        let full = T::from_f64(vehicle::motor::PWM_MAX);
         let to_pwm = full / self.thrust_max;
         let mut pwm_f = [T::ZERO; 4];
         let mut highest = T::ZERO;
@@ -200,45 +187,6 @@ fn yaw_fit<T: Real>(rp: &[T; 4], yw: &[T; 4], f_max: T) -> T {
         lam = lam.min(n_min * inv);
     }
     lam.clamp(T::ZERO, T::ONE)
-}
-
-/// Duty cycle (0..1) that makes a motor produce `force` (N) at supply voltage `vbat`:
-/// solves thrust(V) = force on the firmware's cubic (strictly increasing: its
-/// derivative's discriminant is negative), returns `V / vbat` clipped to [0, 1].
-/// Newton's method from the linear guess, bracketed by bisection, at most 8 iterations
-/// (stops when the residual is within 4 ε of the force; typically 3).
-/// A force ≤ 0 gives duty 0 (the fit is negative below ≈0.4 V: motor off).
-pub fn compensate<T: Real>(force: T, vbat: T) -> T {
-    let c = VMOTOR2THRUST.map(T::from_f64);
-    let thrust = |v: T| ((c[3] * v + c[2]) * v + c[1]) * v + c[0];
-    let slope = |v: T| (T::from_f64(3.0) * c[3] * v + T::TWO * c[2]) * v + c[1];
-    if force <= T::ZERO {
-        return T::ZERO;
-    }
-    if force >= thrust(vbat) {
-        return T::ONE;
-    }
-    let (mut lo, mut hi) = (T::ZERO, vbat);
-    let mut v = vbat * (force - c[0]) / (thrust(vbat) - c[0]);
-    let tol = T::EPSILON * T::from_f64(4.0) * force;
-    for _ in 0..8 {
-        let r = thrust(v) - force;
-        if r.abs() <= tol {
-            break;
-        }
-        if r > T::ZERO {
-            hi = v;
-        } else {
-            lo = v;
-        }
-        let next = v - r / slope(v);
-        v = if next >= lo && next <= hi {
-            next
-        } else {
-            (lo + hi) * T::HALF
-        };
-    }
-    (v / vbat).clamp(T::ZERO, T::ONE)
 }
 
 /// PWM value to `u16` by truncation (like the firmware's cast), NaN → 0.

@@ -30,8 +30,9 @@
 //! `f4 = T/4 + r − p + y` (X layout: M1 front-right (+x, −y), M2 back-right, M3
 //! back-left, M4 front-left; lever `l = arm/√2`, κ the torque-to-thrust ratio). These are
 //! the exact inverse of the rigid-body wrench, unclamped; [`FlatFlags::motor_limit`]
-//! tells the caller when they leave `[0, f_max]`. Computed here (rather than in
-//! `control`) so `planning` stays independent of the controller crate.
+//! tells the caller when they leave `[0, f_max]`. The constants, the unit-vector
+//! derivatives and the inverse mixer come from the `vehicle` crate, which `control`
+//! shares, so `planning` stays independent of the controller crate.
 //!
 //! ## Singular cases (documented fallbacks, never NaN)
 //!
@@ -52,6 +53,9 @@
 
 use crate::poly4d::FlatOutput;
 use linalg::{Matrix3, Quaternion, Real, Vector3};
+use vehicle::cf21;
+use vehicle::flat::{unit_derivs, UnitDerivs};
+use vehicle::InverseX;
 
 /// Vehicle constants the flatness map needs. Build with [`Vehicle::new`] (validated)
 /// or a Crazyflie preset.
@@ -62,9 +66,9 @@ pub struct Vehicle<T> {
     gravity: T,
     lever: T,
     kappa: T,
-    /// 1/(4l) and 1/(4κ): the mixer multiplies instead of dividing.
-    quarter_inv_lever: T,
-    quarter_inv_kappa: T,
+    /// The inverse mixer with 1/(4l) and 1/(4κ) precomputed: it multiplies instead of
+    /// dividing.
+    inverse_mixer: InverseX<T>,
     motor_max_force: T,
     min_thrust_acc: T,
     min_heading_sin: T,
@@ -86,9 +90,6 @@ impl core::fmt::Display for VehicleError {
 }
 
 impl core::error::Error for VehicleError {}
-
-/// Förster 2015 (ETH thesis) inertia diagonal of the Crazyflie [kg·m²].
-const CF_INERTIA_DIAG: [f64; 3] = [16.571710e-6, 16.655602e-6, 29.261652e-6];
 
 impl<T: Real> Vehicle<T> {
     /// Default free-fall threshold on ‖a + g e₃‖ [m/s²]: 1 % of g. Below it the thrust
@@ -149,15 +150,13 @@ impl<T: Real> Vehicle<T> {
         motor_max_force: T,
     ) -> Self {
         let lever = arm_length * T::from_f64(core::f64::consts::FRAC_1_SQRT_2);
-        let quarter = T::from_f64(0.25);
         Self {
             mass,
             inertia,
             gravity,
             lever,
             kappa,
-            quarter_inv_lever: quarter / lever,
-            quarter_inv_kappa: quarter / kappa,
+            inverse_mixer: InverseX::new(lever, kappa),
             motor_max_force,
             min_thrust_acc: T::from_f64(Self::DEFAULT_MIN_THRUST_ACC),
             min_heading_sin: T::from_f64(Self::DEFAULT_MIN_HEADING_SIN),
@@ -168,28 +167,28 @@ impl<T: Real> Vehicle<T> {
     /// κ = 0.0069929 m (2.1+ props), g = 9.81, f_max = 0.12 N (CRAZYFLIE.md,
     /// "Physical parameters"). `None` if `mass` is not finite and > 0.
     pub fn crazyflie21(mass: T) -> Option<Self> {
-        let d = CF_INERTIA_DIAG.map(T::from_f64);
+        let d = cf21::INERTIA_DIAG.map(T::from_f64);
         Self::new(
             mass,
             Matrix3::from_diagonal_array(d),
-            T::from_f64(0.046),
-            T::from_f64(0.0069929),
-            T::from_f64(9.81),
-            T::from_f64(0.12),
+            T::from_f64(cf21::ARM_LENGTH),
+            T::from_f64(cf21::THRUST2TORQUE),
+            T::from_f64(cf21::GRAVITY),
+            T::from_f64(cf21::THRUST_MAX),
         )
         .ok()
     }
 
     /// The configuration of the shared flight logs: 34.7 g (data README).
     pub fn crazyflie21_logging() -> Self {
-        let d = CF_INERTIA_DIAG.map(T::from_f64);
+        let d = cf21::INERTIA_DIAG.map(T::from_f64);
         Self::build(
-            T::from_f64(0.0347),
+            T::from_f64(cf21::MASS_LOGGING),
             Matrix3::from_diagonal_array(d),
-            T::from_f64(0.046),
-            T::from_f64(0.0069929),
-            T::from_f64(9.81),
-            T::from_f64(0.12),
+            T::from_f64(cf21::ARM_LENGTH),
+            T::from_f64(cf21::THRUST2TORQUE),
+            T::from_f64(cf21::GRAVITY),
+            T::from_f64(cf21::THRUST_MAX),
         )
     }
 
@@ -240,11 +239,7 @@ impl<T: Real> Vehicle<T> {
     /// the Crazyflie power distribution without clamping (module docs).
     #[inline]
     pub fn motor_forces(&self, thrust: T, torque: &Vector3<T>) -> [T; 4] {
-        let t = thrust * T::from_f64(0.25);
-        let r = torque[0] * self.quarter_inv_lever;
-        let p = torque[1] * self.quarter_inv_lever;
-        let y = torque[2] * self.quarter_inv_kappa;
-        [t - r - p - y, t - r + p + y, t + r + p - y, t + r - p + y]
+        self.inverse_mixer.forces(thrust, torque)
     }
 }
 
@@ -300,36 +295,6 @@ impl<T: Real> FlatState<T> {
     pub fn thrust_acc(&self, vehicle: &Vehicle<T>) -> T {
         self.thrust / vehicle.mass
     }
-}
-
-/// A unit vector and its first two derivatives.
-struct UnitDerivs<T: Real> {
-    n: T,
-    e: Vector3<T>,
-    de: Vector3<T>,
-    dde: Vector3<T>,
-}
-
-/// `e = u/‖u‖` and its derivatives from `u, u̇, ü` (module docs); `None` if
-/// `‖u‖ ≤ min_norm`.
-#[inline]
-fn unit_derivs<T: Real>(
-    u: &Vector3<T>,
-    du: &Vector3<T>,
-    ddu: &Vector3<T>,
-    min_norm: T,
-) -> Option<UnitDerivs<T>> {
-    let n = u.norm();
-    if n.is_nan() || n <= min_norm || n <= T::ZERO {
-        return None;
-    }
-    let inv = T::ONE / n;
-    let e = *u * inv;
-    let dn = e.dot(du);
-    let de = (*du - e * dn) * inv;
-    let ddn = de.dot(du) + e.dot(ddu);
-    let dde = (*ddu - e * ddn - de * (T::TWO * dn)) * inv;
-    Some(UnitDerivs { n, e, de, dde })
 }
 
 fn cols<T: Real>(x: &Vector3<T>, y: &Vector3<T>, z: &Vector3<T>) -> Matrix3<T> {

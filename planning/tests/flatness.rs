@@ -251,3 +251,40 @@ fn vehicle_validation_rejects_bad_constants() {
     let cf = Vehicle::<f64>::crazyflie21(0.0347).unwrap();
     assert_eq!(cf, Vehicle::crazyflie21_logging());
 }
+
+/// The second flatness map, the flight controller's (`vehicle::flat`, which
+/// `control::flat` re-exports), as an oracle: on every regular sample of the test pieces
+/// both give the same attitude, thrust acceleration, ω and ω̇.
+#[test]
+fn agrees_with_the_flight_controllers_map() {
+    let v = vehicle();
+    let mut checked = 0;
+    for p in pieces() {
+        for k in 0..40 {
+            let f = p.eval(k as f64 * 0.025);
+            let s = flat_state(&v, &f);
+            let c = vehicle::flat_attitude(
+                &f.acc,
+                &f.jerk,
+                Some(&f.snap),
+                f.yaw,
+                f.yaw_rate,
+                f.yaw_acc,
+                v.gravity(),
+            );
+            let Some(c) = c else {
+                assert!(s.flags.degenerate(), "vehicle map refused a regular sample");
+                continue;
+            };
+            if s.flags.degenerate() {
+                continue;
+            }
+            assert!((s.rotation - c.rotation).amax() < FLAT_VS_VEHICLE_F64);
+            assert!((s.thrust_acc(&v) - c.thrust_acc).abs() < FLAT_VS_VEHICLE_F64 * 10.0);
+            assert!(rel(&s.omega, &c.angular_velocity) < FLAT_VS_VEHICLE_F64);
+            assert!(rel(&s.omega_dot, &c.angular_acceleration) < FLAT_VS_VEHICLE_F64);
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "only {checked} regular samples");
+}

@@ -1,5 +1,8 @@
 //! Physical parameter sets of the Crazyflie 2.1, in SI units, each value with its source.
 //!
+//! The values are the constants of [`vehicle::cf21`]; this module adds the plain,
+//! serde-able configuration type the simulator and system identification exchange.
+//!
 //! [`QuadrotorParams`] is plain configuration (`f64`, serde-able, TOML with the `std`
 //! feature); [`crate::Quadrotor::new`] validates it and builds the typed model for
 //! `f32` or `f64`. Sources are the table "Physical parameters" of the project's
@@ -52,26 +55,21 @@ pub struct QuadrotorParams {
     pub torque_offset: [f64; 3],
 }
 
-/// Förster 2015 inertia diagonal \[kg·m²\].
-const FORSTER_INERTIA: [[f64; 3]; 3] = [
-    [16.571710e-6, 0.0, 0.0],
-    [0.0, 16.655602e-6, 0.0],
-    [0.0, 0.0, 29.261652e-6],
-];
+use vehicle::cf21;
 
 impl QuadrotorParams {
     /// Crazyflie 2.1, stock: 27 g (Bitcraze datasheet; the firmware default is 29 g),
     /// Förster 2015 inertia, no aerodynamic terms.
     pub fn crazyflie21_stock() -> Self {
         Self {
-            mass: 0.027,
-            inertia: FORSTER_INERTIA,
-            arm_length: 0.046,
-            thrust_coefficient: 2.2e-10,
-            torque_to_thrust: 0.0069929,
-            motor_max_thrust: 0.12,
+            mass: cf21::MASS_STOCK,
+            inertia: cf21::INERTIA,
+            arm_length: cf21::ARM_LENGTH,
+            thrust_coefficient: cf21::THRUST_COEFFICIENT,
+            torque_to_thrust: cf21::THRUST2TORQUE,
+            motor_max_thrust: cf21::THRUST_MAX,
             motor_time_constant: 0.0,
-            gravity: 9.81,
+            gravity: cf21::GRAVITY,
             linear_drag: [0.0; 3],
             velocity_moment: [[0.0; 2]; 3],
             torque_offset: [0.0; 3],
@@ -83,7 +81,7 @@ impl QuadrotorParams {
     /// not measured — a known approximation), no aerodynamic terms until sysid.
     pub fn crazyflie21_logging() -> Self {
         Self {
-            mass: 0.0347,
+            mass: cf21::MASS_LOGGING,
             ..Self::crazyflie21_stock()
         }
     }

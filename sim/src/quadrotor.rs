@@ -26,6 +26,7 @@
 use crate::dynamics::{Dynamics, State, Tangent};
 use crate::params::{ParamError, QuadrotorParams};
 use linalg::{Matrix3, Quaternion, Real, Vector3};
+use vehicle::{motor, XMixer};
 
 /// Full state of the 3D model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,9 +85,9 @@ pub struct Quadrotor<T> {
     inv_mass: T,
     inertia: Matrix3<T>,
     inertia_inv: Matrix3<T>,
-    lever: T,
+    /// Lever and κ of the X mixer (wrench ↔ motor forces).
+    mixer: XMixer<T>,
     kf: T,
-    kappa: T,
     max_rpm: T,
     tau_m: T,
     inv_tau_m: T,
@@ -120,9 +121,11 @@ impl<T: Real> Quadrotor<T> {
             inv_mass: T::from_f64(1.0 / p.mass),
             inertia: m3(&p.inertia),
             inertia_inv: m3(&jinv),
-            lever: T::from_f64(p.lever()),
+            mixer: XMixer {
+                lever: T::from_f64(p.lever()),
+                kappa: T::from_f64(p.torque_to_thrust),
+            },
             kf: T::from_f64(p.thrust_coefficient),
-            kappa: T::from_f64(p.torque_to_thrust),
             max_rpm: T::from_f64(p.max_rpm()),
             tau_m: T::from_f64(p.motor_time_constant),
             inv_tau_m: if p.motor_time_constant > 0.0 {
@@ -164,27 +167,27 @@ impl<T: Real> Quadrotor<T> {
     }
     /// Thrust limit of one motor \[N\] (`kf·rpm_max²`).
     pub fn max_motor_force(&self) -> T {
-        self.kf * self.max_rpm * self.max_rpm
+        motor::thrust_from_rpm(self.kf, self.max_rpm)
     }
     /// Per-axis lever \[m\].
     pub fn lever(&self) -> T {
-        self.lever
+        self.mixer.lever
     }
     /// Torque-to-thrust ratio κ \[m\].
     pub fn torque_to_thrust(&self) -> T {
-        self.kappa
+        self.mixer.kappa
     }
 
     /// Thrust of one rotor at `rpm` (clamped to the limits) \[N\].
     #[inline]
     pub fn rpm_to_force(&self, rpm: T) -> T {
         let r = rpm.clamp(T::ZERO, self.max_rpm);
-        self.kf * r * r
+        motor::thrust_from_rpm(self.kf, r)
     }
     /// Rotor speed for thrust `f` (clamped to `[0, max force]`) \[rpm\].
     #[inline]
     pub fn force_to_rpm(&self, f: T) -> T {
-        (f.clamp(T::ZERO, self.max_motor_force()) / self.kf).sqrt()
+        motor::rpm_from_thrust(self.kf, f.clamp(T::ZERO, self.max_motor_force()))
     }
     /// The command as clamped rotor speeds \[rpm\] (NaN → 0).
     #[inline]
@@ -198,15 +201,8 @@ impl<T: Real> Quadrotor<T> {
     /// Wrench of four motor forces (module docs).
     #[inline]
     pub fn wrench_from_forces(&self, f: &[T; 4]) -> Wrench<T> {
-        let l = self.lever;
-        Wrench {
-            thrust: f[0] + f[1] + f[2] + f[3],
-            torque: Vector3::new(
-                l * (-f[0] - f[1] + f[2] + f[3]),
-                l * (-f[0] + f[1] + f[2] - f[3]),
-                self.kappa * (-f[0] + f[1] - f[2] + f[3]),
-            ),
-        }
+        let (thrust, torque) = self.mixer.wrench(f);
+        Wrench { thrust, torque }
     }
 
     /// Motor forces producing a wrench exactly (the firmware's power distribution
@@ -214,16 +210,7 @@ impl<T: Real> Quadrotor<T> {
     /// With κ = 0 the yaw torque cannot be produced and is ignored.
     #[inline]
     pub fn forces_from_wrench(&self, w: &Wrench<T>) -> [T; 4] {
-        let q = T::from_f64(0.25);
-        let t = w.thrust * q;
-        let r = q * w.torque.x() / self.lever;
-        let p = q * w.torque.y() / self.lever;
-        let y = if self.kappa > T::ZERO {
-            q * w.torque.z() / self.kappa
-        } else {
-            T::ZERO
-        };
-        [t - r - p - y, t - r + p + y, t + r + p - y, t + r - p + y]
+        self.mixer.forces(w.thrust, &w.torque)
     }
 
     /// Motor force needed for hover, each motor \[N\]: `m g / 4`.
@@ -267,7 +254,7 @@ impl<T: Real> Quadrotor<T> {
     /// Body-frame force (thrust and drag) and torque acting now.
     #[inline(always)]
     fn body_loads(&self, x: &QuadrotorState<T>, rpm: &[T; 4]) -> (Vector3<T>, Vector3<T>) {
-        let f: [T; 4] = core::array::from_fn(|i| self.kf * rpm[i] * rpm[i]);
+        let f: [T; 4] = core::array::from_fn(|i| motor::thrust_from_rpm(self.kf, rpm[i]));
         let w = self.wrench_from_forces(&f);
         if !self.has_aero {
             return (
@@ -314,7 +301,7 @@ impl<T: Real> Quadrotor<T> {
     /// Wrench of the rotors acting now (motor state, or the command when `τ_m = 0`).
     pub fn motor_wrench(&self, x: &QuadrotorState<T>, u: &MotorCommand<T>) -> Wrench<T> {
         let (rpm, _) = self.effective_rpm(x, u);
-        let f: [T; 4] = core::array::from_fn(|i| self.kf * rpm[i] * rpm[i]);
+        let f: [T; 4] = core::array::from_fn(|i| motor::thrust_from_rpm(self.kf, rpm[i]));
         self.wrench_from_forces(&f)
     }
 

@@ -43,6 +43,12 @@ pub const FD_OMEGA_DOT_REL: f64 = 1e-7;
 /// R e₃ ∥ a + g e₃): a few rounding steps on O(10) quantities.
 pub const FLAT_IDENTITY_F64: f64 = 1e-12;
 
+/// `planning::flat_state` against the Lee-construction map of the `vehicle` crate (the
+/// flight controller's): the same construction, ω̇ written differently (planning forms
+/// `ω_yω_z − y_b·z̈_b`, vehicle differentiates `−y_b·ż_b`), f64, relative to
+/// (1 + |value|): rounding of ≈200 flops on O(10) quantities.
+pub const FLAT_VS_VEHICLE_F64: f64 = 1e-9;
+
 /// f32 vs. f64 flatness on the same trajectory (f32-rounded coefficients), relative to
 /// (1 + |value|): the map divides by ‖a + g e₃‖ ≈ g and by ‖z_b × x_c‖, ≈50 flops deep,
 /// ω̇ through two such divisions of snap-level terms. Observed on the aggressive test
@@ -96,13 +102,13 @@ pub mod minsnap {
     /// backward stable on an equilibrated system of condition ≈1e8 (Bernstein basis, T⁻⁴
     /// snap rows): 1e-16 × 1e8 ≈ 1e-8 relative to the largest coefficient.
     pub const KKT_VS_EXACT: f64 = 1e-7;
-    /// Issue requirement: Rust f64 ADMM = Python OSQP on the same data.
+    /// Requirement: Rust f64 ADMM = Python OSQP on the same data.
     pub const ADMM_VS_OSQP: f64 = 1e-6;
-    /// Issue requirement: optimal cost = Clarabel's, relative.
+    /// Requirement: optimal cost = Clarabel's, relative.
     pub const COST_VS_CLARABEL: f64 = 1e-4;
-    /// Issue requirement: f32 cost vs the f64 optimum, relative.
+    /// Requirement: f32 cost vs the f64 optimum, relative.
     pub const COST_F32: f64 = 1e-3;
-    /// Issue requirement: f32 iterations on corridor problems.
+    /// Requirement: f32 iterations on corridor problems.
     pub const MAX_ITER_F32: u32 = 200;
     /// Constraint satisfaction of a direct (KKT) solve in f64, in the row's units
     /// (m, m/s, m/s²; snap rows carry 840/T⁴ factors): backward-stable LU on the
