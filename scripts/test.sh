@@ -202,6 +202,8 @@ check_clippy() {
     cargo clippy --workspace --all-targets -- -D warnings
 }
 
+check_docs() { RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps; }
+
 check_tests() {
     # `benches` holds only criterion benchmarks (no tests); clippy --all-targets above
     # already proves they compile, so its heavy peers (faer, clarabel, criterion) are not
@@ -287,7 +289,7 @@ check_fuzz() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt codegen clippy test nostd asm target-host qemu bench-target c-abi fuzz"
+STEP_IDS="fmt codegen clippy docs test nostd asm target-host qemu bench-target c-abi fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -307,6 +309,7 @@ ONLY=("${ONLY_SAVED[@]}")
 step fmt "cargo fmt --check" check_fmt
 step codegen "codegen --check (+ back-ends)" check_codegen
 step clippy "cargo clippy -D warnings" check_clippy
+step docs "cargo doc -D warnings" check_docs
 step test "cargo test --workspace --exclude benches" check_tests
 step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std
 step asm "target asm (vsqrt/vfma)" check_target_asm

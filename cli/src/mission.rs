@@ -16,11 +16,11 @@ use sim::sensors::{
 };
 use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
 
-/// Plant step [s] (1 kHz main loop).
+/// Plant step \[s\] (1 kHz main loop).
 pub const SIM_DT: f64 = 1e-3;
-/// Controller period [s] (500 Hz).
+/// Controller period \[s\] (500 Hz).
 pub const CTRL_DT: f64 = 2e-3;
-/// Distance from the reference beyond which a flight counts as lost [m] (a 1 m step is
+/// Distance from the reference beyond which a flight counts as lost \[m\] (a 1 m step is
 /// a legitimate 1 m error, so this is larger).
 pub const CRASH_ERROR: f64 = 3.0;
 
@@ -46,7 +46,7 @@ pub struct FlightConfig {
     pub mass_scale: f64,
     /// Plant inertia scale (model mismatch), 1 = nominal.
     pub inertia_scale: f64,
-    /// Plant motor time constant [s] (model mismatch); `None` keeps the parameter set's.
+    /// Plant motor time constant \[s\] (model mismatch); `None` keeps the parameter set's.
     pub motor_tau: Option<f64>,
     /// Multiplies every sensor noise level.
     pub noise_scale: f64,
@@ -60,20 +60,22 @@ pub struct FlightConfig {
     pub faults: Faults,
 }
 
-/// Length of one optical-flow dropout [s] (issue #11 §3).
+/// Length of one optical-flow dropout \[s\] (a Monte Carlo perturbation of
+/// RELIABILITY.md).
 pub const FLOW_DROPOUT_S: f64 = 0.5;
 
-/// Faults and off-nominal conditions of one flight (issue #11 §3), all off by default.
+/// Faults and off-nominal conditions of one flight (the Monte Carlo perturbations of
+/// RELIABILITY.md), all off by default.
 /// Random parts (which ToF readings are outliers) draw from the flight's seed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Faults {
     /// Constant IMU bias: gyro x, y, z [rad/s], then accelerometer x, y, z [m/s²] (body).
     pub imu_bias: [f64; 6],
-    /// Initial attitude: tilt [deg] about the horizontal axis at azimuth [deg] from x.
+    /// Initial attitude: tilt \[deg\] about the horizontal axis at azimuth \[deg\] from x.
     /// The estimators start at the true attitude (as after a tracked throw): this tests
     /// the controller's recovery, not the filter's alignment.
     pub init_tilt_deg: [f64; 2],
-    /// Start times [s] of optical-flow dropouts of [`FLOW_DROPOUT_S`] each.
+    /// Start times \[s\] of optical-flow dropouts of [`FLOW_DROPOUT_S`] each.
     pub flow_dropouts: Vec<f64>,
     /// Probability that a ToF reading is replaced by an outlier, uniform in
     /// [0, max range].
@@ -141,21 +143,21 @@ impl Faults {
 /// One recorded controller tick (500 Hz), SI units.
 #[derive(Clone, Copy, Debug)]
 pub struct Sample {
-    /// Mission time [s].
+    /// Mission time \[s\].
     pub t: f64,
-    /// Reference position, velocity [m, m/s] and yaw [rad].
+    /// Reference position, velocity [m, m/s] and yaw \[rad\].
     pub p_ref: Vector3<f64>,
     /// Reference velocity [m/s].
     pub v_ref: Vector3<f64>,
     /// True state.
     pub x: QuadrotorState<f64>,
-    /// Estimated position [m].
+    /// Estimated position \[m\].
     pub p_est: Vector3<f64>,
     /// Estimated velocity, world [m/s].
     pub v_est: Vector3<f64>,
     /// Estimated attitude.
     pub q_est: Quaternion<f64>,
-    /// Commanded thrust [N] and torque [N·m].
+    /// Commanded thrust \[N\] and torque [N·m].
     pub thrust: f64,
     /// Commanded torque [N·m].
     pub torque: Vector3<f64>,
@@ -177,20 +179,20 @@ pub struct Flight {
 /// Summary of a flight.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct Summary {
-    /// Tracking error (truth − reference) RMS [m].
+    /// Tracking error (truth − reference) RMS \[m\].
     pub tracking_rms: f64,
-    /// Control error (estimate − reference) RMS [m]: what the controller sees and
+    /// Control error (estimate − reference) RMS \[m\]: what the controller sees and
     /// closes; the difference to `tracking_rms` is the estimator's.
     pub control_rms: f64,
-    /// Tracking error maximum [m].
+    /// Tracking error maximum \[m\].
     pub tracking_max: f64,
-    /// Position estimation error RMS [m].
+    /// Position estimation error RMS \[m\].
     pub est_pos_rms: f64,
     /// Velocity estimation error RMS [m/s].
     pub est_vel_rms: f64,
-    /// Attitude estimation error RMS [deg].
+    /// Attitude estimation error RMS \[deg\].
     pub est_att_rms_deg: f64,
-    /// Time with the mixer saturated [s].
+    /// Time with the mixer saturated \[s\].
     pub saturation_time: f64,
     /// Controller fault count (non-finite input, bad dt).
     pub controller_faults: u32,

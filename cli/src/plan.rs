@@ -40,14 +40,14 @@ const K: usize = NV + M;
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
-    /// Position [m]; may be omitted on an interior knot (a free knot that only adds a
+    /// Position \[m\]; may be omitted on an interior knot (a free knot that only adds a
     /// piece, which gives the optimiser room), then every waypoint needs a duration.
     pub position: Option<[f64; 3]>,
     /// Velocity [m/s] at the waypoint (optional).
     pub velocity: Option<[f64; 3]>,
     /// Acceleration [m/s²] at the waypoint (optional; fixes the tilt through flatness).
     pub acceleration: Option<[f64; 3]>,
-    /// Time from the previous waypoint [s] (optional; all or none).
+    /// Time from the previous waypoint \[s\] (optional; all or none).
     pub duration: Option<f64>,
 }
 
@@ -55,7 +55,7 @@ pub struct Waypoint {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanFile {
-    /// Total time [s] when the waypoints carry no durations.
+    /// Total time \[s\] when the waypoints carry no durations.
     pub total_time: Option<f64>,
     /// Continuity order at interior knots (default 4, through snap; at most 6).
     pub continuity: Option<usize>,

@@ -13,7 +13,7 @@ pub const MAX_PIECES: usize = 64;
 /// A mission trajectory in f64 (the flight code evaluates it in f32 per tick).
 pub type MissionTrajectory = Trajectory<f64, MAX_PIECES>;
 
-/// Flight height of the built-in scenarios [m].
+/// Flight height of the built-in scenarios \[m\].
 pub const FLIGHT_HEIGHT: f64 = 1.0;
 
 /// The built-in scenarios, or a poly4d CSV file.
@@ -70,9 +70,9 @@ impl Scenario {
 pub struct Mission {
     /// Trajectory (time local to the trajectory).
     pub trajectory: MissionTrajectory,
-    /// Mission time at which the trajectory starts [s].
+    /// Mission time at which the trajectory starts \[s\].
     pub t_start: f64,
-    /// Mission length [s].
+    /// Mission length \[s\].
     pub duration: f64,
 }
 
@@ -125,11 +125,11 @@ pub fn build(scenario: &Scenario, time_scale: f64, duration: Option<f64>) -> Res
 /// flight direction through it) and inner side length.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gate {
-    /// Centre [m].
+    /// Centre \[m\].
     pub center: [f64; 3],
-    /// Yaw of the gate's normal [rad].
+    /// Yaw of the gate's normal \[rad\].
     pub yaw: f64,
-    /// Inner side length [m].
+    /// Inner side length \[m\].
     pub size: f64,
 }
 

@@ -1,4 +1,5 @@
-//! `rfr sweep`: Monte Carlo over seeds and parameter perturbations (issue #11 §3).
+//! `rfr sweep`: Monte Carlo over seeds and parameter perturbations (RELIABILITY.md,
+//! "Monte Carlo campaign").
 //!
 //! Run `i` of a sweep has seed `first_seed + i`. Every perturbation of a run is drawn
 //! from a generator seeded by that seed alone, in a fixed order whatever set is
@@ -14,7 +15,7 @@ use anyhow::{bail, Result};
 use rayon::prelude::*;
 use sim::sensors::Rng;
 
-/// Ranges of the perturbations (issue #11 §3).
+/// Ranges of the perturbations (RELIABILITY.md, "Monte Carlo campaign").
 pub mod ranges {
     /// Plant mass scale: ±10 %.
     pub const MASS: (f64, f64) = (0.9, 1.1);
@@ -29,7 +30,7 @@ pub mod ranges {
     pub const GYRO_BIAS: f64 = 2.0 * core::f64::consts::PI / 180.0;
     /// Accelerometer bias per axis [m/s²]: ±20 mg, the BMI088's zero-g offset (ibid.).
     pub const ACCEL_BIAS: f64 = 0.020 * 9.81;
-    /// Initial tilt [deg]: 0 to 60°, about a uniformly random horizontal axis.
+    /// Initial tilt \[deg\]: 0 to 60°, about a uniformly random horizontal axis.
     pub const TILT_DEG: f64 = 60.0;
     /// Probability that a ToF reading is an outlier.
     pub const TOF_OUTLIER_RATE: f64 = 0.05;
@@ -323,9 +324,9 @@ pub struct Stats {
     /// Runs without crash whose control error (estimate − reference) RMS is within the
     /// bound: the controller's share, without the estimator's drift.
     pub control_within_bound: usize,
-    /// The tracking bound used [m] (RMS).
+    /// The tracking bound used \[m\] (RMS).
     pub bound: f64,
-    /// Tracking RMS over the runs that did not crash: median and 95th percentile [m].
+    /// Tracking RMS over the runs that did not crash: median and 95th percentile \[m\].
     pub tracking_rms_p50_p95: (f64, f64),
     /// Per-run mean NEES (MEKF): number, mean, median, 95th percentile.
     pub nees: Option<(usize, f64, f64, f64)>,

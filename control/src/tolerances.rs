@@ -23,9 +23,10 @@ pub const PWM_QUANTUM_N: f64 = 0.12 / 65535.0;
 pub const COMPENSATION_INVERSE: f64 = 1e-9;
 
 // ---- Closed loop (tests/closed_loop.rs): sim 1 kHz RK4, controller 500 Hz, perfect
-// ---- state, PWM quantisation in the loop. Limits from issue 5 unless noted.
+// ---- state, PWM quantisation in the loop. Limits are the controller's requirements
+// ---- (docs/control.md) unless noted.
 
-/// Hover: largest position deviation over 10 s (issue: "holds within 1 mm").
+/// Hover: largest position deviation over 10 s (requirement: "holds within 1 mm").
 pub const HOVER_HOLD_M: f64 = 1e-3;
 /// Hover with the mismatched plant from 8 s to 12 s (the position integral, whose
 /// slowest closed-loop poles are at ≈1.3 rad/s with ki 10, must have removed the 6 cm
@@ -35,11 +36,11 @@ pub const HOVER_HOLD_MISMATCH_M: f64 = 1e-3;
 pub const STEP_SETTLE_S: f64 = 2.0;
 /// 1 m step: band for settling, 2 % of the step.
 pub const STEP_BAND_M: f64 = 0.02;
-/// 1 m step: overshoot as a fraction of the step (issue: 10 %).
+/// 1 m step: overshoot as a fraction of the step (requirement: 10 %).
 pub const STEP_OVERSHOOT: f64 = 0.10;
-/// Figure-8, nominal plant: position RMS (issue: 1 cm at 1.0×; also held at 0.6×).
+/// Figure-8, nominal plant: position RMS (requirement: 1 cm at 1.0×; also held at 0.6×).
 pub const FIG8_NOMINAL_RMS_M: f64 = 0.01;
-/// Figure-8, mismatched plant (mass +10 %, inertia +20 %, 20 ms motors): RMS (issue).
+/// Figure-8, mismatched plant (mass +10 %, inertia +20 %, 20 ms motors): RMS (requirement).
 pub const FIG8_MISMATCH_RMS_M: f64 = 0.05;
 /// Full feed-forward against the firmware's (firmware gains, figure-8 at 0.6×): the
 /// full version's RMS must be at most this fraction of the firmware version's
@@ -47,7 +48,7 @@ pub const FIG8_MISMATCH_RMS_M: f64 = 0.05;
 pub const FF_IMPROVEMENT_RATIO: f64 = 0.25;
 /// Attitude-only recovery: rotation angle to the setpoint after 3 s (rad, 1°).
 pub const ATT_RECOVERY_RAD: f64 = 1.0_f64 * core::f64::consts::PI / 180.0;
-/// Full recovery from 60° tilt and 1 m offset: position error after 3 s (issue: 2 cm).
+/// Full recovery from 60° tilt and 1 m offset: position error after 3 s (requirement: 2 cm).
 pub const FULL_RECOVERY_M: f64 = 0.02;
 /// Windup (8 cm obstruction for 5 s vs 10 s): with the clamp, the overshoot after
 /// release is the same for both durations (the integral is saturated at the clamp

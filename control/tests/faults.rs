@@ -1,7 +1,7 @@
-//! Faults and bad input (issue #11): the Lee controller, the power distribution and the
-//! flatness map fed NaN, ±∞, subnormal and huge values in every input (f32, the
-//! firmware's type). What must hold: outputs always finite, thrust within its limits,
-//! motor forces in `[0, THRUST_MAX]`, PWM ≤ 65535, and every rejected step counted.
+//! Faults and bad input (RELIABILITY.md, section 2): the Lee controller, the power
+//! distribution and the flatness map fed NaN, ±∞, subnormal and huge values in every input
+//! (f32, the firmware's type). What must hold: outputs always finite, thrust within its
+//! limits, motor forces in `[0, THRUST_MAX]`, PWM ≤ 65535, and every rejected step counted.
 //! RELIABILITY.md lists each fault and the test here that shows it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

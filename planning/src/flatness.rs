@@ -99,9 +99,9 @@ impl<T: Real> Vehicle<T> {
     /// the body z axis and the heading): 1e-2, i.e. within ≈0.6° of the singularity.
     pub const DEFAULT_MIN_HEADING_SIN: f64 = 1e-2;
 
-    /// Validated constants: `mass` [kg] > 0, `inertia` [kg·m²] symmetric with positive
-    /// diagonal, `arm_length` [m] > 0 (centre → motor; lever `arm/√2`), `kappa` [m] > 0
-    /// (torque-to-thrust ratio), `gravity` [m/s²] ≥ 0, `motor_max_force` [N] > 0.
+    /// Validated constants: `mass` \[kg\] > 0, `inertia` [kg·m²] symmetric with positive
+    /// diagonal, `arm_length` \[m\] > 0 (centre → motor; lever `arm/√2`), `kappa` \[m\] > 0
+    /// (torque-to-thrust ratio), `gravity` [m/s²] ≥ 0, `motor_max_force` \[N\] > 0.
     pub fn new(
         mass: T,
         inertia: Matrix3<T>,
@@ -163,7 +163,7 @@ impl<T: Real> Vehicle<T> {
         }
     }
 
-    /// Crazyflie 2.1 with total mass `mass` [kg]: Förster 2015 inertia, arm 0.046 m,
+    /// Crazyflie 2.1 with total mass `mass` \[kg\]: Förster 2015 inertia, arm 0.046 m,
     /// κ = 0.0069929 m (2.1+ props), g = 9.81, f_max = 0.12 N (CRAZYFLIE.md,
     /// "Physical parameters"). `None` if `mass` is not finite and > 0.
     pub fn crazyflie21(mass: T) -> Option<Self> {
@@ -210,7 +210,7 @@ impl<T: Real> Vehicle<T> {
         Ok(self)
     }
 
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub fn mass(&self) -> T {
         self.mass
     }
@@ -222,20 +222,20 @@ impl<T: Real> Vehicle<T> {
     pub fn gravity(&self) -> T {
         self.gravity
     }
-    /// Per-axis lever `arm/√2` [m].
+    /// Per-axis lever `arm/√2` \[m\].
     pub fn lever(&self) -> T {
         self.lever
     }
-    /// Torque-to-thrust ratio κ [m].
+    /// Torque-to-thrust ratio κ \[m\].
     pub fn kappa(&self) -> T {
         self.kappa
     }
-    /// Motor force limit [N] (only used for [`FlatFlags::motor_limit`]).
+    /// Motor force limit \[N\] (only used for [`FlatFlags::motor_limit`]).
     pub fn motor_max_force(&self) -> T {
         self.motor_max_force
     }
 
-    /// Motor forces M1..M4 [N] for thrust `thrust` [N] and body torque `torque` [N·m]:
+    /// Motor forces M1..M4 \[N\] for thrust `thrust` \[N\] and body torque `torque` [N·m]:
     /// the Crazyflie power distribution without clamping (module docs).
     #[inline]
     pub fn motor_forces(&self, thrust: T, torque: &Vector3<T>) -> [T; 4] {
@@ -276,11 +276,11 @@ pub struct FlatState<T: Real> {
     pub omega: Vector3<T>,
     /// Body angular acceleration ω̇ [rad/s²].
     pub omega_dot: Vector3<T>,
-    /// Collective thrust along `z_b` [N].
+    /// Collective thrust along `z_b` \[N\].
     pub thrust: T,
     /// Body torque [N·m].
     pub torque: Vector3<T>,
-    /// Motor forces M1..M4 [N] (unclamped).
+    /// Motor forces M1..M4 \[N\] (unclamped).
     pub motor_forces: [T; 4],
     /// Fallbacks taken.
     pub flags: FlatFlags,

@@ -1,6 +1,6 @@
-//! Faults and bad input (issue #11): the minimum-snap planner, trajectory evaluation
-//! and the flatness map fed NaN, ±∞, subnormal and huge values. What must hold: a typed
-//! error or a finite result, never a panic and never a NaN inside an `Ok`.
+//! Faults and bad input (RELIABILITY.md, section 2): the minimum-snap planner, trajectory
+//! evaluation and the flatness map fed NaN, ±∞, subnormal and huge values. What must hold:
+//! a typed error or a finite result, never a panic and never a NaN inside an `Ok`.
 //! RELIABILITY.md lists each fault and the test here that shows it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

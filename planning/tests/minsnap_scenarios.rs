@@ -23,7 +23,7 @@ use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, Problem, ReducedSolver};
 use planning::{flat_state, CfTrajectory, Trajectory, Vehicle};
 
-/// Closed-loop gate requirements of the issue.
+/// Closed-loop gate requirements of the planner (docs/planning.md).
 const GATE_POS_M: f64 = 0.02;
 const GATE_ATT_DEG: f64 = 3.0;
 const PRELUDE: f64 = 2.0;

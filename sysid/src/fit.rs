@@ -39,7 +39,7 @@ pub struct Residual {
     pub i: usize,
     /// `J ω̇ + ω × Jω − τ_rpm` [N·m].
     pub torque: Vector3<f64>,
-    /// `m a_imu − kf Σrpm² e_z` [N], body frame.
+    /// `m a_imu − kf Σrpm² e_z` \[N\], body frame.
     pub force: Vector3<f64>,
     /// Body-frame velocity [m/s] (mocap attitude, on-board velocity).
     pub vb: Vector3<f64>,
@@ -127,11 +127,11 @@ pub struct AeroFit {
     /// Linear drag written to the simulator (negative values set to 0, which the
     /// simulator requires).
     pub linear_drag: [f64; 3],
-    /// Force intercept c [N] (not in the simulator).
+    /// Force intercept c \[N\] (not in the simulator).
     pub force_bias: [f64; 3],
     /// In-sample torque residual RMS per axis [N·m]: without aero terms, with them.
     pub torque_rms: [(f64, f64); 3],
-    /// In-sample force residual RMS per axis [N]: without, with.
+    /// In-sample force residual RMS per axis \[N\]: without, with.
     pub force_rms: [(f64, f64); 3],
     /// Samples used.
     pub n: usize,
@@ -211,7 +211,7 @@ pub struct HeldOut {
     pub flight: String,
     /// Torque residual RMS per axis [N·m]: no aero terms, LOO-fitted terms.
     pub torque_rms: [(f64, f64); 3],
-    /// Force residual RMS per axis [N]: no aero terms, LOO-fitted terms (drag as written
+    /// Force residual RMS per axis \[N\]: no aero terms, LOO-fitted terms (drag as written
     /// to the simulator, no intercept).
     pub force_rms: [(f64, f64); 3],
 }

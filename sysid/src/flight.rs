@@ -26,7 +26,7 @@ pub struct RpmRepair {
     pub zero_samples: usize,
     /// `rpm = c0 + c1 p + c2 p²`, `p = pwm/65535`, fitted on the other motors.
     pub coef: [f64; 3],
-    /// RMS residual of that map on the other motors [rpm].
+    /// RMS residual of that map on the other motors \[rpm\].
     pub rms: f64,
 }
 
@@ -35,29 +35,29 @@ pub struct RpmRepair {
 pub struct Flight {
     /// Name (file name).
     pub name: String,
-    /// Time of each fixed-frequency sample [s] since the first one.
+    /// Time of each fixed-frequency sample \[s\] since the first one.
     pub t: Vec<f64>,
     /// Gyro, body frame [rad/s].
     pub gyro: Vec<Vector3<f64>>,
     /// Accelerometer (specific force), body frame [m/s²].
     pub acc: Vec<Vector3<f64>>,
-    /// Motor speeds M1..M4 [rpm] (a broken channel reconstructed, see `repair`).
+    /// Motor speeds M1..M4 \[rpm\] (a broken channel reconstructed, see `repair`).
     pub rpm: Vec<[f64; 4]>,
     /// Motor PWM 0..65535.
     pub pwm: Vec<[f64; 4]>,
-    /// Battery voltage [V].
+    /// Battery voltage \[V\].
     pub vbat: Vec<f64>,
     /// On-board velocity estimate, world frame [m/s], with repeated rows removed and
     /// linearly interpolated to each sample time.
     pub vel: Vec<Vector3<f64>>,
-    /// On-board height estimate [m].
+    /// On-board height estimate \[m\].
     pub est_z: Vec<f64>,
     /// True where the vehicle is flying (all motors above the idle speed, height above
     /// the ground-effect band) — see [`tol::AIRBORNE_MIN_RPM`], [`tol::AIRBORNE_MIN_Z`].
     pub airborne: Vec<bool>,
-    /// Motion-capture times [s] (same clock as `t`).
+    /// Motion-capture times \[s\] (same clock as `t`).
     pub mocap_t: Vec<f64>,
-    /// Motion-capture positions [m].
+    /// Motion-capture positions \[m\].
     pub mocap_p: Vec<Vector3<f64>>,
     /// Motion-capture attitudes (body → world).
     pub mocap_q: Vec<Quaternion<f64>>,

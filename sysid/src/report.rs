@@ -649,7 +649,8 @@ pub fn validation_svg(v: &[FlightValidation]) -> String {
     s
 }
 
-/// The goals, evaluated on the numbers (met / not met per flight and pooled).
+/// The validation goals (docs/validation.md), evaluated on the numbers (met / not met per
+/// flight and pooled).
 fn goals_markdown(s: &mut String, v: &[FlightValidation], all: &[(String, Curve)]) {
     let mut rows: Vec<(String, &[(String, Curve)])> = v
         .iter()

@@ -15,13 +15,13 @@ pub const G0: f64 = 9.80665;
 /// One row of the stand data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StandRow {
-    /// Total thrust of the four motors [N].
+    /// Total thrust of the four motors \[N\].
     pub thrust: f64,
     /// PWM command 0..65535 (same for all motors).
     pub pwm: f64,
-    /// Battery voltage [V].
+    /// Battery voltage \[V\].
     pub vbat: f64,
-    /// Motor speeds [rpm].
+    /// Motor speeds \[rpm\].
     pub rpm: [f64; 4],
 }
 
@@ -88,9 +88,9 @@ pub fn read_stand(path: &Path) -> Result<Vec<StandRow>, SysidError> {
 pub struct KfFit {
     /// `kf` [N/rpm²].
     pub kf: f64,
-    /// Tare (load-cell reading with the motors stopped) [N].
+    /// Tare (load-cell reading with the motors stopped) \[N\].
     pub tare: f64,
-    /// RMS residual of the total thrust [N].
+    /// RMS residual of the total thrust \[N\].
     pub rms: f64,
     /// R² of the fit.
     pub r2: f64,
@@ -139,7 +139,7 @@ pub fn fit_kf(rows: &[StandRow]) -> Result<KfFit, LsqError> {
 pub enum PwmModel {
     /// `f = a0 + a1 p + a2 p²`, `p = pwm/65535`.
     PwmQuadratic,
-    /// `f = a0 + a1 u + a2 u² + a3 u³`, `u = p · vbat` the mean motor voltage [V]
+    /// `f = a0 + a1 u + a2 u² + a3 u³`, `u = p · vbat` the mean motor voltage \[V\]
     /// (the form of the firmware's battery compensation, CRAZYFLIE.md).
     MotorVoltageCubic,
     /// `f = a0 + a1 p + a2 p² + a3 p·vbat + a4 p²·vbat`.
@@ -182,16 +182,16 @@ pub struct PwmFit {
     pub model: PwmModel,
     /// Coefficients (per-motor thrust in N).
     pub coef: Vec<f64>,
-    /// In-sample RMS residual per motor [N].
+    /// In-sample RMS residual per motor \[N\].
     pub rms: f64,
-    /// Cross-validated RMS residual per motor [N]: leave-one-PWM-level-out.
+    /// Cross-validated RMS residual per motor \[N\]: leave-one-PWM-level-out.
     pub cv_rms: f64,
     /// Rows used.
     pub n: usize,
 }
 
 impl PwmFit {
-    /// Per-motor thrust predicted at `pwm`, `vbat` [N].
+    /// Per-motor thrust predicted at `pwm`, `vbat` \[N\].
     pub fn thrust(&self, pwm: f64, vbat: f64) -> f64 {
         self.model
             .features(pwm, vbat)

@@ -1,31 +1,31 @@
 //! Every threshold and data-handling constant of the crate, with its reason.
 
-/// A sample is airborne when every motor turns faster than this [rpm] (idle is ≈ 0 on
+/// A sample is airborne when every motor turns faster than this \[rpm\] (idle is ≈ 0 on
 /// the ground; hover ≈ 19,000–21,000 rpm in the shared flights).
 pub const AIRBORNE_MIN_RPM: f64 = 8000.0;
-/// ... and the on-board height exceeds this [m]: below ≈ 3 rotor diameters ground
+/// ... and the on-board height exceeds this \[m\]: below ≈ 3 rotor diameters ground
 /// effect changes thrust (jana20 descends to 6 cm).
 pub const AIRBORNE_MIN_Z: f64 = 0.15;
 /// A channel reading exactly 0 in more than this fraction of airborne samples is broken
 /// (jana20 rpm.m1: ≈ 2,400 of ≈ 7,800; healthy channels: none).
 pub const BROKEN_RPM_FRACTION: f64 = 0.01;
-/// Longest log step treated as regular [s]: the median is 1.97 ms, gaps are 12–80 ms;
+/// Longest log step treated as regular \[s\]: the median is 1.97 ms, gaps are 12–80 ms;
 /// windows containing a longer step are not used (ZOH across a gap is meaningless).
 pub const MAX_STEP_S: f64 = 0.005;
-/// Longest motion-capture gap interpolated across [s]: records come every ≈ 10–20 ms in
+/// Longest motion-capture gap interpolated across \[s\]: records come every ≈ 10–20 ms in
 /// bursts; 40 ms still bounds the interpolation error by a few mm at 1 m/s.
 pub const MOCAP_MAX_GAP_S: f64 = 0.04;
-/// Half-width of the local quadratic fit for ω̇ [samples] (±20 ms: the gyro is noisy and
+/// Half-width of the local quadratic fit for ω̇ \[samples\] (±20 ms: the gyro is noisy and
 /// firmware-filtered; shorter windows amplify noise, longer ones smear manoeuvres).
 pub const DIFF_HALF_WINDOW: usize = 10;
-/// Longest prediction horizon [steps] (≈ 100 ms at the log's ≈ 507 Hz).
+/// Longest prediction horizon \[steps\] (≈ 100 ms at the log's ≈ 507 Hz).
 pub const K_MAX: usize = 50;
 /// Samples averaged by the causal torque trim (≈ 1 s).
 pub const TRIM_WINDOW: usize = 500;
 /// Motors exchanged by the swap test (0-based: M2 back-right ↔ M3 back-left).
 pub const SWAP: (usize, usize) = (1, 2);
 /// Swap test: the k = 50 ω error with swapped motors must be at least this many times the
-/// unswapped one for the identified model (issue goal) and below it for the naive model.
+/// unswapped one for the identified model (validation goal) and below it for the naive model.
 pub const SWAP_RATIO: f64 = 1.5;
 /// Horizons reported in the tables.
 pub const REPORT_K: [usize; 8] = [1, 2, 3, 5, 10, 20, 30, 50];
@@ -43,7 +43,7 @@ pub const KF_FLIGHT: (f64, f64) = (2.2e-10, 0.05);
 /// model leaves ≈ 12 mN RMS of 490 mN (curvature of the real thrust curve), R² ≈ 0.993.
 pub const STAND_R2_MIN: f64 = 0.99;
 /// Reconstructed rpm channel (jana20 m1): the PWM → rpm map fitted on the healthy motors
-/// must fit them to better than this RMS [rpm] (≈ 1.5 % of hover speed).
+/// must fit them to better than this RMS \[rpm\] (≈ 1.5 % of hover speed).
 pub const RPM_MAP_RMS_MAX: f64 = 500.0;
 /// Regenerated parameters must equal the committed file to this relative precision
 /// (TOML prints f64 with round-trip precision; only platform libm differences remain).

@@ -41,11 +41,11 @@ pub enum Predictor {
 /// Error statistics at one horizon k.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct KErr {
-    /// Sum of squared position errors [m²] and count.
+    /// Sum of squared position errors \[m²\] and count.
     pub pos: (f64, usize),
     /// Sum of squared velocity errors [(m/s)²] and count.
     pub vel: (f64, usize),
-    /// Sum of squared rotation angles [rad²] and count.
+    /// Sum of squared rotation angles \[rad²\] and count.
     pub rot: (f64, usize),
     /// Sum of squared angular-velocity errors [(rad/s)²] and count.
     pub omega: (f64, usize),
@@ -60,7 +60,7 @@ fn rmsc(s: (f64, usize)) -> f64 {
 }
 
 impl KErr {
-    /// RMS position error [m].
+    /// RMS position error \[m\].
     pub fn pos_rms(&self) -> f64 {
         rmsc(self.pos)
     }
@@ -68,7 +68,7 @@ impl KErr {
     pub fn vel_rms(&self) -> f64 {
         rmsc(self.vel)
     }
-    /// RMS rotation error [rad].
+    /// RMS rotation error \[rad\].
     pub fn rot_rms(&self) -> f64 {
         rmsc(self.rot)
     }

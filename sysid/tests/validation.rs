@@ -1,5 +1,6 @@
-//! The k-step goals on the shared flights (RFR_DATA), with leave-one-flight-out
-//! parameters. A goal that is not met stays a failing (ignored) test, not a weaker one.
+//! The k-step validation goals (docs/validation.md) on the shared flights (RFR_DATA), with
+//! leave-one-flight-out parameters. A goal that is not met stays a failing (ignored) test,
+//! not a weaker one.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;

@@ -36,7 +36,8 @@ pub fn nominal_plant() -> QuadrotorParams {
     QuadrotorParams::crazyflie21_logging()
 }
 
-/// Model mismatch of the issue: mass +10 %, inertia +20 %, 20 ms motor time constant.
+/// Model mismatch of the robustness requirement: mass +10 %, inertia +20 %, 20 ms motor
+/// time constant.
 pub fn mismatched_plant() -> QuadrotorParams {
     let mut p = nominal_plant();
     p.mass *= 1.1;

@@ -48,7 +48,8 @@ fn from_i64<T: Real>(v: i64) -> T {
 }
 
 /// Bernstein polynomials of degree `m ≤ 7` at τ (entries `m+1..` are zero), by the
-/// de Casteljau recurrence B^d_k = (1−τ) B^{d−1}_k + τ B^{d−1}_{k−1} (stable for τ ∈ [0,1]).
+/// de Casteljau recurrence B^d_k = (1−τ) B^{d−1}_k + τ B^{d−1}_{k−1} (stable for
+/// τ ∈ \[0,1\]).
 pub fn bernstein<T: Real>(m: usize, tau: T) -> [T; NCOEF] {
     let mut b = [T::ZERO; NCOEF];
     b[0] = T::ONE;
@@ -87,7 +88,7 @@ pub fn derivative_row<T: Real>(tau: T, r: usize) -> [T; NCOEF] {
 
 /// ∫₀¹ (d⁴p/dτ⁴)² dτ = bᵀ H b for the control points `b` of one piece (closed form):
 /// H = (7!/3!)² Δ₄ᵀ G₃ Δ₄ with Δ₄ the 4th forward-difference operator and G₃ the degree-3
-/// Bernstein Gram matrix, G₃[k][l] = C(3,k) C(3,l) / (7 · C(6,k+l)) (Farouki & Rajan 1988).
+/// Bernstein Gram matrix, G₃\[k\]\[l\] = C(3,k) C(3,l) / (7 · C(6,k+l)) (Farouki & Rajan 1988).
 /// The time-domain cost of a piece of duration T is T⁻⁷ bᵀ H b.
 pub fn snap_hessian_unit<T: Real>() -> [[T; NCOEF]; NCOEF] {
     // Δ₄: 4×8, row k = the differences feeding B³_k.

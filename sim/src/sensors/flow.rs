@@ -76,7 +76,7 @@ pub const DECK_COUNTS_PER_PIXEL: f64 = 10.0;
 
 impl<T: Real> FlowReading<T> {
     /// The deck's raw `(deltaX, deltaY)`: swapped, negated and scaled to counts
-    /// ([`DECK_COUNTS_PER_PIXEL`]), rounded, saturated to i16.
+    /// (`DECK_COUNTS_PER_PIXEL`), rounded, saturated to i16.
     pub fn to_deck_raw(&self) -> [i16; 2] {
         let k = T::from_f64(DECK_COUNTS_PER_PIXEL);
         let r = |v: T| -> i16 {
