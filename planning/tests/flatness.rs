@@ -263,15 +263,8 @@ fn agrees_with_the_flight_controllers_map() {
         for k in 0..40 {
             let f = p.eval(k as f64 * 0.025);
             let s = flat_state(&v, &f);
-            let c = vehicle::flat_attitude(
-                &f.acc,
-                &f.jerk,
-                Some(&f.snap),
-                f.yaw,
-                f.yaw_rate,
-                f.yaw_acc,
-                v.gravity(),
-            );
+            let (a, j, sn, g) = (&f.acc, &f.jerk, Some(&f.snap), v.gravity());
+            let c = vehicle::flat_attitude(a, j, sn, f.yaw, f.yaw_rate, f.yaw_acc, g);
             let Some(c) = c else {
                 assert!(s.flags.degenerate(), "vehicle map refused a regular sample");
                 continue;

@@ -66,7 +66,8 @@ pub fn unit_derivs<T: Real>(
     Some(UnitDerivs { n, e, de, dde })
 }
 
-/// Smallest ‖a + g e₃‖ \[m/s²\] and ‖z_b × x_c‖ [`flat_attitude`] accepts.
+/// ‖a + g e₃‖ \[m/s²\] and ‖z_b × x_c‖ at or below which [`flat_attitude`] returns
+/// `None` (`planning::flatness` has its own, larger thresholds and fallbacks there).
 const MIN_NORM: f64 = 1e-6;
 
 /// Flatness map for the reference `(a, j, s, ψ, ψ̇, ψ̈)` with gravity `g` (z up).

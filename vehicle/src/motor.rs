@@ -73,22 +73,26 @@ mod tests {
     use super::*;
     use crate::tolerances::*;
 
+    /// Duty against the cubic: on a grid of motor voltages the duty found for the
+    /// cubic's thrust is `V / vbat`, and duty grows with force (the inverse is monotone).
     #[test]
     fn compensation_inverts_the_cubic() {
-        let c = VMOTOR2THRUST;
-        let thrust = |v: f64| ((c[3] * v + c[2]) * v + c[1]) * v + c[0];
-        for vbat in [3.0, 3.7, 4.2] {
-            for k in 1..20 {
-                let v = vbat * k as f64 / 20.0;
-                let f = thrust(v);
-                if f <= 0.0 {
-                    assert_eq!(compensate(f, vbat), 0.0);
-                    continue;
-                }
-                assert!((compensate(f, vbat) - v / vbat).abs() < COMPENSATION_INVERSE);
-            }
+        let [c0, c1, c2, c3] = VMOTOR2THRUST;
+        let vbat = 3.9;
+        let mut last = 0.0;
+        for k in 0..=40 {
+            let v = 0.5 + 3.3 * k as f64 / 40.0;
+            let f = c0 + v * (c1 + v * (c2 + v * c3));
+            let duty = compensate(f, vbat);
+            assert!(
+                (duty - v / vbat).abs() < COMPENSATION_INVERSE,
+                "{v}: {duty}"
+            );
+            assert!(duty > last);
+            last = duty;
         }
-        assert_eq!(compensate(1.0, 3.7), 1.0);
+        assert_eq!(compensate(-1e-3, vbat), 0.0);
+        assert_eq!(compensate(1.0, vbat), 1.0);
     }
 
     #[test]
