@@ -69,7 +69,7 @@ pub const FLOW_DROPOUT_S: f64 = 0.5;
 /// Random parts (which ToF readings are outliers) draw from the flight's seed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Faults {
-    /// Constant IMU bias: gyro x, y, z [rad/s], then accelerometer x, y, z [m/s²] (body).
+    /// Constant IMU bias: gyro x, y, z \[rad/s\], then accelerometer x, y, z \[m/s²\] (body).
     pub imu_bias: [f64; 6],
     /// Initial attitude: tilt \[deg\] about the horizontal axis at azimuth \[deg\] from x.
     /// The estimators start at the true attitude (as after a tracked throw): this tests
@@ -145,21 +145,21 @@ impl Faults {
 pub struct Sample {
     /// Mission time \[s\].
     pub t: f64,
-    /// Reference position, velocity [m, m/s] and yaw \[rad\].
+    /// Reference position, velocity \[m, m/s\] and yaw \[rad\].
     pub p_ref: Vector3<f64>,
-    /// Reference velocity [m/s].
+    /// Reference velocity \[m/s\].
     pub v_ref: Vector3<f64>,
     /// True state.
     pub x: QuadrotorState<f64>,
     /// Estimated position \[m\].
     pub p_est: Vector3<f64>,
-    /// Estimated velocity, world [m/s].
+    /// Estimated velocity, world \[m/s\].
     pub v_est: Vector3<f64>,
     /// Estimated attitude.
     pub q_est: Quaternion<f64>,
-    /// Commanded thrust \[N\] and torque [N·m].
+    /// Commanded thrust \[N\] and torque \[N·m\].
     pub thrust: f64,
-    /// Commanded torque [N·m].
+    /// Commanded torque \[N·m\].
     pub torque: Vector3<f64>,
     /// PWM sent to the motors.
     pub pwm: [u16; 4],
@@ -188,7 +188,7 @@ pub struct Summary {
     pub tracking_max: f64,
     /// Position estimation error RMS \[m\].
     pub est_pos_rms: f64,
-    /// Velocity estimation error RMS [m/s].
+    /// Velocity estimation error RMS \[m/s\].
     pub est_vel_rms: f64,
     /// Attitude estimation error RMS \[deg\].
     pub est_att_rms_deg: f64,

@@ -43,9 +43,9 @@ pub struct Waypoint {
     /// Position \[m\]; may be omitted on an interior knot (a free knot that only adds a
     /// piece, which gives the optimiser room), then every waypoint needs a duration.
     pub position: Option<[f64; 3]>,
-    /// Velocity [m/s] at the waypoint (optional).
+    /// Velocity \[m/s\] at the waypoint (optional).
     pub velocity: Option<[f64; 3]>,
-    /// Acceleration [m/s²] at the waypoint (optional; fixes the tilt through flatness).
+    /// Acceleration \[m/s²\] at the waypoint (optional; fixes the tilt through flatness).
     pub acceleration: Option<[f64; 3]>,
     /// Time from the previous waypoint \[s\] (optional; all or none).
     pub duration: Option<f64>,

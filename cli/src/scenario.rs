@@ -152,7 +152,7 @@ pub const GATES: [Gate; 3] = [
     },
 ];
 
-/// Speed through each gate of the slalom [m/s], along its normal.
+/// Speed through each gate of the slalom \[m/s\], along its normal.
 pub const GATE_SPEED: f64 = 0.8;
 
 /// The slalom: rest at (0, 0, 1 m), through each of [`GATES`] along its normal at

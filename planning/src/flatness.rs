@@ -99,9 +99,9 @@ impl<T: Real> Vehicle<T> {
     /// the body z axis and the heading): 1e-2, i.e. within ≈0.6° of the singularity.
     pub const DEFAULT_MIN_HEADING_SIN: f64 = 1e-2;
 
-    /// Validated constants: `mass` \[kg\] > 0, `inertia` [kg·m²] symmetric with positive
+    /// Validated constants: `mass` \[kg\] > 0, `inertia` \[kg·m²\] symmetric with positive
     /// diagonal, `arm_length` \[m\] > 0 (centre → motor; lever `arm/√2`), `kappa` \[m\] > 0
-    /// (torque-to-thrust ratio), `gravity` [m/s²] ≥ 0, `motor_max_force` \[N\] > 0.
+    /// (torque-to-thrust ratio), `gravity` \[m/s²\] ≥ 0, `motor_max_force` \[N\] > 0.
     pub fn new(
         mass: T,
         inertia: Matrix3<T>,
@@ -214,11 +214,11 @@ impl<T: Real> Vehicle<T> {
     pub fn mass(&self) -> T {
         self.mass
     }
-    /// Inertia [kg·m²].
+    /// Inertia \[kg·m²\].
     pub fn inertia(&self) -> Matrix3<T> {
         self.inertia
     }
-    /// Gravity [m/s²].
+    /// Gravity \[m/s²\].
     pub fn gravity(&self) -> T {
         self.gravity
     }
@@ -272,13 +272,13 @@ pub struct FlatState<T: Real> {
     pub output: FlatOutput<T>,
     /// Attitude, body → world, columns `x_b, y_b, z_b`.
     pub rotation: Matrix3<T>,
-    /// Body angular velocity ω [rad/s].
+    /// Body angular velocity ω \[rad/s\].
     pub omega: Vector3<T>,
-    /// Body angular acceleration ω̇ [rad/s²].
+    /// Body angular acceleration ω̇ \[rad/s²\].
     pub omega_dot: Vector3<T>,
     /// Collective thrust along `z_b` \[N\].
     pub thrust: T,
-    /// Body torque [N·m].
+    /// Body torque \[N·m\].
     pub torque: Vector3<T>,
     /// Motor forces M1..M4 \[N\] (unclamped).
     pub motor_forces: [T; 4],
@@ -291,7 +291,7 @@ impl<T: Real> FlatState<T> {
     pub fn attitude(&self) -> Quaternion<T> {
         Quaternion::from_rotation_matrix(&self.rotation)
     }
-    /// Mass-normalised thrust ‖a + g e₃‖ [m/s²].
+    /// Mass-normalised thrust ‖a + g e₃‖ \[m/s²\].
     pub fn thrust_acc(&self, vehicle: &Vehicle<T>) -> T {
         self.thrust / vehicle.mass
     }

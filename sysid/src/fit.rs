@@ -37,11 +37,11 @@ fn inertia(p: &QuadrotorParams) -> Matrix3<f64> {
 pub struct Residual {
     /// Sample index.
     pub i: usize,
-    /// `J ω̇ + ω × Jω − τ_rpm` [N·m].
+    /// `J ω̇ + ω × Jω − τ_rpm` \[N·m\].
     pub torque: Vector3<f64>,
     /// `m a_imu − kf Σrpm² e_z` \[N\], body frame.
     pub force: Vector3<f64>,
-    /// Body-frame velocity [m/s] (mocap attitude, on-board velocity).
+    /// Body-frame velocity \[m/s\] (mocap attitude, on-board velocity).
     pub vb: Vector3<f64>,
 }
 
@@ -71,7 +71,7 @@ pub fn residuals(f: &Flight, p: &QuadrotorParams, kf: f64) -> Vec<Residual> {
 pub struct HoverCheck {
     /// Flight name.
     pub flight: String,
-    /// `kf` from `m a_z = kf Σrpm²` (least squares through the origin) [N/rpm²].
+    /// `kf` from `m a_z = kf Σrpm²` (least squares through the origin) \[N/rpm²\].
     pub kf_flight: f64,
     /// Mean of `Σ kf_stand rpm² / (m g)` over the airborne samples.
     pub stand_thrust_ratio: f64,
@@ -116,13 +116,13 @@ pub fn kf_from_flights(flights: &[&Flight], p: &QuadrotorParams) -> f64 {
 pub struct AeroFit {
     /// Names of the training flights.
     pub trained_on: Vec<String>,
-    /// Thrust coefficient from the flights [N/rpm²].
+    /// Thrust coefficient from the flights \[N/rpm²\].
     pub kf: f64,
-    /// Constant torque offset τ₀ [N·m].
+    /// Constant torque offset τ₀ \[N·m\].
     pub torque_offset: [f64; 3],
-    /// Velocity moment M (3×2) [N·m/(m/s)].
+    /// Velocity moment M (3×2) \[N·m/(m/s)\].
     pub velocity_moment: [[f64; 2]; 3],
-    /// Linear drag as fitted (may be negative) [N/(m/s)].
+    /// Linear drag as fitted (may be negative) \[N/(m/s)\].
     pub drag_raw: [f64; 3],
     /// Linear drag written to the simulator (negative values set to 0, which the
     /// simulator requires).

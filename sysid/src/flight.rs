@@ -37,9 +37,9 @@ pub struct Flight {
     pub name: String,
     /// Time of each fixed-frequency sample \[s\] since the first one.
     pub t: Vec<f64>,
-    /// Gyro, body frame [rad/s].
+    /// Gyro, body frame \[rad/s\].
     pub gyro: Vec<Vector3<f64>>,
-    /// Accelerometer (specific force), body frame [m/s²].
+    /// Accelerometer (specific force), body frame \[m/s²\].
     pub acc: Vec<Vector3<f64>>,
     /// Motor speeds M1..M4 \[rpm\] (a broken channel reconstructed, see `repair`).
     pub rpm: Vec<[f64; 4]>,
@@ -47,7 +47,7 @@ pub struct Flight {
     pub pwm: Vec<[f64; 4]>,
     /// Battery voltage \[V\].
     pub vbat: Vec<f64>,
-    /// On-board velocity estimate, world frame [m/s], with repeated rows removed and
+    /// On-board velocity estimate, world frame \[m/s\], with repeated rows removed and
     /// linearly interpolated to each sample time.
     pub vel: Vec<Vector3<f64>>,
     /// On-board height estimate \[m\].

@@ -9,7 +9,7 @@ use crate::lsq::{lstsq, residual_stats, LsqError};
 use crate::SysidError;
 use std::path::Path;
 
-/// Standard gravity used to convert grams-force [m/s²].
+/// Standard gravity used to convert grams-force \[m/s²\].
 pub const G0: f64 = 9.80665;
 
 /// One row of the stand data.
@@ -86,7 +86,7 @@ pub fn read_stand(path: &Path) -> Result<Vec<StandRow>, SysidError> {
 /// Thrust-coefficient fit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KfFit {
-    /// `kf` [N/rpm²].
+    /// `kf` \[N/rpm²\].
     pub kf: f64,
     /// Tare (load-cell reading with the motors stopped) \[N\].
     pub tare: f64,

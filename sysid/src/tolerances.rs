@@ -29,7 +29,7 @@ pub const SWAP: (usize, usize) = (1, 2);
 pub const SWAP_RATIO: f64 = 1.5;
 /// Horizons reported in the tables.
 pub const REPORT_K: [usize; 8] = [1, 2, 3, 5, 10, 20, 30, 50];
-/// Thrust-stand kf must lie in this band [N/rpm²] (CRAZYFLIE.md: ≈ 2.2e-10).
+/// Thrust-stand kf must lie in this band \[N/rpm²\] (CRAZYFLIE.md: ≈ 2.2e-10).
 pub const KF_BAND: (f64, f64) = (2.0e-10, 2.4e-10);
 /// Hover consistency: Σ kf_stand rpm² / (m g) within ±8 % of 1 on the flights with a
 /// healthy rpm deck. The pure-quadratic stand kf comes out ≈ 5–6 % above the in-flight

@@ -43,11 +43,11 @@ pub enum Predictor {
 pub struct KErr {
     /// Sum of squared position errors \[m²\] and count.
     pub pos: (f64, usize),
-    /// Sum of squared velocity errors [(m/s)²] and count.
+    /// Sum of squared velocity errors \[(m/s)²\] and count.
     pub vel: (f64, usize),
     /// Sum of squared rotation angles \[rad²\] and count.
     pub rot: (f64, usize),
-    /// Sum of squared angular-velocity errors [(rad/s)²] and count.
+    /// Sum of squared angular-velocity errors \[(rad/s)²\] and count.
     pub omega: (f64, usize),
 }
 
@@ -64,7 +64,7 @@ impl KErr {
     pub fn pos_rms(&self) -> f64 {
         rmsc(self.pos)
     }
-    /// RMS velocity error [m/s].
+    /// RMS velocity error \[m/s\].
     pub fn vel_rms(&self) -> f64 {
         rmsc(self.vel)
     }
@@ -72,7 +72,7 @@ impl KErr {
     pub fn rot_rms(&self) -> f64 {
         rmsc(self.rot)
     }
-    /// RMS angular-velocity error [rad/s].
+    /// RMS angular-velocity error \[rad/s\].
     pub fn omega_rms(&self) -> f64 {
         rmsc(self.omega)
     }
