@@ -14,10 +14,6 @@
 #[cfg(feature = "std")]
 pub mod csv;
 pub mod flatness;
-// The generated modules' docs quote vectors such as `[0,0,0]` from the generator's
-// docstrings (codegen/rfr_codegen/qp.py), which rustdoc reads as links; the generator is
-// where they should be escaped, and until it does, rustdoc's link check is off for them.
-#[allow(rustdoc::broken_intra_doc_links)]
 pub mod generated;
 pub mod minsnap;
 pub mod poly;
