@@ -13,13 +13,8 @@ use std::hint::black_box;
 
 /// Ten 0.7 s pieces with O(1) coefficients decaying with the power (|a| of a few m/s²).
 fn trajectory<T: Real>() -> Trajectory<T, 31> {
-    let mut seed = 0x9e37_79b9_u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed % 20001) as f64 / 10000.0 - 1.0
-    };
+    let mut rng = testkit::XorShift::new(0x9e37_79b9);
+    let mut rnd = move || rng.symmetric();
     let mut t = Trajectory::new();
     for _ in 0..10 {
         let mut p = Piece::<T>::default();

@@ -287,20 +287,10 @@ fn png_export_writes_every_plot_with_text() {
     assert!(title_ink > 100, "no title text drawn ({title_ink} dark px)");
 }
 
-/// `RFR_DATA` (absolute, or relative to the workspace root); `None` (skip) if unset.
+/// `RFR_DATA` under the policy of [`testkit::data`]: `None` (skip) if unset; a failure
+/// when `CI` is set without it.
 fn data_dir(test: &str) -> Option<std::path::PathBuf> {
-    let Ok(v) = std::env::var("RFR_DATA") else {
-        eprintln!("skip {test}: RFR_DATA is not set");
-        return None;
-    };
-    let p = std::path::PathBuf::from(&v);
-    Some(if p.is_absolute() {
-        p
-    } else {
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join(v)
-    })
+    testkit::data_dir(test)
 }
 
 /// The value after `key` on the summary line that starts with `key`, as numbers.

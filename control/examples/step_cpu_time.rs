@@ -8,15 +8,7 @@
 use control::*;
 use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .unwrap()
-        .split_whitespace()
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap()
-}
+use testkit::cpu_ns;
 fn main() {
     let inputs: Vec<(State<f32>, Setpoint<f32>)> = (0..64)
         .map(|k| {

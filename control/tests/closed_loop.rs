@@ -145,11 +145,7 @@ fn one_metre_step_settles_without_overshoot() {
 }
 
 fn data() -> Option<std::path::PathBuf> {
-    let d = rfr_data();
-    if d.is_none() {
-        println!("SKIP: RFR_DATA is unset (figure-8 trajectory needed)");
-    }
-    d
+    rfr_data()
 }
 
 #[test]

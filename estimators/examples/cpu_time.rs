@@ -6,11 +6,7 @@
 use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
 use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
-
-fn cpu_ns() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").expect("Linux schedstat");
-    s.split_whitespace().next().unwrap().parse::<f64>().unwrap()
-}
+use testkit::cpu_ns;
 
 fn filter() -> Mekf<f32> {
     let mut f = Mekf::new(
@@ -44,7 +40,7 @@ fn run(name: &str, mut op: impl FnMut()) {
         for _ in 0..n {
             op();
         }
-        best = best.min((cpu_ns() - t0) / n as f64);
+        best = best.min((cpu_ns() - t0) as f64 / n as f64);
     }
     println!("| `{name}` | {best:.0} ns |");
 }

@@ -21,12 +21,7 @@ use sim::QuadrotorParams;
 use std::path::{Path, PathBuf};
 
 fn rfr_data() -> Option<PathBuf> {
-    let v = PathBuf::from(std::env::var_os("RFR_DATA")?);
-    Some(if v.is_absolute() {
-        v
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(v)
-    })
+    testkit::data_dir("openloop example")
 }
 
 struct Curve {

@@ -595,13 +595,8 @@ fn admm_f32_converges_on_perturbed_corridor_problems() {
         SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
     let mut s64 =
         SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
-    let mut seed = 0x1234_5678_u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed % 20001) as f64 / 10000.0 - 1.0
-    };
+    let mut rng = testkit::XorShift::new(0x1234_5678);
+    let mut rnd = move || rng.symmetric();
     let base: Vec<_> = p64.rows().to_vec();
     let mut worst_iter = 0;
     for case in 0..8 {

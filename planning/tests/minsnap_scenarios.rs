@@ -397,7 +397,6 @@ fn slalom_through_rolled_windows() {
 #[test]
 fn figure8_replanned_through_its_own_knots() {
     let Some(path) = harness::rfr_data().map(|d| d.join("trajectories").join("figure8.csv")) else {
-        println!("SKIP: RFR_DATA is unset (figure-8 trajectory needed)");
         return;
     };
     let orig: Trajectory<f64, 31> = planning::csv::read_csv_file(&path).unwrap();

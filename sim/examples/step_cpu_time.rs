@@ -9,15 +9,7 @@
 use linalg::{Quaternion, Real, Vector3};
 use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
 use std::hint::black_box;
-
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .expect("needs Linux /proc/thread-self/schedstat")
-        .split_whitespace()
-        .next()
-        .and_then(|v| v.parse().ok())
-        .expect("schedstat format")
-}
+use testkit::cpu_ns;
 
 fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
     let p = if full {

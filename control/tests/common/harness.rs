@@ -257,16 +257,10 @@ impl<C: Real> ClosedLoop<C> {
     }
 }
 
-/// `RFR_DATA` resolved as the brief says (absolute, or relative to the workspace
-/// root); `None` when unset.
+/// `RFR_DATA` under the policy of [`testkit::data`]: `None` (after a printed skip reason)
+/// when unset; a failure when `CI` is set without it.
 pub fn rfr_data() -> Option<PathBuf> {
-    let v = std::env::var_os("RFR_DATA")?;
-    let p = PathBuf::from(v);
-    Some(if p.is_absolute() {
-        p
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(p)
-    })
+    testkit::data_dir("figure-8 trajectory")
 }
 
 /// The figure-8 of `$RFR_DATA/trajectories/figure8.csv`, lifted to 1 m and time-scaled

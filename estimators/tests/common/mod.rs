@@ -169,23 +169,10 @@ impl Rms {
     }
 }
 
-/// `RFR_DATA` as a directory (absolute, or relative to the workspace root); `None`
-/// (print a skip reason) when unset.
+/// `RFR_DATA` as a directory under the policy of [`testkit::data`]: `None` (print a skip
+/// reason) when unset; a failure when `CI` is set without it.
 pub fn data_dir(test: &str) -> Option<PathBuf> {
-    match std::env::var("RFR_DATA") {
-        Ok(v) => {
-            let p = PathBuf::from(&v);
-            Some(if p.is_absolute() {
-                p
-            } else {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(v)
-            })
-        }
-        Err(_) => {
-            eprintln!("skip {test}: RFR_DATA is not set");
-            None
-        }
-    }
+    testkit::data_dir(test)
 }
 
 /// Flow noise of the simulated PMW3901 in model pixels. The firmware's std is 2 *raw

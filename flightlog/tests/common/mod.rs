@@ -6,30 +6,11 @@ pub mod tolerances;
 
 use std::path::PathBuf;
 
-/// Resolves `RFR_DATA` (absolute, or relative to the workspace root). `None` = unset.
-pub fn data_dir() -> Option<PathBuf> {
-    let v = std::env::var_os("RFR_DATA")?;
-    let p = PathBuf::from(&v);
-    Some(if p.is_absolute() {
-        p
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(p)
-    })
-}
-
-/// Path of a shared file; panics (test failure) if RFR_DATA is set but the file is missing.
+/// Path of a shared file under the policy of [`testkit::data`]: `None` (skip) when
+/// `RFR_DATA` is unset; a failure when it is set but the file is missing, or when `CI` is
+/// set without it.
 pub fn data_file(rel: &str) -> Option<PathBuf> {
-    let Some(dir) = data_dir() else {
-        eprintln!("skipping: RFR_DATA is not set");
-        return None;
-    };
-    let p = dir.join(rel);
-    assert!(
-        p.is_file(),
-        "RFR_DATA is set but {} is missing",
-        p.display()
-    );
-    Some(p)
+    testkit::data_file(rel, rel)
 }
 
 /// The shared flight logs.

@@ -7,41 +7,18 @@ pub mod tolerances;
 use planning::Piece;
 use std::path::PathBuf;
 
-/// `$RFR_DATA/<rel>`: `RFR_DATA` absolute or relative to the workspace root. `None` (after
-/// printing the skip reason) when `RFR_DATA` is unset; panics — failing the test — when
-/// it is set but the file is missing.
+/// `$RFR_DATA/<rel>` under the shared policy of [`testkit::data`]: `None` (after printing
+/// the skip reason) when `RFR_DATA` is unset, a failure when it is set but the file is
+/// missing or when `CI` is set without it.
 pub fn data_file(rel: &str) -> Option<PathBuf> {
-    let Some(v) = std::env::var_os("RFR_DATA") else {
-        eprintln!("skipped: RFR_DATA is not set (needs {rel})");
-        return None;
-    };
-    let root = PathBuf::from(v);
-    let root = if root.is_absolute() {
-        root
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join(root)
-    };
-    let p = root.join(rel);
-    assert!(
-        p.is_file(),
-        "RFR_DATA is set but {} is missing",
-        p.display()
-    );
-    Some(p)
+    testkit::data_file(rel, rel)
 }
 
 /// Aggressive smooth test pieces (1 s, |a| up to ≈ 10 m/s², yaw turning), from a
 /// deterministic pseudo-random sequence.
 pub fn test_pieces() -> Vec<Piece<f64>> {
-    let mut seed = 0x2545_f491_u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed % 20001) as f64 / 10000.0 - 1.0
-    };
+    let mut rng = testkit::XorShift::new(0x2545_f491);
+    let mut rnd = move || rng.symmetric();
     (0..8)
         .map(|_| {
             let mut p = Piece::<f64>::default();

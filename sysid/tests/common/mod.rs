@@ -6,26 +6,15 @@ use std::sync::OnceLock;
 use sysid::report::{self, FlightValidation, Identification};
 
 /// The data folder, or `None` (with a printed skip reason) when RFR_DATA is unset.
-/// Fails when RFR_DATA is set but a needed file is missing.
+/// Fails when RFR_DATA is set but a needed file is missing, or when `CI` is set without
+/// it (the policy of [`testkit::data`]).
 pub fn data_dir() -> Option<PathBuf> {
-    let Some(v) = std::env::var_os("RFR_DATA") else {
-        eprintln!("skipping: RFR_DATA is not set");
-        return None;
-    };
-    let p = PathBuf::from(&v);
-    let p = if p.is_absolute() {
-        p
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(p)
-    };
-    for rel in sysid::FLIGHTS.iter().chain([&sysid::STAND_CSV]) {
-        assert!(
-            p.join(rel).is_file(),
-            "RFR_DATA is set but {} is missing",
-            p.join(rel).display()
-        );
-    }
-    Some(p)
+    let rels: Vec<&str> = sysid::FLIGHTS
+        .iter()
+        .copied()
+        .chain([sysid::STAND_CSV])
+        .collect();
+    testkit::data::data_dir_with("sysid real-data test", &rels)
 }
 
 /// Identification on the shared data (computed once).

@@ -1,0 +1,25 @@
+//! Dev-only helpers shared by the tests, examples and benches of the rfr workspace (never
+//! a dependency of library code; std only).
+//!
+//! - [`data_dir`] / [`data_file`]: the one policy for the real Crazyflie data of
+//!   `$RFR_DATA` (see the module docs of [`data`]).
+//! - [`XorShift`]: the seeded generator of the synthetic test and benchmark inputs.
+//! - [`cpu_ns`]: the thread's CPU time, for the CPU-time examples.
+
+pub mod data;
+pub mod rng;
+
+pub use data::{data_dir, data_file};
+pub use rng::XorShift;
+
+/// CPU time consumed by the calling thread so far (ns), from Linux's
+/// `/proc/thread-self/schedstat`. Panics where that file does not exist or has another
+/// format (the CPU-time examples run on Linux only).
+pub fn cpu_ns() -> u64 {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .unwrap_or_else(|e| panic!("needs Linux /proc/thread-self/schedstat: {e}"));
+    s.split_whitespace()
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("unexpected schedstat format: {s:?}"))
+}
