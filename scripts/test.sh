@@ -12,7 +12,7 @@
 # check below and stops at the first failure with the step's name.
 #
 # RFR_DATA (the real Crazyflie logs, see README): if unset, real-data tests print a skip
-# reason; .ci/run sets it. Environment knobs: CARGO_TARGET_DIR is honoured; RFR_SKIP_SETUP=1
+# reason (and fail when CI is set: testkit's policy); .ci/run sets it. Environment knobs: CARGO_TARGET_DIR is honoured; RFR_SKIP_SETUP=1
 # skips the installation part (for machines that are known to be ready).
 set -euo pipefail
 
@@ -179,7 +179,7 @@ check_prerequisites() {
 
 report_data() {
     if [ -z "${RFR_DATA:-}" ]; then
-        echo "RFR_DATA is unset: real-data tests will be skipped (they print why)."
+        echo "RFR_DATA is unset: real-data tests will be skipped (they print why; with CI set they fail)."
         echo "Set RFR_DATA=<path to shared/data> to run them (CI does, via .ci/run)."
     else
         local d="$RFR_DATA"
