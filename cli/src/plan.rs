@@ -133,16 +133,12 @@ pub fn plan(f: &PlanFile) -> Result<crate::scenario::MissionTrajectory> {
         }
     }
     p.rest(n - 1, v3(last), 4).map_err(e)?;
-    // The KKT matrix is ≈ 0.4 MB: solve on a thread with a roomy stack.
-    let sol = std::thread::Builder::new()
-        .stack_size(64 << 20)
-        .spawn(move || -> Result<_, planning::minsnap::PlanError> {
-            let kkt = KktSolver::<f64, K>::new(&p)?;
-            kkt.solve(&p)
-        })
-        .context("cannot start the planner thread")?
-        .join()
-        .map_err(|_| anyhow::anyhow!("the planner thread failed"))?
+    // The KKT factor is K² scalars (0.5 MB): factorised in place on the heap, so planning
+    // needs no large stack.
+    let mut kkt = Box::new(KktSolver::<f64, K>::UNFACTORED);
+    let sol = kkt
+        .factor(&p)
+        .and_then(|()| kkt.solve(&p))
         .map_err(|e| anyhow::anyhow!("planning failed: {e}"))?;
     sol.to_trajectory()
         .map_err(|e| anyhow::anyhow!("planning produced an invalid trajectory: {e}"))
@@ -167,6 +163,26 @@ mod tests {
         assert!((g.acc - Vector3::new(8.66025404, 0.0, -4.81)).norm() < 1e-5);
         let end = t.eval(3.0);
         assert!(end.vel.norm() < 1e-6 && (end.pos - Vector3::new(0.0, 1.0, 1.0)).norm() < 1e-6);
+    }
+
+    /// The KKT factor (K² scalars, 0.5 MB) is factorised in place on the heap: the
+    /// largest plan the CLI accepts runs on a 256 KB stack (it once needed a 64 MB
+    /// thread).
+    #[test]
+    fn plans_on_a_small_stack() {
+        let text = "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n\
+             [[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+             [[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = 1.0\n";
+        let ok = std::thread::Builder::new()
+            .stack_size(256 << 10)
+            .spawn(move || {
+                let f: PlanFile = toml::from_str(text).unwrap();
+                plan(&f).is_ok()
+            })
+            .unwrap()
+            .join()
+            .unwrap();
+        assert!(ok);
     }
 
     #[test]

@@ -422,16 +422,54 @@ impl<T: Real, const N: usize> Lu<T, N> {
     /// A pivot must exceed `N·ε·max|aᵢⱼ|` in magnitude (the backward-error scale of
     /// Gaussian elimination, Golub & Van Loan §3.3.2); the factor must be finite.
     pub fn from_matrix(a: Matrix<T, N, N>) -> Option<Self> {
-        if !a.is_finite() {
-            return None;
+        let mut f = Self {
+            lu: a,
+            inv_diag: [T::ZERO; N],
+            perm: [0; N],
+            odd: false,
+        };
+        f.eliminate().then_some(f)
+    }
+
+    /// Storage to factorise into with [`Lu::factor_in_place`], all zeros (not a factor:
+    /// solving with it divides by zero). A constant, so that `Box::new(Lu::ZEROED)` or a
+    /// `static` holds it without an `N×N` stack temporary.
+    pub const ZEROED: Self = Self {
+        lu: Matrix {
+            data: [[T::ZERO; N]; N],
+        },
+        inv_diag: [T::ZERO; N],
+        perm: [0; N],
+        odd: false,
+    };
+
+    /// Factorises, in this factor's own storage, the matrix that `fill` writes into it
+    /// (`fill` gets it zeroed): no second `N×N` matrix is made, for factors too large
+    /// for the stack (keep `self` in a `static`, a `Box` or the caller's state).
+    /// Same result as [`Lu::from_matrix`]; `false` where that gives `None`, and `self`
+    /// then holds no usable factor.
+    pub fn factor_in_place(&mut self, fill: impl FnOnce(&mut Matrix<T, N, N>)) -> bool {
+        for row in self.lu.data.iter_mut() {
+            *row = [T::ZERO; N];
         }
-        let mut lu = a;
-        let tol = pivot_tolerance::<T, N>() * a.amax();
-        let mut perm = [0usize; N];
+        fill(&mut self.lu);
+        self.eliminate()
+    }
+
+    /// Factorises the matrix held in `self.lu` in place (see [`Lu::from_matrix`]).
+    #[inline(always)]
+    fn eliminate(&mut self) -> bool {
+        let lu = &mut self.lu;
+        if !lu.is_finite() {
+            return false;
+        }
+        let tol = pivot_tolerance::<T, N>() * lu.amax();
+        let perm = &mut self.perm;
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        let mut inv_diag = [T::ZERO; N];
+        let inv_diag = &mut self.inv_diag;
+        *inv_diag = [T::ZERO; N];
         let mut odd = false;
         for k in 0..N {
             let mut p = k;
@@ -444,7 +482,7 @@ impl<T: Real, const N: usize> Lu<T, N> {
                 }
             }
             if !(best > tol && best.is_finite()) {
-                return None;
+                return false;
             }
             if p != k {
                 lu.data.swap(k, p);
@@ -473,16 +511,9 @@ impl<T: Real, const N: usize> Lu<T, N> {
                 lu.data[i][k] = f;
             }
         }
+        self.odd = odd;
         // Growth is bounded (≤ 2^(N−1)) but can still overflow near T::MAX.
-        if !lu.is_finite() {
-            return None;
-        }
-        Some(Self {
-            lu,
-            inv_diag,
-            perm,
-            odd,
-        })
+        self.lu.is_finite()
     }
 
     /// The packed factors: `L` strictly below the diagonal, `U` on and above.
@@ -655,6 +686,19 @@ mod tests {
         assert!((a * a.try_inverse().unwrap() - Matrix3::identity()).amax() < 1e-14);
         let b = Vector3::new(1.0, 2.0, 3.0);
         assert!((a * lu_solve(&a, &b).unwrap() - b).amax() < 1e-14);
+    }
+
+    /// Factorising in place gives the factor of `from_matrix`, bit for bit, and the
+    /// same verdict on a singular matrix.
+    #[test]
+    fn lu_in_place_equals_from_matrix() {
+        let a = Matrix3::from_rows([[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]]);
+        let mut f = Lu::ZEROED;
+        assert!(f.factor_in_place(|m| *m = a));
+        assert_eq!(Some(f), Lu::from_matrix(a));
+        let singular = Matrix3::from_rows([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]]);
+        assert!(!f.factor_in_place(|m| *m = singular));
+        assert!(Lu::from_matrix(singular).is_none());
     }
 
     #[test]

@@ -9,13 +9,17 @@
 //! padded with an identity block.
 //!
 //! Limits: dense storage, K² scalars (K = 48 for the three-piece gate problem: 9 KB in
-//! f32) — keep the solver in a `static` or the caller's state, not on a small stack.
+//! f32) — keep the solver in a `static`, a `Box` or the caller's state, not on a small
+//! stack. The solver is its own workspace: [`KktSolver::factor`] assembles and factorises
+//! in the solver's storage, so a caller that owns that storage (e.g. a
+//! `Box::new(KktSolver::unfactored())` on the host) needs no `K × K` stack temporary;
+//! [`KktSolver::new`] is the by-value form for solvers that fit where they are made.
 
 use super::basis::NCOEF;
 use super::problem::{PlanError, Problem};
 use super::Solution;
 use linalg::decomp::Lu;
-use linalg::{Matrix, Real, Vector};
+use linalg::{Real, Vector};
 
 /// Ruiz equilibration passes on the KKT matrix.
 const RUIZ_PASSES: usize = 12;
@@ -38,6 +42,40 @@ impl<T: Real, const K: usize> KktSolver<T, K> {
     pub fn new<const NV: usize, const M: usize>(
         problem: &Problem<T, NV, M>,
     ) -> Result<Self, PlanError> {
+        let mut s = Self::unfactored();
+        s.factor(problem)?;
+        Ok(s)
+    }
+
+    /// Storage for a solver, holding no factor yet (also its [`Default`]; on the host,
+    /// `Box::<KktSolver<T, K>>::default()` puts it on the heap without a stack copy): [`KktSolver::solve`] fails until
+    /// [`KktSolver::factor`] has succeeded.
+    pub fn unfactored() -> Self {
+        Self::UNFACTORED
+    }
+
+    /// [`KktSolver::unfactored`] as a constant: `Box::new(KktSolver::UNFACTORED)` and
+    /// `static`s hold it without a `K × K` stack temporary.
+    ///
+    /// All its bits are zero (no problem has zero unknowns, so `nv = 0` marks "no
+    /// factor"), which lets the compiler fill it with a memset instead of copying a
+    /// `K × K` constant.
+    pub const UNFACTORED: Self = Self {
+        lu: Lu::ZEROED,
+        scale: [T::ZERO; K],
+        nv: 0,
+        meq: 0,
+    };
+
+    /// [`KktSolver::new`] in this solver's own storage: builds, equilibrates and factors
+    /// the KKT matrix of `problem` in place, with stack use independent of `K²`. On
+    /// error the solver holds no factor (its [`KktSolver::solve`] fails).
+    pub fn factor<const NV: usize, const M: usize>(
+        &mut self,
+        problem: &Problem<T, NV, M>,
+    ) -> Result<(), PlanError> {
+        self.nv = 0;
+        self.meq = 0;
         problem.check_counts()?;
         if problem.rows().iter().any(|r| !r.kind.is_equality()) {
             return Err(PlanError::HasInequalities);
@@ -47,60 +85,64 @@ impl<T: Real, const K: usize> KktSolver<T, K> {
         if nv + meq > K {
             return Err(PlanError::KktCapacity { needed: nv + meq });
         }
-        let mut kkt = Matrix::<T, K, K>::zeros();
-        for p in 0..problem.pieces() {
-            let h = problem.hessian_block(p);
-            for i in 0..NCOEF {
-                for j in 0..NCOEF {
-                    // P = 2H (OSQP convention ½xᵀPx).
-                    kkt.data[p * NCOEF + i][p * NCOEF + j] = T::TWO * h[i][j];
-                }
-            }
-        }
-        for (r, row) in problem.rows().iter().enumerate() {
-            let k = nv + r;
-            for i in 0..NCOEF {
-                let c = row.piece * NCOEF + i;
-                kkt.data[k][c] += row.coef[i];
-                kkt.data[c][k] += row.coef[i];
-            }
-            if let Some((p2, c2)) = row.second {
+        let scale = &mut self.scale;
+        let ok = self.lu.factor_in_place(|kkt| {
+            for p in 0..problem.pieces() {
+                let h = problem.hessian_block(p);
                 for i in 0..NCOEF {
-                    let c = p2 * NCOEF + i;
-                    kkt.data[k][c] += c2[i];
-                    kkt.data[c][k] += c2[i];
+                    for j in 0..NCOEF {
+                        // P = 2H (OSQP convention ½xᵀPx).
+                        kkt.data[p * NCOEF + i][p * NCOEF + j] = T::TWO * h[i][j];
+                    }
                 }
             }
-        }
-        for k in (nv + meq)..K {
-            kkt.data[k][k] = T::ONE;
-        }
-        // Symmetric Ruiz equilibration: s ← s / √(max_j |(SKS)_ij|).
-        let mut scale = [T::ONE; K];
-        for _ in 0..RUIZ_PASSES {
-            let mut d = [T::ONE; K];
+            for (r, row) in problem.rows().iter().enumerate() {
+                let k = nv + r;
+                for i in 0..NCOEF {
+                    let c = row.piece * NCOEF + i;
+                    kkt.data[k][c] += row.coef[i];
+                    kkt.data[c][k] += row.coef[i];
+                }
+                if let Some((p2, c2)) = row.second {
+                    for i in 0..NCOEF {
+                        let c = p2 * NCOEF + i;
+                        kkt.data[k][c] += c2[i];
+                        kkt.data[c][k] += c2[i];
+                    }
+                }
+            }
+            for k in (nv + meq)..K {
+                kkt.data[k][k] = T::ONE;
+            }
+            // Symmetric Ruiz equilibration: s ← s / √(max_j |(SKS)_ij|).
+            *scale = [T::ONE; K];
+            for _ in 0..RUIZ_PASSES {
+                let mut d = [T::ONE; K];
+                for i in 0..K {
+                    let mut mx = T::ZERO;
+                    for j in 0..K {
+                        mx = mx.max((kkt.data[i][j] * scale[i] * scale[j]).abs());
+                    }
+                    if mx > T::ZERO {
+                        d[i] = T::ONE / mx.sqrt();
+                    }
+                }
+                for i in 0..K {
+                    scale[i] *= d[i];
+                }
+            }
             for i in 0..K {
-                let mut mx = T::ZERO;
                 for j in 0..K {
-                    mx = mx.max((kkt.data[i][j] * scale[i] * scale[j]).abs());
-                }
-                if mx > T::ZERO {
-                    d[i] = T::ONE / mx.sqrt();
+                    kkt.data[i][j] *= scale[i] * scale[j];
                 }
             }
-            for i in 0..K {
-                scale[i] *= d[i];
-            }
+        });
+        if !ok {
+            return Err(diagnose(problem));
         }
-        for i in 0..K {
-            for j in 0..K {
-                kkt.data[i][j] *= scale[i] * scale[j];
-            }
-        }
-        match Lu::from_matrix(kkt) {
-            Some(lu) => Ok(Self { lu, scale, nv, meq }),
-            None => Err(diagnose(problem)),
-        }
+        self.nv = nv;
+        self.meq = meq;
+        Ok(())
     }
 
     /// Solve for the bounds currently stored in `problem` (same structure as at
@@ -131,6 +173,13 @@ impl<T: Real, const K: usize> KktSolver<T, K> {
             return Err(PlanError::NotSolved);
         }
         Ok(sol)
+    }
+}
+
+impl<T: Real, const K: usize> Default for KktSolver<T, K> {
+    /// [`KktSolver::unfactored`].
+    fn default() -> Self {
+        Self::unfactored()
     }
 }
 
@@ -196,4 +245,34 @@ fn diagnose<T: Real, const NV: usize, const M: usize>(problem: &Problem<T, NV, M
         accepted += 1;
     }
     PlanError::Underdetermined
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use linalg::Vector3;
+
+    /// `factor` in caller-owned storage gives `new`'s solution bit for bit; an
+    /// unfactored or failed solver refuses to solve.
+    #[test]
+    fn factor_in_place_equals_new() {
+        let mut p = Problem::<f64, 16, 16>::new(&[1.0, 1.5]).unwrap();
+        p.add_continuity(4).unwrap();
+        p.rest(0, Vector3::new(0.0, 0.0, 1.0), 4).unwrap();
+        p.fix(1, 0, Vector3::new(0.5, 0.2, 1.2)).unwrap();
+        p.rest(2, Vector3::new(1.0, 0.0, 1.0), 4).unwrap();
+        let by_value = KktSolver::<f64, 40>::new(&p).unwrap().solve(&p).unwrap();
+        let mut s = KktSolver::<f64, 40>::UNFACTORED;
+        assert!(s.solve(&p).is_err());
+        s.factor(&p).unwrap();
+        let in_place = s.solve(&p).unwrap();
+        for a in 0..3 {
+            for i in 0..16 {
+                assert_eq!(by_value.coef[a][i].to_bits(), in_place.coef[a][i].to_bits());
+            }
+        }
+        let mut small = KktSolver::<f64, 20>::UNFACTORED;
+        assert!(small.factor(&p).is_err());
+        assert!(small.solve(&p).is_err());
+    }
 }
