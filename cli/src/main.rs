@@ -632,8 +632,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
 }
 
 fn log2csv(a: &Log2CsvArgs) -> Result<()> {
-    let log = flightlog::Log::from_file(&a.log)
-        .with_context(|| format!("cannot read {}", a.log.display()))?;
+    let log = rfr::replay::read_log(&a.log)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let stem = a
@@ -930,6 +929,21 @@ fn validate(a: &ValidateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The chain of causes joined into one line, each cause once: a library error whose
+/// message already ends with its source's text (an I/O error it wraps) would otherwise
+/// print that text twice.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let text = cause.to_string().replace('\n', " ");
+        if parts.last().is_some_and(|last| last.ends_with(&text)) {
+            continue;
+        }
+        parts.push(text);
+    }
+    parts.join(": ")
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -968,8 +982,7 @@ fn main() -> ExitCode {
     match r {
         Ok(c) => c,
         Err(e) => {
-            // One line: the chain of causes joined.
-            eprintln!("rfr: error: {}", format!("{e:#}").replace('\n', " "));
+            eprintln!("rfr: error: {}", one_line(&e));
             ExitCode::from(2)
         }
     }

@@ -34,14 +34,26 @@ pub struct Outcome {
     pub rejected: u64,
 }
 
+/// Reads a uSD log; the error names the path once (the reader's I/O errors already do).
+pub fn read_log(path: &Path) -> Result<Log> {
+    Log::from_file(path).map_err(|e| {
+        let named = e.to_string().contains(&path.display().to_string());
+        let e = anyhow::Error::new(e);
+        if named {
+            e
+        } else {
+            e.context(format!("cannot read log {}", path.display()))
+        }
+    })
+}
+
 /// Replays the log at `path` through `estimator` (`Truth` is refused: there is no
 /// truth in a real log beyond what the comparison already uses).
 ///
 /// # Errors
 /// An unreadable log, one with neither layout, or a refused initial state.
 pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
-    let log =
-        Log::from_file(path).with_context(|| format!("cannot read log {}", path.display()))?;
+    let log = read_log(path)?;
     let kind = replay::detect(&log).with_context(|| {
         format!(
             "{} has neither IMU + flow + ToF events nor fixedFrequency + estPose (motion capture)",

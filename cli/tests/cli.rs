@@ -33,6 +33,9 @@ fn bad_input_is_one_line_and_exit_2() {
         vec!["fly".into(), "--mass-scale".into(), "NaN".into()],
         vec!["fly".into(), "--duration".into(), "-3".into()],
         vec!["log2csv".into(), garbage_log.display().to_string()],
+        vec!["validate".into(), missing.display().to_string()],
+        vec!["replay".into(), missing.display().to_string()],
+        vec!["log2csv".into(), missing.display().to_string()],
     ];
     for args in cases {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -45,6 +48,12 @@ fn bad_input_is_one_line_and_exit_2() {
             "{a:?}: not one line: {err}"
         );
         assert!(err.starts_with("rfr: error: "), "{a:?}: {err}");
+        // each cause once (an I/O error used to be printed twice)
+        let parts: Vec<&str> = err.trim_end().split(": ").collect();
+        assert!(
+            parts.windows(2).all(|w| w[0] != w[1]),
+            "{a:?}: a cause repeated: {err}"
+        );
     }
 }
 
