@@ -145,13 +145,7 @@ def div_sqrt_f64(x: Fraction, s: Fraction, bits: int = 120) -> float:
 
 def pow10_quarter(k: int, bits: int = 200) -> float:
     """binary64 of 10^(k/4), from exact integer roots (deterministic; libm's pow is not
-    guaranteed to round the same on every platform)."""
-    # 10^(k/4) = (10^k)^(1/4): fourth root of a rational to `bits` bits
+    guaranteed to round the same on every platform): ⌊⌊√n⌋^½⌋ = ⌊n^¼⌋ for integers."""
     r = Fraction(10) ** k
-    e = bits
-    y = isqrt(isqrt(r.numerator * 2 ** (4 * e) // r.denominator))
-    # isqrt∘isqrt = floor of the fourth root; refine the last unit (monotone)
-    target = r.numerator * 2 ** (4 * e) // r.denominator
-    while (y + 1) ** 4 <= target:
-        y += 1
-    return float(Fraction(y, 2**e))
+    y = isqrt(isqrt(r.numerator * 2 ** (4 * bits) // r.denominator))
+    return float(Fraction(y, 2**bits))

@@ -42,6 +42,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from . import Fixture
 from . import exact as ex
 
 GENERATOR = "codegen/rfr_codegen/qp.py"
@@ -499,23 +500,33 @@ def ldlt(kp: list[list[float]]):
     return colptr, rowind, val, [1.0 / v for v in dg]
 
 
+def rho_vector(e: list[float], lo: list[float], hi: list[float], rho: float) -> list[float]:
+    """OSQP's ρ per row from the bounds scaled by E: free rows RHO_MIN, rows with (almost)
+    equal bounds the equality ρ, the others ρ."""
+    out = []
+    for ei, l, u in zip(e, lo, hi):
+        l = l if abs(l) >= INFTY else ei * l
+        u = u if abs(u) >= INFTY else ei * u
+        if l <= -INFTY * MIN_SCALING and u >= INFTY * MIN_SCALING:
+            out.append(RHO_MIN)
+        elif u - l < RHO_TOL:
+            out.append(RHO_EQ_OVER_RHO_INEQ * rho)
+        else:
+            out.append(rho)
+    return out
+
+
 def setup(red: Reduced, rho: float, perm: list[int]) -> Setup:
-    """The solver data for ρ: Ruiz scaling, ρ vector, KKT, LDLᵀ in the given (AMD) order."""
+    """The solver data for ρ: Ruiz scaling, ρ vector, KKT, LDLᵀ in the given (AMD) order.
+    One factor serves all three axes, so the ρ vector must not depend on which axis'
+    bounds it is computed from (raises otherwise)."""
     st = SETTINGS
     p, a, d, e, c = ruiz(red.pr, red.ar, st["scaling"])
     n, m = len(p), len(a)
-    # bounds are scaled by E; rows with (almost) equal bounds get the equality ρ
-    rho_vec = []
-    for i in range(m):
-        lo, hi = red.lr[0][i], red.ur[0][i]
-        lo = lo if abs(lo) >= INFTY else e[i] * lo
-        hi = hi if abs(hi) >= INFTY else e[i] * hi
-        if lo <= -INFTY * MIN_SCALING and hi >= INFTY * MIN_SCALING:
-            rho_vec.append(RHO_MIN)
-        elif hi - lo < RHO_TOL:
-            rho_vec.append(RHO_EQ_OVER_RHO_INEQ * rho)
-        else:
-            rho_vec.append(rho)
+    rho_vec = rho_vector(e, red.lr[0], red.ur[0], rho)
+    for ax in range(1, len(red.lr)):
+        if rho_vector(e, red.lr[ax], red.ur[ax], rho) != rho_vec:
+            raise AssertionError(f"the ρ vector of axis {ax} differs from axis 0's")
     rho_inv = [1.0 / v for v in rho_vec]
     k = n + m
     kkt = [[0.0] * k for _ in range(k)]
@@ -578,11 +589,12 @@ def read_codegen(solver) -> dict:
 
 
 # Our setup against osqp's codegen output for the same inputs: integer arrays (patterns,
-# permutation) must be equal; the scaling is OSQP's own operation sequence, so its values
-# are expected bit-equal where osqp's C is compiled without FMA contraction (x86-64) and
-# within ORACLE_RTOL elsewhere; the factor is computed in another (dense) order, so
-# only ORACLE_RTOL relative to each array's largest entry (a KKT condition number of
-# ≈1e6 times a few ulp, measured ≤ 1e-13).
+# permutation) must be equal; the scaling vectors D, E and c follow OSQP's own operation
+# sequence and come out bit-equal to osqp's on x86-64 (the scaled P̄, Ā and E⁻¹ differ
+# from osqp's in the last bit: another order of the same products); the factor is
+# computed in another (dense) order. Every value array must lie within ORACLE_RTOL of
+# osqp's, relative to its largest entry (a KKT condition number of ≈1e6 times a few ulp;
+# measured worst 4.8e-16).
 ORACLE_RTOL = 1e-9
 _ORACLE_KEYS = [
     ("p_colptr", "data_P_csc_p"), ("p_rowind", "data_P_csc_i"), ("p_val", "data_P_csc_x"),
@@ -594,12 +606,15 @@ _ORACLE_KEYS = [
 ]
 
 
-def oracle(red: Reduced, rho: float) -> tuple[list[int], str]:
-    """osqp's setup of the same reduced QP: its AMD permutation (an integer ordering, used
-    as ours) and a one-line comparison of every array of our setup with osqp's."""
-    w = read_codegen(_osqp(red.pr, red.ar, red.lr[0], red.ur[0], rho))
-    ours = setup(red, rho, w["linsys_P"])
-    worst, equal = 0.0, 0
+def osqp_workspace(red: Reduced, rho: float) -> dict:
+    """osqp's setup of the same reduced QP, as its C codegen writes it."""
+    return read_codegen(_osqp(red.pr, red.ar, red.lr[0], red.ur[0], rho))
+
+
+def oracle(ours: Setup, w: dict) -> str:
+    """One line comparing every array of our setup with osqp's workspace `w` (raises
+    beyond the tolerances)."""
+    worst, equal, compared = 0.0, 0, 0
     for mine, theirs in _ORACLE_KEYS + [("c", "c"), ("cinv", "cinv")]:
         x, y = getattr(ours, mine), w[theirs]
         x, y = (x, y) if isinstance(x, list) else ([x], [y])
@@ -615,7 +630,9 @@ def oracle(red: Reduced, rho: float) -> tuple[list[int], str]:
             raise AssertionError(f"{mine} differs from osqp's by {dev:.2e} (> {ORACLE_RTOL:.0e})")
         worst = max(worst, dev)
         equal += x == y
-    return w["linsys_P"], f"osqp {osqp.__version__} setup agrees: {equal} of 19 arrays bit-equal, worst {worst:.1e} relative"
+        compared += 1
+    return (f"osqp {osqp.__version__} setup agrees: patterns and order equal, {equal} of {compared} "
+            f"value arrays bit-equal, worst {worst:.1e} relative")
 
 
 def sweep_rho(red: Reduced) -> tuple[tuple[int, int], int]:
@@ -785,15 +802,11 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
         k_rho, k_det, det_worst = PINNED[name]
         rho, rho_det = rho_of(k_rho), rho_of(k_det)
         det_max_iter = DETECT_MARGIN * det_worst
-        perm, note = oracle(red, rho)
-        notes.append(note)
-        ws = setup(red, rho, perm)
-        wd = setup(red, rho_det, perm)
-        # one factor serves all axes: the ρ vector must not depend on which axis' bounds
-        for ax in (1, 2):
-            alt = Reduced(**{**red.__dict__, "lr": [red.lr[ax]], "ur": [red.ur[ax]]})
-            if setup(alt, rho, perm).rho_vec != ws.rho_vec:
-                raise AssertionError(f"the ρ vector of axis {ax} differs from axis 0's")
+        # osqp's AMD order (an integer function of the sparsity pattern) is used as ours
+        w = osqp_workspace(red, rho)
+        ws = setup(red, rho, w["linsys_P"])
+        wd = setup(red, rho_det, w["linsys_P"])
+        notes.append(oracle(ws, w))
         notes.append(check_pins(name, red))
         nnz_p, nnz_a, nnz_l = len(ws.p_val), len(ws.a_val), len(ws.l_val)
         k = nr + mi
@@ -943,8 +956,6 @@ PROBLEMS = [("course", course), ("slalom", slalom)]
 def generate() -> dict:
     """{path: text} of the solver data (byte-compared) and {path: Fixture} of the test
     fixtures (compared number by number)."""
-    from . import Fixture  # noqa: PLC0415
-
     files: dict = {}
     mods = []
     notes = []
