@@ -618,22 +618,15 @@ const ZERO_VEC3: RfrVec3 = RfrVec3 {
 /// Specific force at rest (m/s²): the `state_t.acc` source before the first IMU pair.
 const REST_ACC: Vector3<f32> = Vector3::new(0.0, 0.0, 9.81);
 
+/// All zero, the quaternion included (a placeholder, not an attitude).
 const ZERO_STATE: RfrState = RfrState {
-    attitude: RfrAttitude {
-        timestamp: 0,
-        roll: 0.0,
-        pitch: 0.0,
-        yaw: 0.0,
-    },
     attitude_quaternion: RfrQuaternion {
         x: 0.0,
         y: 0.0,
         z: 0.0,
         w: 0.0,
     },
-    position: ZERO_VEC3,
-    velocity: ZERO_VEC3,
-    acc: ZERO_VEC3,
+    ..LEVEL_AT_ORIGIN
 };
 
 /// All zero (see [`Est`]); `reset_aux` sets the fields beside the filter at init.
