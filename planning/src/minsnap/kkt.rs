@@ -12,7 +12,7 @@
 //! f32) — keep the solver in a `static`, a `Box` or the caller's state, not on a small
 //! stack. The solver is its own workspace: [`KktSolver::factor`] assembles and factorises
 //! in the solver's storage, so a caller that owns that storage (e.g. a
-//! `Box::new(KktSolver::unfactored())` on the host) needs no `K × K` stack temporary;
+//! `Box::new(KktSolver::UNFACTORED)` on the host) needs no `K × K` stack temporary;
 //! [`KktSolver::new`] is the by-value form for solvers that fit where they are made.
 
 use super::basis::NCOEF;
@@ -47,9 +47,10 @@ impl<T: Real, const K: usize> KktSolver<T, K> {
         Ok(s)
     }
 
-    /// Storage for a solver, holding no factor yet (also its [`Default`]; on the host,
-    /// `Box::<KktSolver<T, K>>::default()` puts it on the heap without a stack copy): [`KktSolver::solve`] fails until
-    /// [`KktSolver::factor`] has succeeded.
+    /// Storage for a solver, holding no factor yet (also its [`Default`]):
+    /// [`KktSolver::solve`] fails until [`KktSolver::factor`] has succeeded. Returned by
+    /// value, so it passes through the stack; for a large `K` on the host use
+    /// `Box::new(KktSolver::UNFACTORED)`.
     pub fn unfactored() -> Self {
         Self::UNFACTORED
     }
