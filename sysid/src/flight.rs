@@ -24,8 +24,13 @@ pub struct RpmRepair {
     pub motor: usize,
     /// Samples in which the channel read 0 while the vehicle was airborne.
     pub zero_samples: usize,
-    /// `rpm = c0 + c1 p + c2 p²`, `p = pwm/65535`, fitted on the other motors.
+    /// `rpm = c0 + c1 p̄ + c2 p̄₂`, where `p̄` and `p̄₂` are `p = pwm/65535` and `p²`
+    /// passed through the first-order lag of [`RpmRepair::time_constant`]; fitted on the
+    /// other motors.
     pub coef: [f64; 3],
+    /// Time constant of the PWM → rpm lag \[s\], chosen on the other motors from
+    /// [`tol::MOTOR_LAG_GRID_S`] (0 is the static map).
+    pub time_constant: f64,
     /// RMS residual of that map on the other motors \[rpm\].
     pub rms: f64,
 }
@@ -125,7 +130,7 @@ impl Flight {
         let vel = dedup_interpolate(&t, &v);
         let est_z = z.to_vec();
 
-        let repair = repair_rpm(&mut rpm, &pwm, &est_z)?;
+        let repair = repair_rpm(&mut rpm, &pwm, &est_z, &t)?;
         let airborne = (0..n)
             .map(|i| {
                 rpm[i].iter().all(|&w| w > tol::AIRBORNE_MIN_RPM) && est_z[i] > tol::AIRBORNE_MIN_Z
@@ -270,13 +275,39 @@ fn dedup_interpolate(t: &[f64], v: &[&[f64]]) -> Vec<Vector3<f64>> {
     out
 }
 
+/// First-order lag `y' = (x − y)/τ` of a sampled signal (exact for a step held over each
+/// sample interval); `τ = 0` passes `x` through.
+fn lag(x: &[f64], t: &[f64], tau: f64) -> Vec<f64> {
+    let mut y = Vec::with_capacity(x.len());
+    let mut prev = x.first().copied().unwrap_or(0.0);
+    for (i, &xi) in x.iter().enumerate() {
+        if tau > 0.0 && i > 0 {
+            let a = 1.0 - (-(t[i] - t[i - 1]).max(0.0) / tau).exp();
+            prev += a * (xi - prev);
+        } else {
+            prev = xi;
+        }
+        y.push(prev);
+    }
+    y
+}
+
 /// Detects an rpm channel that reads 0 while the vehicle flies (more than
 /// [`tol::BROKEN_RPM_FRACTION`] of the airborne samples) and replaces it by a PWM → rpm
 /// map fitted on the other motors of the same flight.
+///
+/// The map includes the motor's first-order response (rotor speed follows the PWM with
+/// the time constant of the motor and propeller inertia; Förster 2015, "System
+/// identification of the Crazyflie 2.0 nano quadrocopter", ETH Zürich, sec. 3.3): on the
+/// healthy motors of the shared flights a lag of ≈ 50–80 ms halves the static map's
+/// error on jana00/jana01 and lowers it on every flight, and without it the
+/// reconstructed channel puts torque steps 60 ms too early, which the k-step angular
+/// velocity cannot survive.
 fn repair_rpm(
     rpm: &mut [[f64; 4]],
     pwm: &[[f64; 4]],
     z: &[f64],
+    t: &[f64],
 ) -> Result<Option<RpmRepair>, SysidError> {
     let flying: Vec<usize> = (0..rpm.len())
         .filter(|&i| z[i] > tol::AIRBORNE_MIN_Z)
@@ -294,25 +325,40 @@ fn repair_rpm(
     let Some((m, zero_samples)) = broken else {
         return Ok(None);
     };
-    let mut rows = Vec::new();
-    let mut y = Vec::new();
-    for &i in &flying {
-        for o in (0..4).filter(|&o| o != m) {
-            let p = pwm[i][o] / 65535.0;
-            rows.push(vec![1.0, p, p * p]);
-            y.push(rpm[i][o]);
+    let mut best: Option<(f64, [f64; 3], f64, [Vec<f64>; 2])> = None;
+    for &tau in &tol::MOTOR_LAG_GRID_S {
+        let p: Vec<[Vec<f64>; 2]> = (0..4)
+            .map(|o| {
+                let u: Vec<f64> = pwm.iter().map(|p| p[o] / 65535.0).collect();
+                let u2: Vec<f64> = u.iter().map(|u| u * u).collect();
+                [lag(&u, t, tau), lag(&u2, t, tau)]
+            })
+            .collect();
+        let mut rows = Vec::new();
+        let mut y = Vec::new();
+        for &i in &flying {
+            for o in (0..4).filter(|&o| o != m) {
+                rows.push(vec![1.0, p[o][0][i], p[o][1][i]]);
+                y.push(rpm[i][o]);
+            }
+        }
+        let f = lstsq(&rows, &y)?;
+        if best.as_ref().is_none_or(|b| f.rms < b.0) {
+            let [a, b] = p.into_iter().nth(m).unwrap_or_default();
+            best = Some((f.rms, [f.coef[0], f.coef[1], f.coef[2]], tau, [a, b]));
         }
     }
-    let f = lstsq(&rows, &y)?;
-    let coef = [f.coef[0], f.coef[1], f.coef[2]];
-    for (r, p) in rpm.iter_mut().zip(pwm) {
-        let u = p[m] / 65535.0;
-        r[m] = coef[0] + coef[1] * u + coef[2] * u * u;
+    let Some((rms, coef, time_constant, [u, u2])) = best else {
+        return Ok(None);
+    };
+    for (i, r) in rpm.iter_mut().enumerate() {
+        r[m] = coef[0] + coef[1] * u[i] + coef[2] * u2[i];
     }
     Ok(Some(RpmRepair {
         motor: m,
         zero_samples,
         coef,
-        rms: f.rms,
+        time_constant,
+        rms,
     }))
 }

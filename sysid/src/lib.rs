@@ -59,11 +59,14 @@ pub enum SysidError {
     },
 }
 
-/// Shared flight logs, relative to the data folder.
-pub const FLIGHTS: [&str; 3] = [
+/// The shared flight logs, relative to the data folder: what the real-data tests require.
+/// The commands themselves take every log they find ([`report::discover_flights`]).
+pub const FLIGHTS: [&str; 5] = [
     "crazyflie/flights/jana00",
+    "crazyflie/flights/jana01",
     "crazyflie/flights/jana10",
     "crazyflie/flights/jana20",
+    "crazyflie/flights/jana23",
 ];
 /// Thrust-stand CSV, relative to the data folder.
 pub const STAND_CSV: &str = "crazyflie/thrust-stand/cf2.1-stock-prop.csv";

@@ -6,7 +6,7 @@ use crate::flight::{Flight, RpmRepair};
 use crate::stand::{self, KfFit, PwmFit, PwmModel};
 use crate::tolerances as tol;
 use crate::validate::{self, Curve, Predictor};
-use crate::{SysidError, FLIGHTS, STAND_CSV};
+use crate::{SysidError, STAND_CSV};
 use sim::QuadrotorParams;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -37,12 +37,86 @@ pub struct Identification {
     pub flights: Vec<Flight>,
 }
 
-/// Loads the shared flights from `data`.
+/// The flights found under a folder, and the logs that were passed over.
+#[derive(Debug, Default)]
+pub struct Discovered {
+    /// Prepared flights, in path order.
+    pub flights: Vec<Flight>,
+    /// (log, why it was skipped): logs without the events identification needs
+    /// (`fixedFrequency` with gyro, accelerometer, rpm and PWM; `estPose`).
+    pub skipped: Vec<(std::path::PathBuf, String)>,
+}
+
+/// Every uSD log below `dir`, recursively: a file that starts with the format's magic
+/// byte and has a `config.txt` beside it (the deck writes both), in path order.
+pub fn usd_logs(dir: &Path) -> Result<Vec<std::path::PathBuf>, SysidError> {
+    let io = |path: &Path, source| SysidError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let mut entries = std::fs::read_dir(&d)
+            .map_err(|e| io(&d, e))?
+            .map(|e| e.map(|e| e.path()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| io(&d, e))?;
+        entries.sort();
+        let has_config = entries
+            .iter()
+            .any(|p| p.file_name().is_some_and(|n| n == "config.txt"));
+        for p in entries {
+            if p.is_dir() {
+                stack.push(p);
+            } else if has_config && is_usd_log(&p) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn is_usd_log(p: &Path) -> bool {
+    use std::io::Read as _;
+    let mut b = [0u8; 1];
+    std::fs::File::open(p)
+        .and_then(|mut f| f.read_exact(&mut b))
+        .is_ok()
+        && b[0] == flightlog::MAGIC
+}
+
+/// Loads every flight below `dir` ([`usd_logs`]); a log that lacks what identification
+/// needs is skipped with its reason, a damaged one is an error.
+pub fn discover_flights(dir: &Path) -> Result<Discovered, SysidError> {
+    let mut d = Discovered::default();
+    for p in usd_logs(dir)? {
+        match Flight::load(&p) {
+            Ok(f) => d.flights.push(f),
+            Err(SysidError::Log(flightlog::LogError::MissingEvent { name, .. })) => {
+                d.skipped.push((p, format!("no `{name}` event")));
+            }
+            Err(SysidError::Log(flightlog::LogError::MissingColumn { event, name })) => {
+                d.skipped.push((p, format!("no `{name}` in `{event}`")));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(d)
+}
+
+/// Loads the flights below `data` ([`discover_flights`]; skipped logs are dropped).
 pub fn load_flights(data: &Path) -> Result<Vec<Flight>, SysidError> {
-    FLIGHTS
-        .iter()
-        .map(|r| Flight::load(&data.join(r)))
-        .collect()
+    let d = discover_flights(data)?;
+    if d.flights.len() < 2 {
+        return Err(SysidError::Data(format!(
+            "{}: {} flight log(s) with rpm and motion capture found; leave-one-flight-out needs at least 2",
+            data.display(),
+            d.flights.len()
+        )));
+    }
+    Ok(d.flights)
 }
 
 /// Runs the whole identification on the shared data folder.
@@ -210,7 +284,7 @@ pub fn identification_markdown(id: &Identification) -> String {
         );
     }
     for (f, r) in &id.repairs {
-        let _ = writeln!(s, "\n{f}: rpm.m{} read 0 in {} airborne samples; replaced by `rpm = {:.1} + {:.1} p + {:.1} p²` (p = pwm/65535) fitted on the other motors, RMS {:.0} rpm. Its hover ratio uses the reconstructed channel.", r.motor + 1, r.zero_samples, r.coef[0], r.coef[1], r.coef[2], r.rms);
+        let _ = writeln!(s, "\n{f}: rpm.m{} read 0 in {} airborne samples; replaced by `rpm = {:.1} + {:.1} p̄ + {:.1} p̄₂` (p = pwm/65535; p̄, p̄₂ = p, p² through a first-order motor lag of {:.0} ms) fitted on the other motors, RMS {:.0} rpm. Its hover ratio uses the reconstructed channel.", r.motor + 1, r.zero_samples, r.coef[0], r.coef[1], r.coef[2], r.time_constant * 1e3, r.rms);
     }
     let _ = writeln!(s, "\n## Aerodynamic terms (all flights)\n");
     let a = &id.all;
@@ -300,6 +374,8 @@ pub struct FlightValidation {
     pub starts: usize,
     /// (predictor name, error curve).
     pub curves: Vec<(String, Curve)>,
+    /// Causal trim window used for this flight \[samples\], chosen on the other flights.
+    pub trim_window: usize,
 }
 
 impl FlightValidation {
@@ -339,12 +415,17 @@ pub fn validate(id: &Identification) -> Result<Vec<FlightValidation>, SysidError
     };
     let base = QuadrotorParams::crazyflie21_logging();
     let mut out = Vec::new();
-    for (f, (loo, _)) in id.flights.iter().zip(&id.loo) {
+    for (k, (f, (loo, _))) in id.flights.iter().zip(&id.loo).enumerate() {
         let lp = loo.params(&base);
+        let train: Vec<&Flight> = (id.flights.iter().enumerate())
+            .filter(|&(j, _)| j != k)
+            .map(|(_, g)| g)
+            .collect();
+        let window = validate::select_trim_window(&train, &lp)?;
         let model = |params: &QuadrotorParams, swap: bool, trim: bool| Predictor::Model {
             params: Box::new(params.clone()),
             swap: swap.then_some(tol::SWAP),
-            trim,
+            trim: trim.then_some(window),
         };
         let preds: Vec<(&str, Predictor)> = vec![
             (names::CONST, Predictor::ConstantVelocity),
@@ -386,6 +467,7 @@ pub fn validate(id: &Identification) -> Result<Vec<FlightValidation>, SysidError
             flight: f.name.clone(),
             starts: starts.len(),
             curves,
+            trim_window: window,
         });
     }
     Ok(out)
@@ -435,7 +517,7 @@ pub fn validation_markdown(id: &Identification, v: &[FlightValidation]) -> Strin
     let _ = writeln!(s, "# k-step prediction on the real flights\n");
     let _ = writeln!(s, "Produced by `cargo run -p sysid --release -- validate $RFR_DATA` (library: `sysid::report::validate`).\n");
     let _ = writeln!(s, "Start samples: fresh motion capture (arrived within the last log period), airborne, no log gap in the next {} steps. Start state: mocap pose, on-board velocity (repeated rows removed, interpolated), gyro ω, logged rpm; logged rpm applied with zero-order hold over the logged steps (≈ 1.97 ms), RK4. Truth: mocap pose interpolated across gaps ≤ {} ms, on-board velocity, gyro. RMS over all start samples.\n", tol::K_MAX, tol::MOCAP_MAX_GAP_S * 1e3);
-    let _ = writeln!(s, "Predictors: **const-vel** (position advances with the start velocity, attitude with the constant gyro); **naive** (`sim` 3D model, thrust-stand kf = {:.3e}, no aero terms, no offset); **identified (LOO)** (kf, τ₀, M, D fitted on the other two flights); **+ trim** (τ₀ replaced by the mean rotational residual of the preceding {} samples of the same flight — causal, data before the start only); **swapped** = motors M{} and M{} exchanged.\n", id.stand_kf.kf, tol::TRIM_WINDOW, tol::SWAP.0 + 1, tol::SWAP.1 + 1);
+    let _ = writeln!(s, "Predictors: **const-vel** (position advances with the start velocity, attitude with the constant gyro); **naive** (`sim` 3D model, thrust-stand kf = {:.3e}, no aero terms, no offset); **identified (LOO)** (kf, τ₀, M, D fitted on the other two flights); **+ trim** (τ₀ replaced by the mean rotational residual of the preceding N samples of the same flight — causal, data before the start only; N chosen from {:?} on the other flights, per flight: {}); **swapped** = motors M{} and M{} exchanged.\n", id.stand_kf.kf, tol::TRIM_WINDOWS, v.iter().map(|f| format!("{} {}", f.flight, f.trim_window)).collect::<Vec<_>>().join(", "), tol::SWAP.0 + 1, tol::SWAP.1 + 1);
     let all = pooled(v);
     goals_markdown(&mut s, v, &all);
     let _ = writeln!(s, "![k-step errors](validation-kstep.svg)\n");
@@ -710,6 +792,21 @@ fn goals_markdown(s: &mut String, v: &[FlightValidation], all: &[(String, Curve)
             cells.join(" | ")
         );
     }
+    for model in [names::LOO, names::LOO_TRIM] {
+        let cells: Vec<String> = rows
+            .iter()
+            .map(|(_, cs)| {
+                let r = at(&c(cs, model), tol::K_MAX).rot_rms()
+                    / at(&c(cs, names::CONST), tol::K_MAX).rot_rms();
+                format!("{} (ratio {r:.3})", mark(r <= 1.0))
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| rotation error at k = 50 ≤ const-vel | {model} | {} |",
+            cells.join(" | ")
+        );
+    }
     for (model, swapped, want_big) in [
         (names::LOO, names::LOO_SWAP, true),
         (names::LOO_TRIM, names::LOO_TRIM_SWAP, true),
@@ -735,5 +832,6 @@ fn goals_markdown(s: &mut String, v: &[FlightValidation], all: &[(String, Curve)
         };
         let _ = writeln!(s, "| {what} | {model} | {} |", cells.join(" | "));
     }
-    let _ = writeln!(s, "\nAll model parameters here are leave-one-flight-out: each flight is predicted with terms fitted on the other two. The constant torque offset does not transfer between flights (its pitch component changes sign between training pairs, see docs/sysid.md), which is why the plain LOO model fails the angular goals; the causal trim re-estimates it from the second before each start.\n");
+    let _ = writeln!(s, "\nAll model parameters here are leave-one-flight-out: each flight is predicted with terms fitted on the other flights, and the trim window is chosen on those flights too. The constant torque offset does not transfer between flights (its pitch component changes sign between training sets, see docs/sysid.md), which is why the plain LOO model fails the angular goals.\n");
+    let _ = writeln!(s, "What each term is, physically:\n\n- **velocity moment M** (`J ω̇ + ω×Jω − τ_rpm = τ₀ + M v_b`): the rotor-drag / blade-flapping moment. A rotor moving edgewise through the air flaps its disc back against the motion and tilts its thrust, a moment proportional to the in-plane body velocity (Mahony, Kumar, Corke 2012, \"Multirotor aerial vehicles\", IEEE RAM 19(3), sec. \"Blade flapping\"; Faessler et al. 2018, IEEE RA-L 3(2), eq. 4). Dropping it makes the k = 10 ω error worse on every flight (ablation row).\n- **causal trim**: what the model still misses — the offset of the centre of mass from the thrust centre (a battery placed differently each flight turns the total thrust into a torque) and the non-linear part of the rotor-drag moment — changes with thrust and manoeuvre within a fraction of a second. It is estimated as a disturbance observer would (Chen et al. 2016, IEEE TIE 63(2)): the mean rotational residual over a short window before each start, from data before the start only. One window per flight is chosen on the other flights (the sets above); a fixed 1 s window, as before, met the k = 10 ω goal on none of the flights.\n- **motor lag in the rpm reconstruction**: where an rpm channel is broken (jana20, jana23: rpm.m1), it is rebuilt from its PWM through a first-order lag (motor and propeller inertia; Förster 2015, ETH Zürich, sec. 3.3), fitted on the other motors of the same flight; the static map put every torque step tens of milliseconds early and failed the k = 10 ω goal on both.\n");
 }

@@ -20,13 +20,22 @@ pub const MOCAP_MAX_GAP_S: f64 = 0.04;
 pub const DIFF_HALF_WINDOW: usize = 10;
 /// Longest prediction horizon \[steps\] (≈ 100 ms at the log's ≈ 507 Hz).
 pub const K_MAX: usize = 50;
-/// Samples averaged by the causal torque trim (≈ 1 s).
-pub const TRIM_WINDOW: usize = 500;
+/// Candidate windows of the causal torque trim \[samples\] (≈ 50 ms to 1 s at ≈ 507 Hz);
+/// the one used for a flight is chosen on the other flights
+/// (`validate::select_trim_window`). Shorter than ≈ 50 ms averages the gyro-derivative
+/// noise over too few samples; 1 s was the single fixed window before.
+pub const TRIM_WINDOWS: [usize; 5] = [25, 50, 100, 200, 500];
 /// Motors exchanged by the swap test (0-based: M2 back-right ↔ M3 back-left).
 pub const SWAP: (usize, usize) = (1, 2);
 /// Swap test: the k = 50 ω error with swapped motors must be at least this many times the
 /// unswapped one for the identified model (validation goal) and below it for the naive model.
 pub const SWAP_RATIO: f64 = 1.5;
+/// Candidate time constants of the PWM → rpm lag used to reconstruct a broken rpm
+/// channel \[s\]: 0 (static map) to 150 ms in 10 ms steps; the healthy motors of the
+/// shared flights fit best at 50–80 ms.
+pub const MOTOR_LAG_GRID_S: [f64; 16] = [
+    0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10, 0.11, 0.12, 0.13, 0.14, 0.15,
+];
 /// Horizons reported in the tables.
 pub const REPORT_K: [usize; 8] = [1, 2, 3, 5, 10, 20, 30, 50];
 /// Thrust-stand kf must lie in this band \[N/rpm²\] (CRAZYFLIE.md: ≈ 2.2e-10).

@@ -32,9 +32,10 @@ pub enum Predictor {
         params: Box<QuadrotorParams>,
         /// Exchange the rpm of these two motors (0-based) before applying them.
         swap: Option<(usize, usize)>,
-        /// Replace the torque offset by the mean rotational residual of the preceding
-        /// [`tol::TRIM_WINDOW`] samples (causal; data before the start only).
-        trim: bool,
+        /// Replace the torque offset by the mean rotational residual of this many
+        /// preceding samples (causal; data before the start only), or keep the fitted
+        /// constant offset (`None`). See [`select_trim_window`].
+        trim: Option<usize>,
     },
 }
 
@@ -109,7 +110,7 @@ pub fn start_samples(f: &Flight) -> Vec<(usize, usize)> {
         .filter_map(|i| {
             let m = f.fresh_mocap(i)?;
             f.clean_window(
-                i.saturating_sub(tol::TRIM_WINDOW + tol::DIFF_HALF_WINDOW * 2),
+                i.saturating_sub(TRIM_WINDOW_MAX + tol::DIFF_HALF_WINDOW * 2),
                 i + tol::K_MAX,
             )
             .then_some((i, m))
@@ -117,14 +118,30 @@ pub fn start_samples(f: &Flight) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// The longest candidate trim window: every predictor uses the same start samples, so
+/// each start has this much clean history.
+const TRIM_WINDOW_MAX: usize = {
+    let mut m = 0;
+    let mut i = 0;
+    while i < tol::TRIM_WINDOWS.len() {
+        if tol::TRIM_WINDOWS[i] > m {
+            m = tol::TRIM_WINDOWS[i];
+        }
+        i += 1;
+    }
+    m
+};
+
 struct Trim {
     /// Prefix sums of the rotational residual minus the velocity moment, and counts.
     sum: Vec<Vector3<f64>>,
     cnt: Vec<usize>,
+    /// Samples averaged.
+    window: usize,
 }
 
 impl Trim {
-    fn new(f: &Flight, p: &QuadrotorParams) -> Self {
+    fn new(f: &Flight, p: &QuadrotorParams, window: usize) -> Self {
         let res = residuals(f, p, p.thrust_coefficient);
         let mut sum = vec![Vector3::zeros(); f.len() + 1];
         let mut cnt = vec![0usize; f.len() + 1];
@@ -142,14 +159,14 @@ impl Trim {
             sum[i + 1] = sum[i] + by_i[i].unwrap_or_else(Vector3::zeros);
             cnt[i + 1] = cnt[i] + usize::from(by_i[i].is_some());
         }
-        Self { sum, cnt }
+        Self { sum, cnt, window }
     }
     /// Mean residual over samples whose ω̇ window ends before `i` (causal).
     fn offset(&self, i: usize) -> Option<[f64; 3]> {
         let end = i.checked_sub(tol::DIFF_HALF_WINDOW)?;
-        let start = end.saturating_sub(tol::TRIM_WINDOW);
+        let start = end.saturating_sub(self.window);
         let n = self.cnt[end] - self.cnt[start];
-        (n * 2 >= tol::TRIM_WINDOW).then(|| {
+        (n * 2 >= self.window).then(|| {
             let s = (self.sum[end] - self.sum[start]) * (1.0 / n as f64);
             [s.x(), s.y(), s.z()]
         })
@@ -164,7 +181,7 @@ pub fn run(f: &Flight, pred: &Predictor, starts: &[(usize, usize)]) -> Result<Cu
         Predictor::ConstantVelocity => (None, None, None),
         Predictor::Model { params, swap, trim } => (
             Some(Quadrotor::<f64>::new(params).map_err(|e| SysidError::Data(e.to_string()))?),
-            trim.then(|| Trim::new(f, params)),
+            trim.map(|w| Trim::new(f, params, w)),
             *swap,
         ),
     };
@@ -233,4 +250,40 @@ pub fn run(f: &Flight, pred: &Predictor, starts: &[(usize, usize)]) -> Result<Cu
         }
     }
     Ok(curve)
+}
+
+/// Chooses the causal trim window on training flights only: the candidate of
+/// [`tol::TRIM_WINDOWS`] with the smallest pooled angular-velocity error at k = 10 over
+/// `train` with `params`. The flight being validated is never among `train`.
+///
+/// Why a short running window works: the torque the model misses (the offset of the
+/// centre of mass from the thrust centre, and the part of the rotor-drag moment that the
+/// linear velocity moment does not capture) changes with thrust and manoeuvre within a
+/// fraction of a second, so a residual averaged over the last ≈ 0.1 s predicts the next
+/// 20 ms better than one averaged over a second. It is a disturbance estimate in the
+/// sense of a disturbance observer (Chen et al. 2016, "Disturbance-observer-based control
+/// and related methods — an overview", IEEE TIE 63(2)), computed from data before the start.
+pub fn select_trim_window(
+    train: &[&Flight],
+    params: &QuadrotorParams,
+) -> Result<usize, SysidError> {
+    let mut best: Option<(f64, usize)> = None;
+    for &w in &tol::TRIM_WINDOWS {
+        let pred = Predictor::Model {
+            params: Box::new(params.clone()),
+            swap: None,
+            trim: Some(w),
+        };
+        let mut curves = Vec::new();
+        for f in train {
+            curves.push(run(f, &pred, &start_samples(f))?);
+        }
+        let pooled = pool(&curves.iter().collect::<Vec<_>>());
+        let e = pooled[9].omega_rms();
+        if e.is_finite() && best.is_none_or(|(b, _)| e < b) {
+            best = Some((e, w));
+        }
+    }
+    best.map(|(_, w)| w)
+        .ok_or_else(|| SysidError::Data("no training flight has trim start samples".into()))
 }
