@@ -325,7 +325,9 @@ fn repair_rpm(
     let Some((m, zero_samples)) = broken else {
         return Ok(None);
     };
-    let mut best: Option<(f64, [f64; 3], f64, [Vec<f64>; 2])> = None;
+    // (RMS, coefficients, time constant, lagged p and p² of the broken motor)
+    type Candidate = (f64, [f64; 3], f64, [Vec<f64>; 2]);
+    let mut best: Option<Candidate> = None;
     for &tau in &tol::MOTOR_LAG_GRID_S {
         let p: Vec<[Vec<f64>; 2]> = (0..4)
             .map(|o| {
