@@ -109,6 +109,18 @@ fn check_mutated(orig: &[u8], clean: &Log, m: &Mutation) {
         panic!("mutation {m:?} was accepted");
     };
     check_offset(&e, bytes.len());
+    // The partial reader never panics on any mutation; a cut file keeps exactly the
+    // clean log's records before the cut, event by event (other mutations can write
+    // well-formed but different records, which only the CRC could tell).
+    if let Ok(p) = Log::parse_partial(&bytes) {
+        let d = p.damage.as_ref().expect("a changed file is damaged");
+        assert!(d.offset <= bytes.len());
+        if matches!(m, Mutation::Truncate(_)) {
+            for (x, y) in p.log.events.iter().zip(&clean.events) {
+                assert!(y.timestamps.starts_with(&x.timestamps), "{m:?}");
+            }
+        }
+    }
     let header = header_len(orig);
     match m {
         Mutation::Flip(i, _) => {

@@ -40,6 +40,25 @@ pub fn flightlog_parse(data: &[u8]) {
             .expect("CRC-checked parse accepted, unchecked refused");
         assert_eq!(a.events.len(), b.events.len());
     }
+    // The partial reader: an intact file is the strict parse without damage; a damaged
+    // one keeps self-consistent events and a damage offset inside the file.
+    match (flightlog::Log::parse_partial(data), &checked) {
+        (Ok(p), Ok(strict)) => {
+            assert!(p.damage.is_none(), "intact file reported damaged");
+            assert_eq!(&p.log, strict);
+        }
+        (Ok(p), Err(_)) => {
+            let d = p.damage.as_ref().expect("refused file read without damage");
+            assert!(d.offset <= data.len());
+            for ev in &p.log.events {
+                for c in &ev.columns {
+                    assert_eq!(c.len(), ev.timestamps.len());
+                }
+            }
+        }
+        (Err(_), Ok(_)) => panic!("partial reader refused an intact file"),
+        (Err(_), Err(_)) => {}
+    }
 }
 
 /// Trajectory CSV reader (`planning::csv::from_csv_str`, the Crazyswarm/cflib format):
