@@ -12,6 +12,7 @@
 
 use crate::flight::Flight;
 use crate::lsq::{lstsq, residual_stats};
+use crate::tolerances as tol;
 use crate::SysidError;
 use linalg::{Matrix3, Vector3};
 use sim::QuadrotorParams;
@@ -267,4 +268,94 @@ pub fn torque_gain(f: &Flight, p: &QuadrotorParams, kf: f64) -> [(f64, f64); 3] 
         }
     }
     out
+}
+
+/// Gyro calibration from motion capture: per axis, `Δθ_mocap = s ∫ω_gyro dt + b Δt` over
+/// short windows between motion-capture records (least squares, all flights pooled).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GyroCalibration {
+    /// Scale `s` per body axis (multiply the gyro by it).
+    pub scale: [f64; 3],
+    /// Bias `b` per axis \[rad/s\] (in the form above: the rate the scaled gyro misses).
+    pub bias: [f64; 3],
+    /// Windows used.
+    pub windows: usize,
+    /// Total |rotation| seen per axis \[rad\]: the excitation behind each scale. An axis
+    /// the flights barely turn about has a scale the data cannot pin down.
+    pub excitation: [f64; 3],
+    /// RMS window error per axis before → after the calibration \[rad\].
+    pub rms: [(f64, f64); 3],
+}
+
+/// One window: body-frame rotation vector from motion capture, integrated gyro, length.
+fn gyro_windows(f: &Flight) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
+    let mut out = Vec::new();
+    let mut a = 0;
+    while a + 1 < f.mocap_t.len() {
+        let ta = f.mocap_t[a];
+        let Some(b) =
+            (a + 1..f.mocap_t.len()).find(|&b| f.mocap_t[b] - ta >= tol::GYRO_CAL_WINDOW_S.0)
+        else {
+            break;
+        };
+        let tb = f.mocap_t[b];
+        if tb - ta <= tol::GYRO_CAL_WINDOW_S.1 {
+            // Samples strictly inside (ta, tb) are i0..i1; the gyro is linear between
+            // samples, so the trapezoid over the points ta, t[i0..i1], tb is exact for it.
+            let i0 = f.t.partition_point(|&t| t <= ta);
+            let i1 = f.t.partition_point(|&t| t < tb);
+            if i0 > 0 && i1 < f.len() && i1 > i0 && f.clean_window(i0 - 1, i1) {
+                let at = |t: f64, i: usize| {
+                    let u = (t - f.t[i - 1]) / (f.t[i] - f.t[i - 1]);
+                    f.gyro[i - 1] + (f.gyro[i] - f.gyro[i - 1]) * u
+                };
+                let pts = core::iter::once((ta, at(ta, i0)))
+                    .chain((i0..i1).map(|i| (f.t[i], f.gyro[i])))
+                    .chain(core::iter::once((tb, at(tb, i1))));
+                let mut s = Vector3::zeros();
+                let mut prev: Option<(f64, Vector3<f64>)> = None;
+                for (t, w) in pts {
+                    if let Some((tp, wp)) = prev {
+                        s += (wp + w) * (0.5 * (t - tp));
+                    }
+                    prev = Some((t, w));
+                }
+                let rel = (f.mocap_q[a].conjugate() * f.mocap_q[b]).log();
+                out.push((rel, s, tb - ta));
+            }
+        }
+        a = b;
+    }
+    out
+}
+
+/// Fits the gyro calibration on the flights' motion capture ([`GyroCalibration`]).
+pub fn gyro_calibration(flights: &[&Flight]) -> Result<GyroCalibration, SysidError> {
+    let w: Vec<_> = flights.iter().flat_map(|f| gyro_windows(f)).collect();
+    let mut scale = [1.0; 3];
+    let mut bias = [0.0; 3];
+    let mut excitation = [0.0; 3];
+    let mut rms = [(0.0, 0.0); 3];
+    for ax in 0..3 {
+        let rows: Vec<Vec<f64>> = w.iter().map(|(_, g, dt)| vec![g[ax], *dt]).collect();
+        let y: Vec<f64> = w.iter().map(|(r, _, _)| r[ax]).collect();
+        let fit = lstsq(&rows, &y)?;
+        scale[ax] = fit.coef[0];
+        bias[ax] = fit.coef[1];
+        excitation[ax] = w.iter().map(|(r, _, _)| r[ax].abs()).sum();
+        let raw = (w
+            .iter()
+            .map(|(r, g, _)| (r[ax] - g[ax]).powi(2))
+            .sum::<f64>()
+            / w.len().max(1) as f64)
+            .sqrt();
+        rms[ax] = (raw, fit.rms);
+    }
+    Ok(GyroCalibration {
+        scale,
+        bias,
+        windows: w.len(),
+        excitation,
+        rms,
+    })
 }

@@ -35,6 +35,8 @@ pub struct Identification {
     pub params: QuadrotorParams,
     /// The prepared flights.
     pub flights: Vec<Flight>,
+    /// Gyro scale and bias from motion capture (all flights).
+    pub gyro: fit::GyroCalibration,
 }
 
 /// The flights found under a folder, and the logs that were passed over.
@@ -170,11 +172,13 @@ pub fn identify(data: &Path) -> Result<Identification, SysidError> {
         .iter()
         .map(|f| (f.name.clone(), fit::torque_gain(f, &base, all.kf)))
         .collect();
+    let gyro = fit::gyro_calibration(&refs)?;
     let params = all.params(&base);
     params
         .validate()
         .map_err(|e| SysidError::Params(e.to_string()))?;
     Ok(Identification {
+        gyro,
         stand_kf,
         pwm,
         hover,
@@ -286,6 +290,25 @@ pub fn identification_markdown(id: &Identification) -> String {
     for (f, r) in &id.repairs {
         let _ = writeln!(s, "\n{f}: rpm.m{} read 0 in {} airborne samples; replaced by `rpm = {:.1} + {:.1} p̄ + {:.1} p̄₂` (p = pwm/65535; p̄, p̄₂ = p, p² through a first-order motor lag of {:.0} ms) fitted on the other motors, RMS {:.0} rpm. Its hover ratio uses the reconstructed channel.", r.motor + 1, r.zero_samples, r.coef[0], r.coef[1], r.coef[2], r.time_constant * 1e3, r.rms);
     }
+    let g = &id.gyro;
+    let _ = writeln!(
+        s,
+        "\n## Gyro calibration from motion capture (all flights)\n"
+    );
+    let _ = writeln!(s, "`Δθ_mocap = s ∫ω_gyro dt + b Δt` per body axis over {} windows of {:.2}–{:.2} s between motion-capture records (body-frame rotation vector of q_a⁻¹ q_b; least squares). An axis the flights hardly turn about cannot pin its scale down: the total rotation behind each fit is given.\n", g.windows, tol::GYRO_CAL_WINDOW_S.0, tol::GYRO_CAL_WINDOW_S.1);
+    let _ = writeln!(s, "| axis | scale s | bias b [deg/s] | sum of |rotation| over the windows [deg] | window RMS raw → calibrated [deg] |\n|---|---|---|---|---|");
+    for (ax, name) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "| {name} | {:.4} | {:.3} | {:.0} | {:.3} → {:.3} |",
+            g.scale[ax],
+            g.bias[ax].to_degrees(),
+            g.excitation[ax].to_degrees(),
+            g.rms[ax].0.to_degrees(),
+            g.rms[ax].1.to_degrees()
+        );
+    }
+    let _ = writeln!(s, "\nThe z scale comes almost entirely from the continuously yawing flight (jana01, ≈ 110°/s for most of the flight): its gyro z integrates to less yaw than motion capture sees. x and y turn only back and forth by a few degrees, so their sums of |rotation| are mostly small swings and their scales are weakly determined. `rfr replay` applies `s` as a calibration.");
     let _ = writeln!(s, "\n## Aerodynamic terms (all flights)\n");
     let a = &id.all;
     let _ = writeln!(

@@ -36,6 +36,19 @@ pub const SWAP_RATIO: f64 = 1.5;
 pub const MOTOR_LAG_GRID_S: [f64; 16] = [
     0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10, 0.11, 0.12, 0.13, 0.14, 0.15,
 ];
+/// Gyro calibration windows: consecutive motion-capture records this far apart \[s\]
+/// (min, max). Long enough that the 1 mm / ≈ 0.1° mocap quantisation is small against the
+/// rotation (≈ 20° at the continuously yawing flight's 110°/s), short enough that the
+/// body rates' axis barely moves within a window (integrated rates ≈ rotation vector).
+pub const GYRO_CAL_WINDOW_S: (f64, f64) = (0.15, 0.3);
+/// The gyro z scale identified from motion capture must lie in this band: the shared
+/// data's README measures jana01's integrated gyro z ≈ 1.2 % short of the mocap yaw, so a
+/// scale ≥ 1.005 is a real, identified error, and beyond 1.04 something else (a wrong
+/// unit, windows across gaps) would be at work.
+pub const GYRO_Z_SCALE_BAND: (f64, f64) = (1.005, 1.04);
+/// ... and it must cut the z window error by at least this factor (it is the dominant
+/// z error on the yawing flight, not a fit of noise).
+pub const GYRO_Z_RMS_GAIN: f64 = 0.85;
 /// Horizons reported in the tables.
 pub const REPORT_K: [usize; 8] = [1, 2, 3, 5, 10, 20, 30, 50];
 /// Thrust-stand kf must lie in this band \[N/rpm²\] (CRAZYFLIE.md: ≈ 2.2e-10).

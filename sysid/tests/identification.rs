@@ -161,3 +161,22 @@ fn committed_parameter_file_matches_a_fresh_fit() {
     }
     assert_eq!(committed.mass, 0.0347);
 }
+
+#[test]
+fn gyro_z_scale_is_identified_from_motion_capture() {
+    let Some(id) = common::ident() else { return };
+    let g = &id.gyro;
+    let (lo, hi) = tol::GYRO_Z_SCALE_BAND;
+    assert!(g.scale[2] > lo && g.scale[2] < hi, "z scale {}", g.scale[2]);
+    let (raw, cal) = g.rms[2];
+    assert!(
+        cal < tol::GYRO_Z_RMS_GAIN * raw,
+        "z window RMS {raw} → {cal}"
+    );
+    for ax in 0..3 {
+        assert!(
+            g.rms[ax].1 <= g.rms[ax].0,
+            "axis {ax}: calibration made it worse"
+        );
+    }
+}
