@@ -7,6 +7,7 @@
 //! * [`fit`] — hover consistency, torque offset, velocity moment and drag by least
 //!   squares, leave-one-flight-out residuals.
 //! * [`validate`] — k-step prediction against constant-velocity and naive baselines.
+//! * [`discover`] — every flight log below a folder.
 //! * [`report`] — the `fit` / `validate` commands: parameter file and markdown reports.
 //!
 //! What it cannot do: identify inertia, arm length, κ or the motor time constant (they
@@ -15,6 +16,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod discover;
 pub mod fit;
 pub mod flight;
 pub mod lsq;
