@@ -7,37 +7,10 @@
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
-use control::{
-    Config, FeedForward, LeeController, LeeGains, Mixer, Params, Reference, Setpoint, State,
-};
+use bench_inputs::{lee_inputs as inputs, mixer_torque};
+use control::{Config, FeedForward, LeeController, LeeGains, Mixer, Params};
 use criterion::{criterion_group, criterion_main, Criterion};
-use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
-
-/// An aggressive reference and a state 1–2 cm / a few degrees off it, at phase `k`.
-fn inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
-    let t = k as f32 * 0.002;
-    let (s, c) = (1.7 * t).sin_cos();
-    let r = Reference {
-        position: Vector3::new(0.8 * s, 0.5 * c, 1.0),
-        velocity: Vector3::new(1.36 * c, -0.85 * s, 0.0),
-        acceleration: Vector3::new(-2.3 * s, -1.4 * c, 0.1),
-        jerk: Vector3::new(-3.9 * c, 2.4 * s, 0.0),
-        snap: Some(Vector3::new(6.7 * s, 4.1 * c, 0.0)),
-        yaw: 0.3 * s,
-        yaw_rate: 0.5 * c,
-        yaw_acceleration: -0.85 * s,
-        angular_velocity: None,
-        angular_acceleration: None,
-    };
-    let x = State {
-        position: r.position + Vector3::new(0.01, -0.02, 0.015),
-        velocity: r.velocity + Vector3::new(-0.05, 0.02, 0.0),
-        attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),
-        angular_velocity: Vector3::new(0.4 * c, -0.3 * s, 0.2),
-    };
-    (x, Setpoint::Position(r))
-}
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("control");
@@ -93,7 +66,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("power_only", |b| {
         b.iter(|| {
             i = i.wrapping_add(1);
-            let tau = Vector3::new(1e-3, -5e-4, (i & 7) as f32 * 1e-4);
+            let tau = mixer_torque(i);
             black_box(mixer.distribute(black_box(0.34), black_box(&tau), None).pwm)
         })
     });

@@ -3,37 +3,19 @@
 //! Goals on the host: predict ≤ 300 ns, one scalar update ≤ 100 ns.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // benchmark setup, not flight code
 
+use bench_inputs::{ACC, ACC_TILTED, GYRO, POSITION};
 use criterion::{criterion_group, criterion_main, Criterion};
-use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
-use linalg::{Quaternion, Vector3};
+use estimators::{Madgwick, Mahony, Mekf};
+use linalg::Vector3;
 use std::hint::black_box;
 
 fn filter() -> Mekf<f32> {
-    let mut f = Mekf::new(
-        MekfConfig::default(),
-        Vector3::new(0.1, -0.2, 1.0),
-        Quaternion::from_euler(0.05, -0.03, 0.4),
-    )
-    .expect("valid filter");
-    // A few steps so that P has its cross-correlations.
-    for k in 0..200 {
-        let _ = f.add_imu(
-            &Vector3::new(0.01, -0.02, 0.03),
-            &Vector3::new(0.0, 0.0, 9.81),
-            0.001,
-        );
-        if k % 10 == 0 {
-            let _ = f.update_flow(0.1, -0.1, 0.2, 0.01);
-            let _ = f.update_tof(1.0, 0.0025);
-        }
-    }
-    f
+    bench_inputs::mekf_filter().expect("valid filter")
 }
 
 fn mekf(c: &mut Criterion) {
     let mut g = c.benchmark_group("estimators/mekf_f32");
-    let w = Vector3::new(0.01f32, -0.02, 0.03);
-    let a = Vector3::new(0.0f32, 0.0, 9.81);
+    let (w, a) = (GYRO, ACC);
     let mut f = filter();
     g.bench_function("predict", |b| {
         b.iter(|| f.predict(black_box(&w), black_box(&a), black_box(0.01)))
@@ -54,7 +36,7 @@ fn mekf(c: &mut Criterion) {
         })
     });
     let mut f = filter();
-    let p = Vector3::new(0.1f32, -0.2, 1.0);
+    let p = POSITION;
     g.bench_function("update_position (3 scalars + reset)", |b| {
         b.iter(|| f.update_position(black_box(&p), black_box(0.01)))
     });
@@ -75,8 +57,7 @@ fn mekf(c: &mut Criterion) {
 
 fn complementary(c: &mut Criterion) {
     let mut g = c.benchmark_group("estimators/complementary_f32");
-    let w = Vector3::new(0.01f32, -0.02, 0.03);
-    let a = Vector3::new(0.1f32, -0.2, 9.81);
+    let (w, a) = (GYRO, ACC_TILTED);
     let mut m = Mahony::<f32>::default();
     g.bench_function("rfr Mahony", |b| {
         b.iter(|| m.update(black_box(&w), black_box(&a), black_box(0.001)))

@@ -15,17 +15,10 @@ use faer::linalg::{cholesky::llt, lu::partial_pivoting as plu, matmul::matmul};
 use faer::{Accum, Conj, Mat, Par};
 use std::hint::black_box;
 
-type N9 = nalgebra::SMatrix<f32, 9, 9>;
-
-/// Deterministic, well-conditioned test data: entry (i, j) from a small LCG.
+/// Deterministic, well-conditioned test data, row by row (the target benchmark's
+/// generator, `bench_inputs::Lcg`).
 fn entries(n: usize, seed: u32) -> Vec<f32> {
-    let mut s = seed;
-    (0..n * n)
-        .map(|_| {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-        })
-        .collect()
+    bench_inputs::Lcg::new(seed).take(n * n).collect()
 }
 
 fn lin<const N: usize>(v: &[f32]) -> linalg::Matrix<f32, N, N> {
@@ -38,10 +31,10 @@ fn fae(n: usize, v: &[f32]) -> Mat<f32> {
     Mat::from_fn(n, n, |i, j| v[i * n + j])
 }
 
-/// A 9×9 SPD matrix Bᵀ B + I (a covariance-like innovation matrix).
+/// The 9×9 SPD matrix Bᵀ B + I of `bench_inputs::spd9` (a covariance-like innovation
+/// matrix), row by row.
 fn spd9() -> Vec<f32> {
-    let b = nal::<9>(&entries(9, 7));
-    let a = b.transpose() * b + N9::identity();
+    let a = bench_inputs::spd9(7);
     let mut v = Vec::with_capacity(81);
     for i in 0..9 {
         for j in 0..9 {

@@ -6,35 +6,16 @@
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
+use bench_inputs::{trajectory, trajectory_time};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use linalg::Real;
-use planning::{flat_state, Piece, Trajectory, Vehicle};
+use planning::{flat_state, Vehicle};
 use std::hint::black_box;
-
-/// Ten 0.7 s pieces with O(1) coefficients decaying with the power (|a| of a few m/s²).
-fn trajectory<T: Real>() -> Trajectory<T, 31> {
-    let mut rng = testkit::XorShift::new(0x9e37_79b9);
-    let mut rnd = move || rng.symmetric();
-    let mut t = Trajectory::new();
-    for _ in 0..10 {
-        let mut p = Piece::<T>::default();
-        for a in 0..4 {
-            for i in 0..8 {
-                let scale = [1.0, 1.0, 0.2, 0.5][a] / (1 + i) as f64;
-                p.p[a][i] = T::from_f64(rnd() * scale);
-            }
-        }
-        p.p[2][0] = T::from_f64(0.7);
-        p.duration = T::from_f64(0.7);
-        t.push(p).unwrap();
-    }
-    t
-}
 
 fn bench<T: Real>(c: &mut Criterion, name: &str) {
     let traj = trajectory::<T>();
     let vehicle = Vehicle::<T>::crazyflie21_logging();
-    let times: Vec<T> = (0..64).map(|i| T::from_f64(i as f64 * 0.1093)).collect();
+    let times: Vec<T> = (0..64).map(|i| trajectory_time::<T>(i)).collect();
     let outs: Vec<_> = times.iter().map(|t| traj.eval(*t)).collect();
     let mut g = c.benchmark_group(format!("planning_{name}"));
     g.throughput(Throughput::Elements(1));

@@ -8,35 +8,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use linalg::{Quaternion, Real, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use linalg::Real;
+use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorState};
 use std::hint::black_box;
 
 fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
-    let p = if full {
-        QuadrotorParams {
-            motor_time_constant: 0.03,
-            linear_drag: [0.01, 0.012, 0.02],
-            velocity_moment: [[0.0, -2e-4], [2e-4, 0.0], [1e-5, -1e-5]],
-            torque_offset: [1e-6, -2e-6, 5e-7],
-            ..QuadrotorParams::crazyflie21_logging()
-        }
-    } else {
-        QuadrotorParams::crazyflie21_logging()
-    };
-    let quad = Quadrotor::<T>::new(&p).unwrap();
-    let mut x = quad.hover_state(Vector3::new(T::ZERO, T::ZERO, T::ONE));
-    x.velocity = Vector3::new(T::from_f64(0.3), T::from_f64(-0.2), T::from_f64(0.1));
-    x.attitude = Quaternion::from_euler(T::from_f64(0.1), T::from_f64(-0.05), T::from_f64(0.5));
-    x.omega = Vector3::new(T::from_f64(0.5), T::from_f64(-0.3), T::from_f64(1.0));
-    let h = quad.hover_rpm();
-    let u = MotorCommand::Rpm([
-        h * T::from_f64(1.001),
-        h * T::from_f64(0.999),
-        h * T::from_f64(1.0005),
-        h * T::from_f64(0.9995),
-    ]);
-    (quad, x, u)
+    bench_inputs::sim_model(full).expect("valid parameters")
 }
 
 fn step_bench<T: Real>(c: &mut Criterion, name: &str) {

@@ -1,9 +1,8 @@
 //! The seeded generator of the synthetic test and benchmark inputs.
 
 /// Marsaglia's xorshift (shifts 13, 7, 17) on 64 bits: no dependency, the same draws on
-/// every machine for the same seed. The no_std on-target benchmark inputs
-/// (`firmware/stm32f405/src/bench/inputs.rs`) keep a copy of it, since this crate is std
-/// and dev-only.
+/// every machine for the same seed (also without `std`, for the on-target benchmark
+/// inputs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct XorShift(u64);
 

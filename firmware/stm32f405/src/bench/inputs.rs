@@ -1,81 +1,14 @@
-//! Benchmark inputs, generated deterministically on the target (the host benchmarks'
-//! generators) or taken from the recorded figure-8 (SI units through the firmware's own
-//! conversions).
+//! Benchmark inputs: the synthetic ones of `bench_inputs` (the same as the host
+//! benchmarks'), and the recorded figure-8 (SI units through the firmware's own
+//! conversions), which only the target replays.
 
-use control::{Reference, Setpoint, State};
 use firmware::abi::{RfrAxis3, RfrFlow};
 use firmware::convert;
-use linalg::{Matrix9, Quaternion, Real, Vector3};
-use planning::{Piece, Trajectory};
+use linalg::Vector3;
 use rfr_stm32f405::cases::firmware_figure8 as rec;
 
-/// The host benchmarks' LCG entries in [−1, 1) (benches/benches/linalg.rs).
-pub fn matrix9(seed: u32) -> Matrix9<f32> {
-    let mut s = seed;
-    Matrix9::from_fn(|_, _| {
-        s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    })
-}
-
-/// A symmetric positive definite 9×9: Bᵀ B + I.
-pub fn spd9(seed: u32) -> Matrix9<f32> {
-    let b = matrix9(seed);
-    b.transpose() * b + Matrix9::identity()
-}
-
-/// The host control benchmark's reference and state at phase `k` (benches/benches/control.rs):
-/// an aggressive figure-8-like reference, the state 1–2 cm / a few degrees off it.
-pub fn lee_inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
-    let t = k as f32 * 0.002;
-    let (s, c) = Real::sin_cos(1.7 * t);
-    let r = Reference {
-        position: Vector3::new(0.8 * s, 0.5 * c, 1.0),
-        velocity: Vector3::new(1.36 * c, -0.85 * s, 0.0),
-        acceleration: Vector3::new(-2.3 * s, -1.4 * c, 0.1),
-        jerk: Vector3::new(-3.9 * c, 2.4 * s, 0.0),
-        snap: Some(Vector3::new(6.7 * s, 4.1 * c, 0.0)),
-        yaw: 0.3 * s,
-        yaw_rate: 0.5 * c,
-        yaw_acceleration: -0.85 * s,
-        angular_velocity: None,
-        angular_acceleration: None,
-    };
-    let x = State {
-        position: r.position + Vector3::new(0.01, -0.02, 0.015),
-        velocity: r.velocity + Vector3::new(-0.05, 0.02, 0.0),
-        attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),
-        angular_velocity: Vector3::new(0.4 * c, -0.3 * s, 0.2),
-    };
-    (x, Setpoint::Position(r))
-}
-
-/// The host planning benchmark's 10-piece trajectory (benches/benches/planning.rs).
-pub fn trajectory() -> Trajectory<f32, 31> {
-    let mut seed = 0x9e37_79b9_u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed % 20001) as f64 / 10000.0 - 1.0
-    };
-    let mut t = Trajectory::new();
-    for _ in 0..10 {
-        let mut p = Piece::<f32>::default();
-        for a in 0..4 {
-            for i in 0..8 {
-                let scale = [1.0, 1.0, 0.2, 0.5][a] / (1 + i) as f64;
-                p.p[a][i] = (rnd() * scale) as f32;
-            }
-        }
-        p.p[2][0] = 0.7;
-        p.duration = 0.7;
-        if t.push(p).is_err() {
-            break;
-        }
-    }
-    t
-}
+/// The synthetic inputs, shared with the host benches and CPU-time examples.
+pub use bench_inputs::{lee_inputs, matrix9, spd9, trajectory, trajectory_time};
 
 fn axis(v: &[f32]) -> RfrAxis3 {
     RfrAxis3 {

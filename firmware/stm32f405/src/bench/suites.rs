@@ -428,9 +428,9 @@ fn mekf_dense() {
 
 /// Trajectory evaluation and the flatness map (f32), 64 times along 7 s.
 fn planning_eval() {
-    let traj = inputs::trajectory();
+    let traj = inputs::trajectory::<f32>();
     let vehicle = Vehicle::<f32>::crazyflie21_logging();
-    let times: [f32; 64] = core::array::from_fn(|i| i as f32 * 0.1093);
+    let times: [f32; 64] = core::array::from_fn(|i| inputs::trajectory_time::<f32>(i));
     let mut b = Bench::new("planning/rfr/eval");
     b.state(&traj);
     for t in times {

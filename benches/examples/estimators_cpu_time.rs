@@ -1,32 +1,16 @@
 //! Thread CPU time per estimator call (f32), immune to the wall-clock inflation of a
-//! loaded machine: `cargo run -p estimators --example cpu_time --release`.
+//! loaded machine: `cargo run -p benches --example estimators_cpu_time --release`.
+//! Inputs: `bench_inputs`, as the criterion bench.
 //! Reads `/proc/thread-self/schedstat` (Linux); best of 5 rounds of 200 000 calls.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
-use linalg::{Quaternion, Vector3};
+use bench_inputs::{ACC, ACC_TILTED, GYRO, POSITION};
+use estimators::{Madgwick, Mahony, Mekf};
 use std::hint::black_box;
 use testkit::cpu_ns;
 
 fn filter() -> Mekf<f32> {
-    let mut f = Mekf::new(
-        MekfConfig::default(),
-        Vector3::new(0.1, -0.2, 1.0),
-        Quaternion::from_euler(0.05, -0.03, 0.4),
-    )
-    .unwrap();
-    for k in 0..200 {
-        let _ = f.add_imu(
-            &Vector3::new(0.01, -0.02, 0.03),
-            &Vector3::new(0.0, 0.0, 9.81),
-            0.001,
-        );
-        if k % 10 == 0 {
-            let _ = f.update_flow(0.1, -0.1, 0.2, 0.01);
-            let _ = f.update_tof(1.0, 0.0025);
-        }
-    }
-    f
+    bench_inputs::mekf_filter().expect("valid filter")
 }
 
 fn run(name: &str, mut op: impl FnMut()) {
@@ -46,10 +30,7 @@ fn run(name: &str, mut op: impl FnMut()) {
 }
 
 fn main() {
-    let w = Vector3::new(0.01f32, -0.02, 0.03);
-    let a = Vector3::new(0.0f32, 0.0, 9.81);
-    let p = Vector3::new(0.1f32, -0.2, 1.0);
-    let a2 = Vector3::new(0.1f32, -0.2, 9.81);
+    let (w, a, p, a2) = (GYRO, ACC, POSITION, ACC_TILTED);
     println!("| call | CPU time |\n|---|---|");
     let mut f = filter();
     run("predict", || {

@@ -3,38 +3,15 @@
 //! the other processes. Reads the thread's on-CPU nanoseconds from
 //! `/proc/thread-self/schedstat` (Linux only); prints the best of 5 runs.
 //!
-//! `cargo run -p control --example step_cpu_time --release`
+//! Inputs: `bench_inputs::lee_inputs`, as the criterion bench and the target benchmark.
+//!
+//! `cargo run -p benches --example control_cpu_time --release`
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use control::*;
-use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
 use testkit::cpu_ns;
 fn main() {
-    let inputs: Vec<(State<f32>, Setpoint<f32>)> = (0..64)
-        .map(|k| {
-            let t = k as f32 * 0.002;
-            let (s, c) = (1.7 * t).sin_cos();
-            let r = Reference {
-                position: Vector3::new(0.8 * s, 0.5 * c, 1.0),
-                velocity: Vector3::new(1.36 * c, -0.85 * s, 0.0),
-                acceleration: Vector3::new(-2.3 * s, -1.4 * c, 0.1),
-                jerk: Vector3::new(-3.9 * c, 2.4 * s, 0.0),
-                snap: Some(Vector3::new(6.7 * s, 4.1 * c, 0.0)),
-                yaw: 0.3 * s,
-                yaw_rate: 0.5 * c,
-                yaw_acceleration: -0.85 * s,
-                angular_velocity: None,
-                angular_acceleration: None,
-            };
-            let x = State {
-                position: r.position + Vector3::new(0.01, -0.02, 0.015),
-                velocity: r.velocity,
-                attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),
-                angular_velocity: Vector3::new(0.4 * c, -0.3 * s, 0.2),
-            };
-            (x, Setpoint::Position(r))
-        })
-        .collect();
+    let inputs: Vec<(State<f32>, Setpoint<f32>)> = (0..64).map(bench_inputs::lee_inputs).collect();
     {
         // linalg's Real versions (libm), as the controller calls them
         let n = 20_000_000u64;
@@ -78,7 +55,7 @@ fn main() {
         for i in 0..n / 10 {
             black_box(mixer.distribute(
                 black_box(0.34),
-                &Vector3::new(1e-3, -5e-4, (i & 7) as f32 * 1e-4),
+                &bench_inputs::mixer_torque(i as usize),
                 None,
             ));
         }
