@@ -9,7 +9,8 @@
 # Writes into the run dir: stdout.{1,2}, counts.{1,2}, bench.elf, objdump.txt, nm.txt,
 # machine.txt — the inputs of scripts/bench_report.py (which bench-report.sh calls).
 # RFR_BENCH_RUNS=1 runs once (no repeatability check); RFR_BENCH_OSQP=0 leaves out the
-# OSQP C peer (needs .venv with osqp, see scripts/bench_osqp_c.py). Counts are printed,
+# OSQP C peer (needs .venv with osqp, see scripts/bench_osqp_c.py); RFR_FW_SNAPSHOT names
+# the Crazyflie firmware snapshot the firmware-C peers are compiled from. Counts are printed,
 # never compared with wall time.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,14 +26,38 @@ cc -O2 -Wall -Wextra -shared -fPIC -o "$out/libinsncount.so" "$root/scripts/benc
 
 # The OSQP-generated C solver of the slalom QP (issue 9 §2), generated and cross-compiled
 # now into the run dir (never committed); RFR_BENCH_OSQP=0 leaves it out.
+features=()
+linkargs=()
 osqp_note="OSQP C: not built (RFR_BENCH_OSQP=0)"
 if [ "${RFR_BENCH_OSQP:-1}" != 0 ]; then
     py="$root/.venv/bin/python"
     [ -x "$py" ] || { echo "bench-target: $py missing (scripts/test.sh sets up .venv; RFR_BENCH_OSQP=0 skips OSQP)" >&2; exit 1; }
     "$py" "$root/scripts/bench_osqp_c.py" "$out/osqp"
-    cargo rustc --release --bin bench --features osqp-c -- \
-        -C link-arg=-L"$out/osqp" -C link-arg=-lrfrosqp
+    features+=(osqp-c)
+    linkargs+=(-C link-arg=-L"$out/osqp" -C link-arg=-lrfrosqp)
     osqp_note="OSQP C: $(cat "$out/osqp/osqp.txt")"
+fi
+
+# The Crazyflie firmware's own C as peers, compiled now from the firmware snapshot
+# (RFR_FW_SNAPSHOT, default ../shared/vendor next to the repository) with the firmware's
+# flags (firmware/stm32f405/cpeer/build.py; nothing of it is committed). Without the
+# snapshot the peers are skipped with the reason in machine.txt, except in CI (CI set),
+# where they are required.
+snapshot="${RFR_FW_SNAPSHOT:-$root/../shared/vendor/crazyflie-firmware-2a18fc29.tar.xz}"
+if [ -f "$snapshot" ]; then
+    python3 "$fw/cpeer/build.py" "$snapshot" "$out/cpeer"
+    features+=(firmware-c)
+    linkargs+=(-C link-arg=-L"$out/cpeer" -C link-arg=-lrfrcpeer)
+    cpeer_note="firmware C: $(cat "$out/cpeer/cpeer.txt")"
+elif [ -n "${CI:-}" ]; then
+    echo "bench-target: CI is set but the firmware snapshot $snapshot is missing (the firmware-C peers are required in CI; set RFR_FW_SNAPSHOT)" >&2
+    exit 1
+else
+    cpeer_note="firmware C: not built (snapshot $snapshot not found; set RFR_FW_SNAPSHOT)"
+    echo "bench-target: skipping the firmware-C peers: $snapshot not found" >&2
+fi
+if [ "${#features[@]}" -gt 0 ]; then
+    cargo rustc --release --bin bench --features "${features[*]}" -- "${linkargs[@]}"
 else
     cargo build --release --bin bench
 fi
@@ -60,6 +85,7 @@ flush="$(addr rfr_bench_flush)"
     echo "binutils: $(arm-none-eabi-objdump --version | head -1)"
     echo "firmware: thumbv7em-none-eabihf, release (opt-level 3, fat LTO, 1 codegen unit, panic abort), -C target-cpu=cortex-m4"
     echo "$osqp_note"
+    echo "$cpeer_note"
     echo "arm-none-eabi-gcc: $(arm-none-eabi-gcc --version | head -1)"
     arm-none-eabi-size "$out/bench.elf" | tail -1 | awk '{ printf "bench.elf: text %d B, data %d B, bss %d B\n", $1, $2, $3 }'
 } >"$out/machine.txt"

@@ -11,8 +11,6 @@ use firmware::abi::*;
 use firmware::app;
 use linalg::decomp::Cholesky;
 use linalg::{Matrix9, Quaternion, Real, Vector3, Vector9};
-use planning::generated::{qp_course, qp_slalom};
-use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
 use planning::{flat_state, Vehicle};
 
 type N9 = nalgebra::SMatrix<f32, 9, 9>;
@@ -27,12 +25,16 @@ pub fn run_all() -> bool {
     mekf_parts();
     mekf_dense();
     planning_eval();
-    ok &= qp();
+    ok &= crate::qp::qp();
     #[cfg(feature = "osqp-c")]
     {
-        ok &= osqp_c::slalom();
+        ok &= crate::qp::osqp_c::slalom();
     }
     ok &= full_tick();
+    #[cfg(feature = "firmware-c")]
+    {
+        ok &= crate::cpeer::run_all();
+    }
     ok
 }
 
@@ -106,28 +108,38 @@ fn linalg_ops() {
     b.finish(format_args!(""));
 }
 
-/// One Lee step (full feed-forward) plus the power distribution, 200 phases.
+/// One Lee step plus the power distribution, 200 phases: full feed-forward, and the
+/// firmware-compatible mode (no angular-acceleration feed-forward, as the firmware's
+/// `controllerLee`, its like-for-like peer).
 fn control_step() {
-    let mut ctrl = LeeController::<f32>::new(
-        LeeGains::tuned(),
-        Params::crazyflie(0.0347),
-        Config {
-            feed_forward: FeedForward::Full,
-            ..Config::default()
-        },
-    );
-    let mixer = Mixer::<f32>::crazyflie();
-    let mut b = Bench::new("control/rfr/lee_step+power");
-    b.state(&ctrl);
-    b.state(&mixer);
-    for k in 0..200 {
-        let (x, sp) = inputs::lee_inputs(k);
-        b.call(&mut || {
-            let out = ctrl.step(black_box(&x), black_box(&sp), black_box(0.002));
-            black_box(mixer.distribute(out.command.thrust, &out.command.torque, None));
-        });
+    for (name, ff) in [
+        ("control/rfr/lee_step+power", FeedForward::Full),
+        (
+            "control/rfr/lee_step+power_compat",
+            FeedForward::FirmwareCompat,
+        ),
+    ] {
+        let mut ctrl = LeeController::<f32>::new(
+            LeeGains::tuned(),
+            Params::crazyflie(0.0347),
+            Config {
+                feed_forward: ff,
+                ..Config::default()
+            },
+        );
+        let mixer = Mixer::<f32>::crazyflie();
+        let mut b = Bench::new(name);
+        b.state(&ctrl);
+        b.state(&mixer);
+        for k in 0..200 {
+            let (x, sp) = inputs::lee_inputs(k);
+            b.call(&mut || {
+                let out = ctrl.step(black_box(&x), black_box(&sp), black_box(0.002));
+                black_box(mixer.distribute(out.command.thrust, &out.command.torque, None));
+            });
+        }
+        b.finish(format_args!(""));
     }
-    b.finish(format_args!(""));
 }
 
 /// Mahony and Madgwick on the recorded IMU (1 kHz).
@@ -430,7 +442,7 @@ fn mekf_dense() {
 fn planning_eval() {
     let traj = inputs::trajectory::<f32>();
     let vehicle = Vehicle::<f32>::crazyflie21_logging();
-    let times: [f32; 64] = core::array::from_fn(|i| inputs::trajectory_time::<f32>(i));
+    let times: [f32; 64] = core::array::from_fn(inputs::trajectory_time::<f32>);
     let mut b = Bench::new("planning/rfr/eval");
     b.state(&traj);
     for t in times {
@@ -455,130 +467,6 @@ fn planning_eval() {
         });
     }
     b.finish(format_args!(""));
-}
-
-/// The generated QP solvers: the equality-only course (pre-factored KKT re-solve for
-/// a moved gate) and the slalom corridor problem (3 gates; ADMM per axis, cold start).
-fn qp() -> bool {
-    let mut ok = true;
-    if let Ok(mut p) = qp_course::build::<f32>() {
-        let gate = p
-            .rows()
-            .iter()
-            .position(|r| matches!(r.kind, RowKind::Fixed { knot: 1, order: 0 }));
-        if let (Some(gate), Some(k)) = (gate, KktSolver::<f32, 46>::new(&p).ok()) {
-            let mut b = Bench::new("planning/rfr/qp_course_resolve");
-            b.state(&k);
-            b.state(&p);
-            for i in 0..16 {
-                let g = Vector3::new(0.0, 0.5 + 1e-3 * (i % 7) as f32, 0.0);
-                ok &= p.set_bounds(gate, g, g).is_ok();
-                b.call(&mut || {
-                    black_box(k.solve(black_box(&p)).ok());
-                });
-            }
-            b.finish(format_args!(""));
-        } else {
-            ok = false;
-        }
-    } else {
-        ok = false;
-    }
-    let Ok(p) = qp_slalom::build::<f32>() else {
-        return false;
-    };
-    let red = qp_slalom::reduction();
-    let data = qp_slalom::data();
-    type Slalom<'a> = ReducedSolver<
-        'a,
-        f32,
-        { qp_slalom::N },
-        { qp_slalom::NF },
-        { qp_slalom::NR },
-        { qp_slalom::MI },
-        { qp_slalom::K },
-    >;
-    let Ok(mut s) = Slalom::new(red, data) else {
-        return false;
-    };
-    let mut b = Bench::new("planning/rfr/qp_slalom_solve");
-    b.state(&s);
-    b.state(&p);
-    let mut iters = [0u32; 3];
-    let mut solved = true;
-    for _ in 0..4 {
-        s.cold_start();
-        b.call(&mut || {
-            solved &= black_box(s.solve(black_box(&p))).is_ok();
-        });
-        for (a, it) in iters.iter_mut().enumerate() {
-            *it += s.axis(a).iterations();
-        }
-    }
-    ok &= solved;
-    b.finish(format_args!(
-        " iterations={} iter_x={} iter_y={} iter_z={}",
-        iters.iter().sum::<u32>(),
-        iters[0],
-        iters[1],
-        iters[2]
-    ));
-    ok &= slalom_admm_only(&p, red, data);
-    ok
-}
-
-/// rfr's ADMM alone on the reduced slalom QP (bounds reduced once outside the calls, no
-/// recovery of the coefficients): the like-for-like peer of OSQP's generated C, which
-/// solves the same reduced QP.
-fn slalom_admm_only(
-    p: &planning::minsnap::Problem<f32, { qp_slalom::N }, { qp_slalom::M }>,
-    red: &planning::minsnap::reduced::Reduction<'static, f32>,
-    data: &'static planning::minsnap::admm::QpData<'static, f32>,
-) -> bool {
-    use planning::minsnap::admm::{Admm, Status};
-    const NF: usize = qp_slalom::NF;
-    const MI: usize = qp_slalom::MI;
-    let rows = p.rows();
-    let inf = planning::minsnap::admm::infty::<f32>();
-    let mut l = [[0.0f32; MI]; 3];
-    let mut u = [[0.0f32; MI]; 3];
-    for axis in 0..3 {
-        let mut bv = [0.0f32; NF];
-        for (j, &r) in red.fix_rows.iter().enumerate() {
-            bv[j] = rows[r].lower[axis];
-        }
-        for (i, &r) in red.ineq_rows.iter().enumerate() {
-            let gb: f32 = (0..NF).map(|j| red.gmap[i * NF + j] * bv[j]).sum();
-            let (lo, hi) = (rows[r].lower[axis], rows[r].upper[axis]);
-            l[axis][i] = if lo <= -inf { -inf } else { lo - gb };
-            u[axis][i] = if hi >= inf { inf } else { hi - gb };
-        }
-    }
-    let Ok(mut admm) = Admm::<f32, { qp_slalom::NR }, MI, { qp_slalom::K }>::new(data) else {
-        return false;
-    };
-    let mut b = Bench::new("planning/rfr/qp_slalom_admm");
-    b.state(&admm);
-    let mut iters = [0u32; 3];
-    let mut ok = true;
-    for _ in 0..4 {
-        b.call(&mut || {
-            for (a, it) in iters.iter_mut().enumerate() {
-                admm.cold_start();
-                admm.update_bounds(&l[a], &u[a]);
-                ok &= black_box(admm.solve()) == Status::Solved;
-                *it += admm.iterations();
-            }
-        });
-    }
-    b.finish(format_args!(
-        " iterations={} iter_x={} iter_y={} iter_z={}",
-        iters.iter().sum::<u32>(),
-        iters[0],
-        iters[1],
-        iters[2]
-    ));
-    ok
 }
 
 /// The figure-8 setpoint at tick `t` (1 kHz), as the on-target replay test.
@@ -682,48 +570,4 @@ fn full_tick() -> bool {
         state.position.x, state.position.y, state.position.z
     ));
     fin
-}
-
-/// The OSQP-generated C solver of the same slalom QP (reduced by rfr's elimination, f32,
-/// ε = 1e-4 as rfr's f32 tables), linked from `librfrosqp.a` (scripts/bench_osqp_c.py).
-#[cfg(feature = "osqp-c")]
-mod osqp_c {
-    use crate::Bench;
-
-    extern "C" {
-        /// Cold-start solve of axis 0..2; ADMM iterations, or −1 if not solved.
-        fn rfr_osqp_solve_axis(axis: i32) -> i32;
-    }
-
-    /// OSQP's `c_sqrt` in float builds is `sqrtf`; the FPU's `vsqrt.f32` serves it.
-    #[no_mangle]
-    extern "C" fn sqrtf(x: f32) -> f32 {
-        linalg::Real::sqrt(x)
-    }
-
-    /// Four cold solves of all three axes, as rfr's `qp_slalom_solve`.
-    pub fn slalom() -> bool {
-        let mut b = Bench::new("planning/osqp-c/qp_slalom_solve");
-        let mut iters = [0i32; 3];
-        let mut ok = true;
-        for _ in 0..4 {
-            b.call(&mut || {
-                for (a, it) in iters.iter_mut().enumerate() {
-                    // SAFETY: a plain C function of the linked static library; it only
-                    // touches the generated solver's own static workspace.
-                    let n = unsafe { rfr_osqp_solve_axis(a as i32) };
-                    ok &= n > 0;
-                    *it += n;
-                }
-            });
-        }
-        b.finish(format_args!(
-            " iterations={} iter_x={} iter_y={} iter_z={}",
-            iters.iter().sum::<i32>(),
-            iters[0],
-            iters[1],
-            iters[2]
-        ));
-        ok
-    }
 }

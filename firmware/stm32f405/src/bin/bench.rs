@@ -38,8 +38,13 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use panic_semihosting as _;
 
+#[cfg(feature = "firmware-c")]
+#[path = "../bench/cpeer.rs"]
+mod cpeer;
 #[path = "../bench/inputs.rs"]
 mod inputs;
+#[path = "../bench/qp.rs"]
+mod qp;
 #[path = "../bench/suites.rs"]
 mod suites;
 
