@@ -47,6 +47,7 @@ REQUIRED = [
     "linalg/rfr/cholesky_solve9",
     "linalg/nalgebra/cholesky_solve9",
     "control/rfr/lee_step+power",
+    "control/rfr/lee_step+power_compat",
     "estimators/rfr/mahony",
     "estimators/rfr/madgwick",
     "estimators/rfr/mekf_predict",
@@ -66,6 +67,39 @@ REQUIRED = [
     "firmware/rfr/tick_1khz",
 ]
 OSQP = "planning/osqp-c/qp_slalom_solve"  # required unless the run says it was not built
+# The Crazyflie firmware's own C (firmware/stm32f405/cpeer): required unless the run says
+# it was not built (bench-target.sh requires it when CI is set).
+FIRMWARE_C = [
+    "control/firmware-c/lee_step+power",
+    "estimators/firmware-c/mahony",
+    "estimators/firmware-c/madgwick",
+    "estimators/firmware-c/kalman_predict+noise",
+    "estimators/firmware-c/kalman_flow",
+    "estimators/firmware-c/kalman_tof",
+    "estimators/firmware-c/kalman_position",
+    "estimators/firmware-c/kalman_finalize",
+]
+# rfr row → (its firmware-C peer, what the peer runs).
+FW_PEERS = {
+    "control/rfr/lee_step+power_compat": ("control/firmware-c/lee_step+power",
+                                          "`controllerLee` + `powerDistribution` + `powerDistributionCap`"),
+    "control/rfr/lee_step+power": ("control/firmware-c/lee_step+power",
+                                   "the same (the C has no snap feed-forward)"),
+    "estimators/rfr/mahony": ("estimators/firmware-c/mahony", "`sensfusion6UpdateQ`, Mahony build"),
+    "estimators/rfr/madgwick": ("estimators/firmware-c/madgwick", "`sensfusion6UpdateQ`, Madgwick build"),
+    "estimators/rfr/mekf_predict": ("estimators/firmware-c/kalman_predict+noise",
+                                    "`kalmanCorePredict` + `kalmanCoreAddProcessNoise`"),
+    "estimators/rfr/mekf_flow": ("estimators/firmware-c/kalman_flow", "`kalmanCoreUpdateWithFlow`"),
+    "estimators/rfr/mekf_tof": ("estimators/firmware-c/kalman_tof", "`kalmanCoreUpdateWithTof`"),
+    "estimators/rfr/mekf_position": ("estimators/firmware-c/kalman_position",
+                                     "`kalmanCoreUpdateWithPosition`"),
+}
+# Goals that are met today and therefore checked by `check` (CI's bench-target step):
+# a regression past one of these limits fails. Keys are the goal texts' first words.
+GATED = [
+    "MEKF vs firmware C",
+    "estimator per 10 ms cycle ≤ firmware C",
+]
 
 DESCRIPTION = {
     "calibration/nop100": "calibration: 100 × `nop`",
@@ -74,6 +108,7 @@ DESCRIPTION = {
     "linalg/rfr/sandwich9": "9×9 A P Aᵀ (`sandwich_into`)",
     "linalg/rfr/cholesky_solve9": "9×9 Cholesky factor + solve",
     "control/rfr/lee_step+power": "Lee step (full feed-forward) + power distribution",
+    "control/rfr/lee_step+power_compat": "Lee step (firmware-compatible feed-forward) + power distribution",
     "estimators/rfr/mahony": "Mahony update",
     "estimators/rfr/madgwick": "Madgwick update",
     "estimators/rfr/mekf_predict": "MEKF predict (F P Fᵀ + Q, mean)",
@@ -360,6 +395,43 @@ def goals(res) -> list[tuple[str, str, str, str]]:
     def verdict(ok: bool, margin: str) -> tuple[str, str]:
         return ("met" if ok else "**missed**", margin)
 
+    def fw(name):
+        return res.get(FW_PEERS[name][0]) if name in FW_PEERS else None
+
+    lee, lc = res.get("control/rfr/lee_step+power"), res.get("control/rfr/lee_step+power_compat")
+    if lee:
+        rows.append(("Lee step (full feed-forward) + power distribution ≤ 2,000 instructions",
+                     fmt_int(lee["insn"]), *verdict(lee["insn"] <= 2000, f"{lee['insn'] / 2000:.2f}× the limit")))
+    if lc and fw("control/rfr/lee_step+power_compat"):
+        c = fw("control/rfr/lee_step+power_compat")
+        rows.append(("Lee step (firmware-compatible) + power ≤ firmware C (`controllerLee` + power)",
+                     f"{fmt_int(lc['insn'])} vs {fmt_int(c['insn'])}",
+                     *verdict(lc["insn"] <= c["insn"], f"{lc['insn'] / c['insn']:.2f}× the C")))
+    m = res.get("estimators/rfr/mahony")
+    if m:
+        rows.append(("Mahony ≤ 144 instructions (the firmware's `sensfusion6UpdateQ`)", fmt_int(m["insn"]),
+                     *verdict(m["insn"] <= 144, f"{m['insn'] / 144:.2f}× the limit")))
+    g, gc = res.get("estimators/rfr/madgwick"), fw("estimators/rfr/madgwick")
+    if g and gc:
+        rows.append(("Madgwick ≤ its firmware-C peer (same harness call)", f"{fmt_int(g['insn'])} vs {fmt_int(gc['insn'])}",
+                     *verdict(g["insn"] <= gc["insn"], f"{g['insn'] / gc['insn']:.2f}× the C")))
+    for n in ("estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
+              "estimators/rfr/mekf_position"):
+        r, c = res.get(n), fw(n)
+        if r and c:
+            rows.append((f"MEKF vs firmware C: {n.split('/')[-1]} ≤ {FW_PEERS[n][1]}",
+                         f"{fmt_int(r['insn'])} vs {fmt_int(c['insn'])}",
+                         *verdict(r["insn"] <= c["insn"], f"{c['insn'] / r['insn']:.2f}× fewer")))
+    cyc = cycle_totals(res)
+    if cyc:
+        rr, cc = cyc
+        rows.append(("estimator per 10 ms cycle ≤ firmware C (predict + flow + ToF, rfr resets included; "
+                     "C: predict + noise + flow + ToF + finalize)",
+                     f"{fmt_int(rr)} vs {fmt_int(cc)}",
+                     *verdict(rr <= cc, f"{cc / rr:.1f}× fewer")))
+        rows.append(("estimator per 10 ms cycle ≤ 5,600 instructions", fmt_int(rr),
+                     *verdict(rr <= 5600, f"{rr / 5600:.2f}× the limit")))
+
     t = res.get("firmware/rfr/tick_1khz")
     if t:
         ok = t["cycles"] <= 0.05 * BUDGET
@@ -417,6 +489,56 @@ def goals(res) -> list[tuple[str, str, str, str]]:
                      f"{ms:.2f} ms est. ({fmt_int(s['cycles'])} cycles, {fmt_int(s['insn'])} instructions)",
                      *verdict(ms <= 2.0, f"{ms / 2.0:.2f}× the limit")))
     return rows
+
+
+def cycle_totals(res):
+    """(rfr, firmware C) instructions of one 10 ms estimator cycle: one prediction, one
+    flow and one ToF update (the issue's cycle), the C's process noise and finalize."""
+    need = ["estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
+            "estimators/firmware-c/kalman_predict+noise", "estimators/firmware-c/kalman_flow",
+            "estimators/firmware-c/kalman_tof", "estimators/firmware-c/kalman_finalize"]
+    if not all(n in res for n in need):
+        return None
+    r = sum(res[n]["insn"] for n in need[:3])
+    c = sum(res[n]["insn"] for n in need[3:])
+    return r, c
+
+
+def firmware_c_markdown(res, machine: str) -> list[str]:
+    o = ["### Against the Crazyflie firmware's own C (same firmware, same run, same inputs)\n"]
+    note = next((line for line in machine.splitlines() if line.startswith("firmware C:")), "")
+    if not any(n in res for n in FIRMWARE_C):
+        o.append(f"Not measured in this run ({note.removeprefix('firmware C: ')}).\n")
+        return o
+    o.append("The firmware's sources are compiled at benchmark time from the snapshot "
+             "(`../shared/vendor`, never committed) by `firmware/stm32f405/cpeer/build.py` with "
+             "the firmware's own flags (`-Os`, its Makefile's and Kbuild's flags, autoconf.h from "
+             "`cf2_defconfig`; stubs only for the param/log/debug macros), with newlib's libm and "
+             "libgcc as the firmware links them, and called through the same harness on the same "
+             "inputs as the rfr rows (converted to the firmware's units outside the measured "
+             "call; a shim loads the firmware's structs beforehand). The firmware's "
+             "`controllerLee` has no snap (angular-acceleration) feed-forward: its like-for-like "
+             "rfr row is the firmware-compatible mode. rfr's updates include their attitude reset; "
+             "the C resets once per cycle in `kalmanCoreFinalize` (its own row).\n")
+    o.append(f"Build: {note.removeprefix('firmware C: ')}\n")
+    o.append("| rfr | firmware C peer | rfr instructions | C instructions | C / rfr | cycles est. C / rfr | stack rfr / C B |")
+    o.append("|---|---|---:|---:|---:|---:|---:|")
+    for a, (b, what) in FW_PEERS.items():
+        if a in res and b in res:
+            ra, rb = res[a], res[b]
+            o.append(f"| `{a}` | {what} (`{b}`) | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
+                     f"{rb['insn'] / ra['insn']:.2f}× | {rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} |")
+    f = res.get("estimators/firmware-c/kalman_finalize")
+    if f:
+        o.append(f"| — | `kalmanCoreFinalize` (once per cycle; `estimators/firmware-c/kalman_finalize`) | — | "
+                 f"{fmt_int(f['insn'])} | — | — | — / {f['stack']} |")
+    cyc = cycle_totals(res)
+    if cyc:
+        rr, cc = cyc
+        o.append(f"| estimator, one 10 ms cycle (predict, flow, ToF) | + noise + finalize | {fmt_int(rr)} | "
+                 f"{fmt_int(cc)} | {cc / rr:.2f}× | — | — |")
+    o.append("")
+    return o
 
 
 def memory_note(nm_all, res) -> str:
@@ -484,10 +606,12 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
         if name == "overhead":
             continue
         desc = DESCRIPTION.get(name, name)
-        if "/nalgebra/" in name or "/dense/" in name or "/osqp-c/" in name:
+        if "/nalgebra/" in name or "/dense/" in name or "/osqp-c/" in name or "/firmware-c/" in name:
             desc = (name.replace("linalg/nalgebra/", "nalgebra ")
                     .replace("estimators/dense/", "dense nalgebra MEKF ")
-                    .replace("planning/osqp-c/", "OSQP generated C "))
+                    .replace("planning/osqp-c/", "OSQP generated C ")
+                    .replace("control/firmware-c/", "Crazyflie firmware C ")
+                    .replace("estimators/firmware-c/", "Crazyflie firmware C "))
             desc = "↳ peer: " + desc
         else:
             desc = f"{desc} (`{name}`)"
@@ -505,13 +629,14 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
             o.append(f"| `{a}` | `{b}` | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | {rb['insn'] / ra['insn']:.2f}× | "
                      f"{rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} | {fmt_int(ra['flash'])} / {fmt_int(rb['flash'])} |")
     o.append("")
+    o.extend(firmware_c_markdown(res, machine))
     o.append("The dense peer (`benches/dense-mekf`) computes `F P Fᵀ + Q`, the scalar update "
              "`(kH − I) P (kH − I)ᵀ + k r kᵀ` and the reset `G P Gᵀ` with dense nalgebra 9×9 "
              "products, as the Crazyflie firmware's kalman core does with `arm_mat_mult_f32`; it "
              "uses rfr's generated models (F, H, mean propagation), and its host tests check "
              "that it gives rfr's covariance. No peer exists on the target for the "
-             "controller, the complementary filters or the trajectory code (the `ahrs` crate "
-             "needs std); the QP's peer is OSQP's generated C (below).\n")
+             "trajectory code (the `ahrs` crate needs std); the controller's and the complementary "
+             "filters' peers are the firmware's C (above); the QP's peer is OSQP's generated C (below).\n")
     qrows = []
     for n, label in (("planning/rfr/qp_slalom_solve", "rfr `ReducedSolver::solve` (bounds G·b, ADMM, recovery X·b + Z·ξ)"),
                      ("planning/rfr/qp_slalom_admm", "rfr `Admm` only (reduced bounds given)"),
@@ -649,7 +774,8 @@ def check(dirpath: str) -> int:
     names = [c[0] for c in run]
     bad = 0
     machine = open(os.path.join(dirpath, "machine.txt")).read()
-    required = REQUIRED + ([] if "OSQP C: not built" in machine else [OSQP])
+    required = (REQUIRED + ([] if "OSQP C: not built" in machine else [OSQP])
+                + ([] if "firmware C: not built" in machine else FIRMWARE_C))
     for n in required:
         if n not in names:
             print(f"bench-target: component {n} missing")
@@ -670,6 +796,12 @@ def check(dirpath: str) -> int:
             got = "missing" if r is None else f"{r['insn']} instructions, {r['cycles']} cycles est."
             print(f"bench-target: {n}: want {want_i} instructions and {want_c} cycles est., got {got}")
             bad += 1
+    # Instruction-count goals met when they were set: a regression fails the check.
+    for g in goals(res):
+        if any(g[0].startswith(k) for k in GATED):
+            print(f"bench-target: goal {g[0]}: {g[1]} ({g[2]}, {g[3]})")
+            if g[2] != "met":
+                bad += 1
     for n, r in res.items():
         print(f"  {n:40s} {r['calls']:5d} calls {r['insn']:12,.0f} instr/call {r['cycles']:12,.0f} cycles est.")
     if bad:
