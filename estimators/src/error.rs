@@ -29,7 +29,9 @@ impl fmt::Display for FilterError {
 /// Checks a time step: finite and in (0, 1] s.
 #[inline]
 pub(crate) fn check_dt<T: linalg::Real>(dt: T) -> Result<(), FilterError> {
-    if dt.is_finite() && dt > T::ZERO && dt <= T::ONE {
+    // 0 < dt ≤ 1 already excludes NaN and ±∞ (an explicit finiteness test cost the
+    // complementary filters a dozen integer instructions per call on the M4).
+    if dt > T::ZERO && dt <= T::ONE {
         Ok(())
     } else {
         Err(FilterError::InvalidTimeStep)

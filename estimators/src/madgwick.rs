@@ -50,9 +50,8 @@ impl<T: Real> Madgwick<T> {
         dt: T,
     ) -> Result<(), FilterError> {
         check_dt(dt)?;
-        if !gyro.is_finite() || !acc.is_finite() {
-            return Err(FilterError::NonFinite);
-        }
+        // Non-finite input is detected where it surfaces (a refused accelerometer
+        // normalisation, a non-finite new quaternion) instead of six tests per call.
         let Quaternion { w, x, y, z } = self.q;
         let h = T::HALF;
         // ½ q ⊗ (0, ω)
@@ -60,7 +59,11 @@ impl<T: Real> Madgwick<T> {
         let mut dx = h * (w * gyro[0] + y * gyro[2] - z * gyro[1]);
         let mut dy = h * (w * gyro[1] - x * gyro[2] + z * gyro[0]);
         let mut dz = h * (w * gyro[2] + x * gyro[1] - y * gyro[0]);
-        if let Some(a) = acc.try_normalize() {
+        let a = acc.try_normalize();
+        if a.is_none() && !acc.is_finite() {
+            return Err(FilterError::NonFinite);
+        }
+        if let Some(a) = a {
             let two = T::TWO;
             let four = T::from_f64(4.0);
             // f = Rᵀ e_z − â  (Madgwick 2010, Eq. 25)
@@ -84,7 +87,12 @@ impl<T: Real> Madgwick<T> {
         let q = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
         // A unit quaternion plus a bounded step cannot reach zero for dt ≤ 1 s and
         // finite rates below ~1e19 rad/s; normalise keeps the previous value otherwise.
-        self.q = q.try_normalize().unwrap_or(self.q);
+        // A non-finite gyro always makes the new quaternion non-finite.
+        match q.try_normalize() {
+            Some(q) => self.q = q,
+            None if !gyro.is_finite() => return Err(FilterError::NonFinite),
+            None => {}
+        }
         Ok(())
     }
 }

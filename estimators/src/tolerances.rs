@@ -100,6 +100,12 @@ pub const COMPLEMENTARY_CONVERGED_RAD: f64 = 1e-3;
 /// Madgwick with β = 0 vs the exact exponential for 1 s at 0.6 rad/s with 1 ms Euler
 /// steps: first-order integration error ≈ |ω|² dt · t / 2 ≈ 2e-4 rad.
 pub const EULER_INTEGRATION_RAD: f64 = 1e-3;
+/// Complementary filters against their former implementation (exponential-map
+/// integration, normalised accelerometer): the replayed attitude may move by at most
+/// 0.01° RMS further from the rounding-free (f64) former filter than the former f32
+/// filter is (the accuracy kept when their instruction counts were cut; the former f32
+/// filter is itself ≈0.01° RMS from its f64 twin on the real logs).
+pub const COMPLEMENTARY_VS_FORMER_DEG: f64 = 0.01;
 /// Converged hover at 1 m on exact ToF readings (2.5 mm std), then runs of gated
 /// outliers: the height must not move. A fused outlier of 0.1–3 m would move it by at
 /// least ≈ (P_zz/(P_zz + r))·0.1 m, i.e. centimetres with the converged P_zz ≈ r; drift
