@@ -17,8 +17,10 @@
 //!
 //! Then the Taylor polynomials of sin (to r¹¹) and cos (to r¹²) in f64 on |r| ≤ π/4
 //! (truncation below 1.1·10⁻¹¹ relative, far below f32's 6·10⁻⁸) and one rounding to
-//! f32; the quadrant `k mod 4` picks signs and swaps. The same IEEE operations run on
-//! the host and on the target (soft-float f64 on the M4), so both give the same bits.
+//! f32; the quadrant `k mod 4` picks signs and swaps. For |x| ≤ π/4 (no reduction: the
+//! flight code's yaw angles and half-angles) an f32 kernel instead, within an ulp (the
+//! M4 has no f64 unit: the f64 kernel is ≈2,300 soft-float instructions there). The
+//! same IEEE operations run on the host and on the target, so both give the same bits.
 
 /// π/2, first 24 significant bits.
 const PIO2_1: f64 = 1.570_796_251_296_997;
@@ -54,6 +56,22 @@ fn kernel(r: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// (sin r, cos r) in f32 for |r| ≤ π/4 (no reduction): Taylor polynomials to r⁹ and r¹⁰
+/// (truncation below 2.5·10⁻⁹ relative, 0.04 ulp), Horner form; the cosine's leading
+/// `1 − r²/2` carries its own rounding error forward (w + ((1 − w) − r²/2)), which keeps
+/// it within an ulp near π/4.
+fn kernel_f32(r: f32) -> (f32, f32) {
+    let z = r * r;
+    let s =
+        r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5_040.0 + z * (1.0 / 362_880.0))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let q =
+        z * z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40_320.0 + z * (-1.0 / 3_628_800.0))));
+    let c = w + (((1.0 - w) - hz) + q);
+    (s, c)
+}
+
 /// `(sin x, cos x)` of an `f32` (see the module docs for the reduction).
 pub fn sin_cos_f32(x: f32) -> (f32, f32) {
     if !x.is_finite() {
@@ -63,13 +81,13 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         // ±0 keeps its sign (the kernel's r + r·z·… would give +0 for −0).
         return (x, 1.0);
     }
-    let mut xd = f64::from(x);
-    if xd.abs() <= FRAC_PI_4 {
-        // k = 0: the reduction below would give r = x exactly; skip its soft-float work
-        // (the yaw angles and half-angles of flight code mostly land here).
-        let (s, c) = kernel(xd);
-        return (s as f32, c as f32);
+    if x.abs() <= core::f32::consts::FRAC_PI_4 {
+        // k = 0: no reduction, and the f32 kernel instead of the f64 one: the yaw angles
+        // and half-angles of flight code mostly land here, and soft-float f64 costs the
+        // M4 about 2,300 instructions per call (the f32 kernel about 40).
+        return kernel_f32(x);
     }
+    let mut xd = f64::from(x);
     // At most two passes for any finite f32 (each leaves |xd| ≤ 2π + ulp(xd)/2, and
     // ulp(f32::MAX as f64) = 2⁷⁵); the bound on the loop is a guard only.
     let mut passes = 0;
@@ -134,6 +152,14 @@ mod tests {
         assert!(worst_ulps(4.0, 200_000) <= crate::tolerances::TRIG_ULPS);
         assert!(worst_ulps(1.0e4, 200_000) <= crate::tolerances::TRIG_ULPS);
         assert!(worst_ulps(1.0e8, 200_000) <= crate::tolerances::TRIG_ULPS);
+    }
+
+    /// The f32 kernel's range (|x| ≤ π/4), densely: every 1e6-th of it.
+    #[test]
+    fn f32_kernel_within_one_ulp() {
+        assert!(
+            worst_ulps(core::f64::consts::FRAC_PI_4, 1_000_000) <= crate::tolerances::TRIG_ULPS
+        );
     }
 
     #[test]
