@@ -99,6 +99,10 @@ FW_PEERS = {
 GATED = [
     "MEKF vs firmware C",
     "estimator per 10 ms cycle ≤ firmware C",
+    "Lee step (full feed-forward) + power distribution ≤ 2,000",
+    "Lee step (firmware-compatible) + power ≤ firmware C",
+    "Mahony ≤ its firmware-C peer",
+    "Madgwick ≤ its firmware-C peer",
 ]
 
 DESCRIPTION = {
@@ -409,8 +413,13 @@ def goals(res) -> list[tuple[str, str, str, str]]:
                      *verdict(lc["insn"] <= c["insn"], f"{lc['insn'] / c['insn']:.2f}× the C")))
     m = res.get("estimators/rfr/mahony")
     if m:
-        rows.append(("Mahony ≤ 144 instructions (the firmware's `sensfusion6UpdateQ`)", fmt_int(m["insn"]),
+        rows.append(("Mahony ≤ 144 instructions (the firmware's `sensfusion6UpdateQ` alone; the row "
+                     "includes the harness closure's argument loads)", fmt_int(m["insn"]),
                      *verdict(m["insn"] <= 144, f"{m['insn'] / 144:.2f}× the limit")))
+        mc = fw("estimators/rfr/mahony")
+        if mc:
+            rows.append(("Mahony ≤ its firmware-C peer (same harness call)", f"{fmt_int(m['insn'])} vs {fmt_int(mc['insn'])}",
+                         *verdict(m["insn"] <= mc["insn"], f"{m['insn'] / mc['insn']:.2f}× the C")))
     g, gc = res.get("estimators/rfr/madgwick"), fw("estimators/rfr/madgwick")
     if g and gc:
         rows.append(("Madgwick ≤ its firmware-C peer (same harness call)", f"{fmt_int(g['insn'])} vs {fmt_int(gc['insn'])}",
@@ -434,6 +443,10 @@ def goals(res) -> list[tuple[str, str, str, str]]:
 
     t = res.get("firmware/rfr/tick_1khz")
     if t:
+        rows.append(("full 1 kHz tick ≤ 3,000 instructions on average", fmt_int(t["insn"]),
+                     *verdict(t["insn"] <= 3000, f"{t['insn'] / 3000:.2f}× the limit")))
+        rows.append(("heaviest 1 kHz tick ≤ 12,000 instructions", fmt_int(t["max"]),
+                     *verdict(t["max"] <= 12000, f"{t['max'] / 12000:.2f}× the limit")))
         ok = t["cycles"] <= 0.05 * BUDGET
         rows.append(("full 1 kHz tick ≤ 5 % of 168 MHz (≤ 8,400 cycles est.), mean tick",
                      f"{fmt_int(t['cycles'])} cycles est. ({pct(t['cycles'])}); "

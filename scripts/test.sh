@@ -272,8 +272,10 @@ check_qemu() {
 check_bench_target() {
     # The on-target benchmark harness (issue 9): builds the benchmark firmware, runs it
     # twice on QEMU with the instruction-counting plugin, and fails unless every
-    # component was counted and both runs gave identical counts. Counts are printed,
-    # never compared with wall time or limits (BENCHMARKS.md reports against the goals).
+    # component was counted, both runs gave identical counts and every instruction-count
+    # goal in scripts/bench_report.py's GATED list is still met (a regression fails);
+    # counts are never compared with wall time. The firmware-C peers need the firmware
+    # snapshot (RFR_FW_SNAPSHOT); with CI set it is required.
     RFR_BENCH_RUNS=2 bash scripts/bench-target.sh
 }
 
