@@ -34,8 +34,6 @@ const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
 const TAU: f64 = core::f64::consts::TAU;
 /// 1/(2π) (f64).
 const FRAC_1_TAU: f64 = 1.0 / core::f64::consts::TAU;
-/// π/4 (f64): below it no reduction is needed.
-const FRAC_PI_4: f64 = core::f64::consts::FRAC_PI_4;
 /// Beyond this |x| the reduction by `k·π/2` would need |k| ≥ 2²⁸.
 const MEDIUM: f64 = 268_435_456.0;
 
