@@ -56,7 +56,10 @@ fn a_cut_log_is_read_up_to_the_cut_record() {
             d.offset
         );
         assert_eq!(records(&p.log), d.records_read);
-        assert!(is_prefix(&p.log, &l), "kept records differ from the intact log's");
+        assert!(
+            is_prefix(&p.log, &l),
+            "kept records differ from the intact log's"
+        );
         // Everything before the cut is kept: at most one record lost.
         let want = (total as f64 * frac) as usize;
         assert!(
