@@ -57,58 +57,49 @@ fn plan(
         p.fix(k, 0, *w)?;
     }
     p.rest(n - 1, waypoints[n - 1], 4)?;
-    let kkt = KktSolver::<f64, K>::new(&p)?;
+    // The KKT matrix (80×80 f64 plus its LU) is factored in boxed storage, never on
+    // the test thread's stack.
+    let mut kkt = Box::new(KktSolver::<f64, K>::UNFACTORED);
+    kkt.factor(&p)?;
     kkt.solve(&p)
-}
-
-fn run_big_stack(f: impl FnOnce() + Send + 'static) {
-    // The KKT matrix (80×80 f64 plus its LU) lives on the stack.
-    std::thread::Builder::new()
-        .stack_size(64 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap();
 }
 
 /// Planner with NaN/∞/subnormal/huge waypoints and durations: `Err` or a finite
 /// solution; a non-finite waypoint or a non-positive/non-finite duration is always an
-/// error. (Cases run on one thread with a large stack, see `run_big_stack`.)
+/// error.
 #[test]
 fn planner_with_nasty_waypoints_errs_or_is_finite() {
-    run_big_stack(|| {
-        let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
-            cases: 96,
-            failure_persistence: None,
-            rng_seed: RngSeed::Fixed(1114113),
-            ..ProptestConfig::default()
-        });
-        let strat = (
-            prop::collection::vec(v3(), 2..=PIECES + 1),
-            prop::collection::vec(nasty(), PIECES),
-            any::<bool>(),
-            nasty(),
-        );
-        runner
-            .run(&strat, |(wps, ds, given, total)| {
-                let n = wps.len();
-                let durations = given.then(|| &ds[..n - 1]);
-                let r = plan(&wps, durations, total);
-                let bad_wp = wps.iter().any(|w| !w.is_finite());
-                let bad_d = match durations {
-                    Some(d) => d.iter().any(|t| !(t.is_finite() && *t > 0.0)),
-                    None => !(total.is_finite() && total > 0.0),
-                };
-                if let Ok(sol) = r {
-                    prop_assert!(!bad_wp, "non-finite waypoint planned: {:?}", wps);
-                    prop_assert!(!bad_d, "bad durations planned: {:?} / {}", durations, total);
-                    prop_assert!(sol.is_finite());
-                    prop_assert!(sol.total_duration().is_finite());
-                }
-                Ok(())
-            })
-            .unwrap();
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
+        cases: 96,
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(1114113),
+        ..ProptestConfig::default()
     });
+    let strat = (
+        prop::collection::vec(v3(), 2..=PIECES + 1),
+        prop::collection::vec(nasty(), PIECES),
+        any::<bool>(),
+        nasty(),
+    );
+    runner
+        .run(&strat, |(wps, ds, given, total)| {
+            let n = wps.len();
+            let durations = given.then(|| &ds[..n - 1]);
+            let r = plan(&wps, durations, total);
+            let bad_wp = wps.iter().any(|w| !w.is_finite());
+            let bad_d = match durations {
+                Some(d) => d.iter().any(|t| !(t.is_finite() && *t > 0.0)),
+                None => !(total.is_finite() && total > 0.0),
+            };
+            if let Ok(sol) = r {
+                prop_assert!(!bad_wp, "non-finite waypoint planned: {:?}", wps);
+                prop_assert!(!bad_d, "bad durations planned: {:?} / {}", durations, total);
+                prop_assert!(sol.is_finite());
+                prop_assert!(sol.total_duration().is_finite());
+            }
+            Ok(())
+        })
+        .unwrap();
 }
 
 /// Known planner faults, each a specific typed error: NaN waypoint → `NonFinite`, zero
@@ -116,39 +107,37 @@ fn planner_with_nasty_waypoints_errs_or_is_finite() {
 /// waypoints with an allocated time → a rest-to-rest solution at that point.
 #[test]
 fn planner_fault_cases() {
-    run_big_stack(|| {
-        let a = Vector3::new(0.0, 0.0, 1.0);
-        let b = Vector3::new(1.0, 0.0, 1.0);
-        let nan = Vector3::new(f64::NAN, 0.0, 1.0);
-        assert!(matches!(
-            plan(&[a, nan, b], Some(&[1.0, 1.0]), 0.0),
-            Err(PlanError::NonFinite { .. })
-        ));
-        for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            assert!(
-                matches!(
-                    plan(&[a, b], Some(&[d]), 0.0),
-                    Err(PlanError::BadDuration { piece: 0 })
-                ),
-                "{d}"
-            );
-        }
-        // A subnormal duration is finite and > 0, but its time rows overflow (1/d⁴).
-        match plan(&[a, b], Some(&[1e-310]), 0.0) {
-            Ok(sol) => assert!(sol.is_finite()),
-            Err(e) => println!("subnormal duration: {e}"),
-        }
-        // Waypoints 1e300 m apart: allocate_durations overflows (√‖Δ‖ of ∞), which the
-        // problem must refuse rather than plan.
-        let far = Vector3::new(1e300, -1e300, 1e300);
-        match plan(&[a, far], None, 3.0) {
-            Ok(sol) => assert!(sol.is_finite()),
-            Err(e) => println!("1e300 m apart: {e}"),
-        }
-        let sol = plan(&[a, a, a], None, 2.0).expect("coincident waypoints");
-        assert!(sol.is_finite());
-        assert!((sol.eval(1.0, 0) - a).norm() < 1e-9);
-    });
+    let a = Vector3::new(0.0, 0.0, 1.0);
+    let b = Vector3::new(1.0, 0.0, 1.0);
+    let nan = Vector3::new(f64::NAN, 0.0, 1.0);
+    assert!(matches!(
+        plan(&[a, nan, b], Some(&[1.0, 1.0]), 0.0),
+        Err(PlanError::NonFinite { .. })
+    ));
+    for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            matches!(
+                plan(&[a, b], Some(&[d]), 0.0),
+                Err(PlanError::BadDuration { piece: 0 })
+            ),
+            "{d}"
+        );
+    }
+    // A subnormal duration is finite and > 0, but its time rows overflow (1/d⁴).
+    match plan(&[a, b], Some(&[1e-310]), 0.0) {
+        Ok(sol) => assert!(sol.is_finite()),
+        Err(e) => println!("subnormal duration: {e}"),
+    }
+    // Waypoints 1e300 m apart: allocate_durations overflows (√‖Δ‖ of ∞), which the
+    // problem must refuse rather than plan.
+    let far = Vector3::new(1e300, -1e300, 1e300);
+    match plan(&[a, far], None, 3.0) {
+        Ok(sol) => assert!(sol.is_finite()),
+        Err(e) => println!("1e300 m apart: {e}"),
+    }
+    let sol = plan(&[a, a, a], None, 2.0).expect("coincident waypoints");
+    assert!(sol.is_finite());
+    assert!((sol.eval(1.0, 0) - a).norm() < 1e-9);
 }
 
 proptest! {
