@@ -694,7 +694,10 @@ fn sysid(a: &SysidArgs) -> Result<()> {
 
 /// The identified quantities of a parameter set, one per line.
 fn print_identified(p: &sim::QuadrotorParams) {
-    println!("thrust coefficient   {:.4e} N/rpm²", p.thrust_coefficient);
+    println!(
+        "thrust coefficient   {:.4e} N/rpm²",
+        p.airframe.thrust_coefficient
+    );
     println!("torque offset        {:?} N·m", p.torque_offset);
     println!("linear drag          {:?} N/(m/s)", p.linear_drag);
 }
@@ -733,7 +736,7 @@ fn sysid_file(a: &SysidArgs) -> Result<()> {
             ));
         }
         let mut p = QuadrotorParams::crazyflie21_stock();
-        p.thrust_coefficient = kf.kf;
+        p.airframe.thrust_coefficient = kf.kf;
         let header = format!(
             "# Crazyflie 2.1 stock parameters with the thrust coefficient fitted by\n\
              #   rfr sysid {}\n\

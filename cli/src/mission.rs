@@ -255,8 +255,8 @@ fn plant_params(c: &FlightConfig) -> Result<QuadrotorParams> {
             bail!("{name} must be a positive number, got {v}");
         }
     }
-    p.mass *= c.mass_scale;
-    for row in p.inertia.iter_mut() {
+    p.airframe.mass *= c.mass_scale;
+    for row in p.airframe.inertia.iter_mut() {
         for v in row.iter_mut() {
             *v *= c.inertia_scale;
         }
@@ -273,14 +273,14 @@ fn plant_params(c: &FlightConfig) -> Result<QuadrotorParams> {
 
 /// The controller's model of the vehicle (nominal parameters, f32).
 fn controller_params(p: &QuadrotorParams) -> Params<f32> {
-    let mut c = Params::crazyflie(p.mass as f32);
+    let mut c = Params::crazyflie(p.airframe.mass as f32);
     c.inertia = Vector3::new(
-        p.inertia[0][0] as f32,
-        p.inertia[1][1] as f32,
-        p.inertia[2][2] as f32,
+        p.airframe.inertia[0][0] as f32,
+        p.airframe.inertia[1][1] as f32,
+        p.airframe.inertia[2][2] as f32,
     );
-    c.gravity = p.gravity as f32;
-    c.max_thrust = (4.0 * p.motor_max_thrust) as f32;
+    c.gravity = p.airframe.gravity as f32;
+    c.max_thrust = (4.0 * p.airframe.motor_max_thrust) as f32;
     c
 }
 

@@ -6,7 +6,7 @@
 //! `m (−kp∘eₓ − kd∘eᵥ − ki∘∫eₓ + a_ref + g e₃)`. The attitude gains are torques.
 
 use linalg::{Real, Vector3};
-use vehicle::cf21::{GRAVITY, INERTIA_DIAG, MASS_FIRMWARE, THRUST_MAX};
+use vehicle::Airframe;
 
 /// Controller gains. `Default` = the firmware's `ctrlLee` defaults (CRAZYFLIE.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,24 +109,35 @@ pub struct Params<T> {
 }
 
 impl<T: Real> Params<T> {
-    /// Crazyflie 2.1 with the given mass: inertia of Förster 2015 (ETH thesis),
-    /// 4 × 0.12 N thrust.
+    /// The controller's model of `airframe`: its mass, the diagonal of its inertia (the
+    /// controller assumes principal body axes), its gravity, four times its motor limit;
+    /// the default force limits (0.3 g vertical, 60° tilt).
+    pub fn from_airframe(airframe: &Airframe) -> Self {
+        let [jx, jy, jz] = airframe.inertia_diag();
+        Self {
+            mass: T::from_f64(airframe.mass),
+            inertia: v3(jx, jy, jz),
+            gravity: T::from_f64(airframe.gravity),
+            max_thrust: T::from_f64(4.0 * airframe.motor_max_thrust),
+            min_vertical_acc: T::from_f64(0.3 * airframe.gravity),
+            max_tilt_tan: T::from_f64(1.7320508075688772),
+        }
+    }
+
+    /// Crazyflie 2.1 ([`Airframe::crazyflie21_stock`]: Förster 2015 inertia,
+    /// 4 × 0.12 N thrust) with the given mass.
     pub fn crazyflie(mass: T) -> Self {
         Self {
             mass,
-            inertia: v3(INERTIA_DIAG[0], INERTIA_DIAG[1], INERTIA_DIAG[2]),
-            gravity: T::from_f64(GRAVITY),
-            max_thrust: T::from_f64(4.0 * THRUST_MAX),
-            min_vertical_acc: T::from_f64(0.3 * GRAVITY),
-            max_tilt_tan: T::from_f64(1.7320508075688772),
+            ..Self::from_airframe(&Airframe::crazyflie21_stock())
         }
     }
 }
 
 impl<T: Real> Default for Params<T> {
-    /// Crazyflie 2.1 at the firmware's default mass 0.029 kg.
+    /// [`Airframe::crazyflie21_firmware`]: the firmware's default mass 0.029 kg.
     fn default() -> Self {
-        Self::crazyflie(T::from_f64(MASS_FIRMWARE))
+        Self::from_airframe(&Airframe::crazyflie21_firmware())
     }
 }
 

@@ -18,7 +18,7 @@
 //! distorted by the clamp; there is no "air mode" (thrust is never raised).
 
 use linalg::{Real, Vector3};
-use vehicle::XMixer;
+use vehicle::{Airframe, XMixer};
 
 pub use vehicle::cf21::{ARM_LENGTH, THRUST2TORQUE, THRUST_MAX};
 pub use vehicle::motor::{compensate, MIN_COMPENSATION_VOLTAGE, VMOTOR2THRUST};
@@ -70,14 +70,20 @@ impl<T: Real> Default for Mixer<T> {
 }
 
 impl<T: Real> Mixer<T> {
-    /// The Crazyflie 2.1 with 2.1+ propellers, yaw-priority mixing.
-    pub fn crazyflie() -> Self {
+    /// The mixer of `airframe` (lever `arm/√2`, κ, motor limit), yaw-priority mixing.
+    pub fn from_airframe(airframe: &Airframe) -> Self {
         Self {
-            arm: T::from_f64(vehicle::cf21::LEVER),
-            thrust_to_torque: T::from_f64(THRUST2TORQUE),
-            thrust_max: T::from_f64(THRUST_MAX),
+            arm: T::from_f64(airframe.lever()),
+            thrust_to_torque: T::from_f64(airframe.torque_to_thrust),
+            thrust_max: T::from_f64(airframe.motor_max_thrust),
             mixing: Mixing::YawPriority,
         }
+    }
+
+    /// The Crazyflie 2.1 with 2.1+ propellers ([`Airframe::crazyflie21_stock`]),
+    /// yaw-priority mixing.
+    pub fn crazyflie() -> Self {
+        Self::from_airframe(&Airframe::crazyflie21_stock())
     }
 
     /// Thrust and torque produced by four motor forces (the forward map).

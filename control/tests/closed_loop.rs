@@ -289,7 +289,7 @@ fn integral_clamp_prevents_windup() {
 #[test]
 fn attitude_recovery_up_to_170_degrees() {
     let plant = nominal_plant();
-    let hover_thrust = plant.mass * plant.gravity;
+    let hover_thrust = plant.airframe.mass * plant.airframe.gravity;
     let mut worst = 0.0f64;
     for (i, axis) in random_axes(12, 5).into_iter().enumerate() {
         for deg in [30.0, 90.0, 150.0, 170.0] {
@@ -345,7 +345,7 @@ fn full_recovery_from_60_degree_tilt_and_1m_offset() {
         cl.run(3.0, &mut hold(p_ref));
         let err = (cl.x.position - p_ref).norm();
         let limited = cl.log.iter().any(|s| {
-            s.out.command.thrust >= 4.0 * plant.motor_max_thrust - 1e-9
+            s.out.command.thrust >= 4.0 * plant.airframe.motor_max_thrust - 1e-9
                 || s.pwm.contains(&65535)
                 || s.pwm.contains(&0)
         });
@@ -372,7 +372,7 @@ fn yaw_authority_is_sacrificed_before_roll_pitch() {
     let plant = nominal_plant();
     let qd = Quaternion::from_euler(0.35, 0.0, 1.5);
     let zd = qd.to_rotation_matrix().col(2);
-    let th = plant.mass * plant.gravity;
+    let th = plant.airframe.mass * plant.airframe.gravity;
     let mixer = Mixer::<f64>::crazyflie();
     let rp_fits = |c: &Command<f64>| {
         let (r, p) = (

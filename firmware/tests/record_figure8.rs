@@ -77,7 +77,7 @@ fn record() -> String {
     let mut x = quad.hover_state(Vector3::new(0.0, 0.0, Z));
     let mut lee = LeeController::new(
         LeeGains::<f64>::tuned(),
-        Params::crazyflie(p.mass),
+        Params::crazyflie(p.airframe.mass),
         Config::default(),
     );
     let mut imu = Imu::<f64>::new(

@@ -158,7 +158,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .samples
             .iter()
             .step_by(5)
-            .map(|x| (x.t, drift_bound(&jumps, x.t, params.gravity)))
+            .map(|x| (x.t, drift_bound(&jumps, x.t, params.airframe.gravity)))
             .collect();
         let curves = [
             Curve {

@@ -53,9 +53,8 @@
 
 use crate::poly4d::FlatOutput;
 use linalg::{Matrix3, Quaternion, Real, Vector3};
-use vehicle::cf21;
 use vehicle::flat::{unit_derivs, UnitDerivs};
-use vehicle::InverseX;
+use vehicle::{Airframe, InverseX};
 
 /// Vehicle constants the flatness map needs. Build with [`Vehicle::new`] (validated)
 /// or a Crazyflie preset.
@@ -163,32 +162,44 @@ impl<T: Real> Vehicle<T> {
         }
     }
 
-    /// Crazyflie 2.1 with total mass `mass` \[kg\]: Förster 2015 inertia, arm 0.046 m,
-    /// κ = 0.0069929 m (2.1+ props), g = 9.81, f_max = 0.12 N (CRAZYFLIE.md,
-    /// "Physical parameters"). `None` if `mass` is not finite and > 0.
-    pub fn crazyflie21(mass: T) -> Option<Self> {
-        let d = cf21::INERTIA_DIAG.map(T::from_f64);
+    /// The flatness map's view of `airframe` (mass, inertia, arm, κ, gravity, motor
+    /// limit converted to `T`), validated as by [`Vehicle::new`].
+    pub fn from_airframe(airframe: &Airframe) -> Result<Self, VehicleError> {
+        let f = T::from_f64;
         Self::new(
-            mass,
-            Matrix3::from_diagonal_array(d),
-            T::from_f64(cf21::ARM_LENGTH),
-            T::from_f64(cf21::THRUST2TORQUE),
-            T::from_f64(cf21::GRAVITY),
-            T::from_f64(cf21::THRUST_MAX),
+            f(airframe.mass),
+            Matrix3::from_fn(|i, k| f(airframe.inertia[i][k])),
+            f(airframe.arm_length),
+            f(airframe.torque_to_thrust),
+            f(airframe.gravity),
+            f(airframe.motor_max_thrust),
         )
-        .ok()
     }
 
-    /// The configuration of the shared flight logs: 34.7 g (data README).
+    /// Crazyflie 2.1 ([`Airframe::crazyflie21_stock`]: Förster 2015 inertia, arm
+    /// 0.046 m, κ = 0.0069929 m, g = 9.81, f_max = 0.12 N) with total mass `mass`
+    /// \[kg\]. `None` if `mass` is not finite and > 0.
+    pub fn crazyflie21(mass: T) -> Option<Self> {
+        let mut v = Self::from_airframe(&Airframe::crazyflie21_stock()).ok()?;
+        if !(mass.is_finite() && mass > T::ZERO) {
+            return None;
+        }
+        v.mass = mass;
+        Some(v)
+    }
+
+    /// The configuration of the shared flight logs ([`Airframe::crazyflie21_logging`]:
+    /// 34.7 g).
     pub fn crazyflie21_logging() -> Self {
-        let d = cf21::INERTIA_DIAG.map(T::from_f64);
+        let a = Airframe::crazyflie21_logging();
+        let f = T::from_f64;
         Self::build(
-            T::from_f64(cf21::MASS_LOGGING),
-            Matrix3::from_diagonal_array(d),
-            T::from_f64(cf21::ARM_LENGTH),
-            T::from_f64(cf21::THRUST2TORQUE),
-            T::from_f64(cf21::GRAVITY),
-            T::from_f64(cf21::THRUST_MAX),
+            f(a.mass),
+            Matrix3::from_fn(|i, k| f(a.inertia[i][k])),
+            f(a.arm_length),
+            f(a.torque_to_thrust),
+            f(a.gravity),
+            f(a.motor_max_thrust),
         )
     }
 

@@ -90,7 +90,7 @@ fn full_run_drift_is_explained_by_reference_jumps() {
         let r = run(&traj, &params, 1e-3, traj.duration(), Hold::Stage);
         assert_eq!(r.saturated_steps, 0);
         for smp in &r.samples {
-            let b = drift_bound(&jumps, smp.t, params.gravity);
+            let b = drift_bound(&jumps, smp.t, params.airframe.gravity);
             assert!(
                 smp.pos <= DRIFT_BOUND_FACTOR * b + OPENLOOP_SMOOTH_POS,
                 "×{s} t={:.3}: pos error {:e} > {DRIFT_BOUND_FACTOR}× explained {b:e}",
@@ -99,7 +99,7 @@ fn full_run_drift_is_explained_by_reference_jumps() {
             );
         }
         let last = r.samples.last().unwrap();
-        let b = drift_bound(&jumps, last.t, params.gravity);
+        let b = drift_bound(&jumps, last.t, params.airframe.gravity);
         assert!(
             last.pos >= DRIFT_EXPLAINED_MIN * b,
             "×{s}: final error {:e} far below the explained {b:e}",

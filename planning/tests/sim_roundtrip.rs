@@ -79,17 +79,15 @@ fn presets_match_the_simulator_parameters() {
     let p = QuadrotorParams::crazyflie21_stock();
     assert_eq!(
         vehicle_for::<f64>(&p),
-        Vehicle::crazyflie21(p.mass).unwrap()
+        Vehicle::crazyflie21(p.airframe.mass).unwrap()
     );
 }
 
 #[test]
 fn simulator_derivative_equals_reference_derivatives_on_aggressive_pieces() {
     // Motor limit raised so the simulator does not clamp the aggressive references.
-    let params = QuadrotorParams {
-        motor_max_thrust: 1.0,
-        ..QuadrotorParams::crazyflie21_logging()
-    };
+    let mut params = QuadrotorParams::crazyflie21_logging();
+    params.airframe.motor_max_thrust = 1.0;
     let quad = Quadrotor::<f64>::new(&params).unwrap();
     let vehicle = vehicle_for::<f64>(&params);
     let mut n = 0;

@@ -82,4 +82,6 @@ pub use params::LoadError;
 pub use params::{ParamError, QuadrotorParams};
 pub use planar::{Planar, PlanarState};
 pub use quadrotor::{MotorCommand, Quadrotor, QuadrotorDeriv, QuadrotorState, Wrench};
+/// The physical description [`QuadrotorParams`] wraps (from the `vehicle` crate).
+pub use vehicle::Airframe;
 pub use vertical::{Vertical, VerticalState};

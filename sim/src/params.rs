@@ -1,50 +1,30 @@
 //! Physical parameter sets of the Crazyflie 2.1, in SI units, each value with its source.
 //!
-//! The values are the constants of [`vehicle::cf21`]; this module adds the plain,
-//! serde-able configuration type the simulator and system identification exchange.
-//!
-//! [`QuadrotorParams`] is plain configuration (`f64`, serde-able, TOML with the `std`
-//! feature); [`crate::Quadrotor::new`] validates it and builds the typed model for
-//! `f32` or `f64`. Sources are the table "Physical parameters" of the project's
-//! CRAZYFLIE.md design notes, which collects them from the Bitcraze datasheet, the
-//! crazyflie-firmware platform defaults, the shared thrust-stand data and
-//! Förster 2015 (J. Förster, "System Identification of the Crazyflie 2.0 Nano
-//! Quadrocopter", BSc thesis, ETH Zürich, 2015).
+//! [`QuadrotorParams`] is the simulator's configuration: the vehicle's
+//! [`vehicle::Airframe`] (mass, inertia, geometry, motor limits — its docs give units and
+//! sources) plus what only the plant model has: the motor time constant and the
+//! aerodynamic terms that system identification fits. It is plain `f64` configuration,
+//! serde-able as one flat table (TOML with the `std` feature);
+//! [`crate::Quadrotor::new`] validates it and builds the typed model for `f32` or `f64`.
 //!
 //! What a parameter set cannot express: rotor gyroscopic and inertia reaction torques,
 //! ground effect, battery sag, thrust depending on airspeed. Those are not modelled.
+
+pub use vehicle::ParamError;
+use vehicle::{airframe, Airframe};
 
 /// Quadrotor parameters (SI units). Aerodynamic coefficients default to zero; the
 /// `flightlog` system identification fits them and writes a file of this type.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(from = "flat::Flat", into = "flat::Flat"))]
 pub struct QuadrotorParams {
-    /// Total mass \[kg\].
-    pub mass: f64,
-    /// Inertia about the centre of mass, body frame, symmetric positive definite
-    /// \[kg·m²\], rows. Source: Förster 2015 (diagonal (16.571710, 16.655602, 29.261652)e-6).
-    pub inertia: [[f64; 3]; 3],
-    /// Centre → motor distance \[m\]; per-axis lever `arm_length/√2` (X layout).
-    /// Source: crazyflie-firmware platform defaults (`ARM_LENGTH` 0.046).
-    pub arm_length: f64,
-    /// Thrust coefficient `kf` in `f = kf·rpm²` \[N/rpm²\]. Source: fit to the shared
-    /// thrust-stand CSV (≈2.2e-10, stock 2.1 propellers); hover balance on the shared
-    /// flights agrees.
-    pub thrust_coefficient: f64,
-    /// Yaw torque per unit thrust κ \[m\]: `τz = κ(−f1 + f2 − f3 + f4)`. Source:
-    /// crazyflie-firmware platform defaults (`THRUST2TORQUE` 0.0069929, 2.1+ props; the
-    /// legacy props' 0.005964552 is from Förster 2015).
-    pub torque_to_thrust: f64,
-    /// Maximum thrust of one motor \[N\]; the rpm limit is `sqrt(max/kf)`. Source:
-    /// firmware `THRUST_MAX` 0.12 N / thrust stand (≈12.5 g at PWM 64000).
-    pub motor_max_thrust: f64,
+    /// The vehicle: mass, inertia, arm, thrust coefficient, κ, motor limit, gravity.
+    pub airframe: Airframe,
     /// First-order motor time constant \[s\] (rotor speed follows its command as
     /// `ṙpm = (cmd − rpm)/τ`); 0 = instantaneous. Source: none in the design notes —
     /// default 0 until system identification fits it.
     pub motor_time_constant: f64,
-    /// Gravitational acceleration \[m/s²\]. Source: firmware `GRAVITY_MAGNITUDE` 9.81.
-    pub gravity: f64,
     /// Linear drag, body frame: `F_b = −diag(d) v_b` \[N/(m/s)\]. Default 0 (sysid).
     pub linear_drag: [f64; 3],
     /// Moment from body-frame horizontal velocity (rotor drag / blade flapping):
@@ -55,105 +35,62 @@ pub struct QuadrotorParams {
     pub torque_offset: [f64; 3],
 }
 
-use vehicle::cf21;
-
 impl QuadrotorParams {
-    /// Crazyflie 2.1, stock: 27 g (Bitcraze datasheet; the firmware default is 29 g),
-    /// Förster 2015 inertia, no aerodynamic terms.
-    pub fn crazyflie21_stock() -> Self {
+    /// `airframe` with no motor lag and no aerodynamic terms.
+    pub const fn with_airframe(airframe: Airframe) -> Self {
         Self {
-            mass: cf21::MASS_STOCK,
-            inertia: cf21::INERTIA,
-            arm_length: cf21::ARM_LENGTH,
-            thrust_coefficient: cf21::THRUST_COEFFICIENT,
-            torque_to_thrust: cf21::THRUST2TORQUE,
-            motor_max_thrust: cf21::THRUST_MAX,
+            airframe,
             motor_time_constant: 0.0,
-            gravity: cf21::GRAVITY,
             linear_drag: [0.0; 3],
             velocity_moment: [[0.0; 2]; 3],
             torque_offset: [0.0; 3],
         }
     }
 
-    /// The configuration of the shared flight logs: 34.7 g with RPM deck, uSD deck and
-    /// battery (data README); inertia still Förster 2015 (the decks' contribution was
-    /// not measured — a known approximation), no aerodynamic terms until sysid.
+    /// Crazyflie 2.1, stock ([`Airframe::crazyflie21_stock`]: 27 g, Förster 2015
+    /// inertia), no aerodynamic terms.
+    pub fn crazyflie21_stock() -> Self {
+        Self::with_airframe(Airframe::crazyflie21_stock())
+    }
+
+    /// The configuration of the shared flight logs ([`Airframe::crazyflie21_logging`]:
+    /// 34.7 g), no aerodynamic terms until sysid.
     pub fn crazyflie21_logging() -> Self {
-        Self {
-            mass: cf21::MASS_LOGGING,
-            ..Self::crazyflie21_stock()
-        }
+        Self::with_airframe(Airframe::crazyflie21_logging())
     }
 
     /// Per-axis lever arm `arm_length/√2` \[m\].
     pub fn lever(&self) -> f64 {
-        self.arm_length * core::f64::consts::FRAC_1_SQRT_2
+        self.airframe.lever()
     }
 
     /// Maximum rotor speed \[rpm\], `sqrt(motor_max_thrust / kf)`.
     pub fn max_rpm(&self) -> f64 {
-        libm_sqrt(self.motor_max_thrust / self.thrust_coefficient)
+        self.airframe.max_rpm()
     }
 
-    /// Checks every field: finite, mass/arm/kf/max thrust positive, κ/τ/g/drag not
-    /// negative, inertia symmetric positive definite.
+    /// Checks every field: the airframe ([`Airframe::validate`]), then the motor time
+    /// constant and drag not negative, the other aerodynamic terms finite.
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("mass", self.mass)?;
-        positive("arm_length", self.arm_length)?;
-        positive("thrust_coefficient", self.thrust_coefficient)?;
-        positive("motor_max_thrust", self.motor_max_thrust)?;
-        non_negative("torque_to_thrust", self.torque_to_thrust)?;
-        non_negative("motor_time_constant", self.motor_time_constant)?;
-        non_negative("gravity", self.gravity)?;
+        self.airframe.validate()?;
+        airframe::non_negative("motor_time_constant", self.motor_time_constant)?;
         for d in self.linear_drag {
-            non_negative("linear_drag", d)?;
+            airframe::non_negative("linear_drag", d)?;
         }
         for row in self.velocity_moment {
             for v in row {
-                finite("velocity_moment", v)?;
+                airframe::finite("velocity_moment", v)?;
             }
         }
         for v in self.torque_offset {
-            finite("torque_offset", v)?;
-        }
-        let j = &self.inertia;
-        for row in j {
-            for v in row {
-                finite("inertia", *v)?;
-            }
-        }
-        let scale = j[0][0].abs() + j[1][1].abs() + j[2][2].abs();
-        for (a, b) in [(0, 1), (0, 2), (1, 2)] {
-            if (j[a][b] - j[b][a]).abs() > 1e-9 * scale {
-                return Err(ParamError::InertiaNotSymmetric);
-            }
-        }
-        // Sylvester's criterion on the leading minors.
-        let m1 = j[0][0];
-        let m2 = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let m3 = det3(j);
-        if !(m1 > 0.0 && m2 > 0.0 && m3 > 0.0) {
-            return Err(ParamError::InertiaNotPositiveDefinite);
+            airframe::finite("torque_offset", v)?;
         }
         Ok(())
     }
 
     /// Inverse of the inertia (adjugate / determinant); `None` unless validated.
     pub(crate) fn inertia_inverse(&self) -> Option<[[f64; 3]; 3]> {
-        let j = &self.inertia;
-        let d = det3(j);
-        if !(d.is_finite() && d > 0.0) {
-            return None;
-        }
-        let c = |r0: usize, c0: usize, r1: usize, c1: usize| {
-            j[r0][c0] * j[r1][c1] - j[r0][c1] * j[r1][c0]
-        };
-        Some([
-            [c(1, 1, 2, 2) / d, -c(0, 1, 2, 2) / d, c(0, 1, 1, 2) / d],
-            [-c(1, 0, 2, 2) / d, c(0, 0, 2, 2) / d, -c(0, 0, 1, 2) / d],
-            [c(1, 0, 2, 1) / d, -c(0, 0, 2, 1) / d, c(0, 0, 1, 1) / d],
-        ])
+        self.airframe.inertia_inverse()
     }
 }
 
@@ -164,80 +101,67 @@ impl Default for QuadrotorParams {
     }
 }
 
-fn det3(j: &[[f64; 3]; 3]) -> f64 {
-    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
-        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
-        + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
-}
+/// The file format: every field in one flat table, in this order (the physical
+/// constants first), so a parameter file reads as before the airframe was split out.
+#[cfg(feature = "serde")]
+mod flat {
+    use super::{Airframe, QuadrotorParams};
 
-fn libm_sqrt(x: f64) -> f64 {
-    <f64 as linalg::Real>::sqrt(x)
-}
-
-fn finite(field: &'static str, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError::NonFinite { field })
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(super) struct Flat {
+        mass: f64,
+        inertia: [[f64; 3]; 3],
+        arm_length: f64,
+        thrust_coefficient: f64,
+        torque_to_thrust: f64,
+        motor_max_thrust: f64,
+        motor_time_constant: f64,
+        gravity: f64,
+        linear_drag: [f64; 3],
+        velocity_moment: [[f64; 2]; 3],
+        torque_offset: [f64; 3],
     }
-}
-fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::NotPositive { field })
-    }
-}
-fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError> {
-    finite(field, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::Negative { field })
-    }
-}
 
-/// An invalid parameter value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ParamError {
-    /// The field holds NaN or ±∞.
-    NonFinite {
-        /// Field name.
-        field: &'static str,
-    },
-    /// The field must be > 0.
-    NotPositive {
-        /// Field name.
-        field: &'static str,
-    },
-    /// The field must be ≥ 0.
-    Negative {
-        /// Field name.
-        field: &'static str,
-    },
-    /// `inertia` is not symmetric (relative tolerance 1e-9 of its trace).
-    InertiaNotSymmetric,
-    /// `inertia` is not positive definite.
-    InertiaNotPositiveDefinite,
-}
+    impl From<Flat> for QuadrotorParams {
+        fn from(f: Flat) -> Self {
+            Self {
+                airframe: Airframe {
+                    mass: f.mass,
+                    inertia: f.inertia,
+                    arm_length: f.arm_length,
+                    thrust_coefficient: f.thrust_coefficient,
+                    torque_to_thrust: f.torque_to_thrust,
+                    motor_max_thrust: f.motor_max_thrust,
+                    gravity: f.gravity,
+                },
+                motor_time_constant: f.motor_time_constant,
+                linear_drag: f.linear_drag,
+                velocity_moment: f.velocity_moment,
+                torque_offset: f.torque_offset,
+            }
+        }
+    }
 
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ParamError::NonFinite { field } => write!(f, "parameter `{field}` is not finite"),
-            ParamError::NotPositive { field } => write!(f, "parameter `{field}` must be > 0"),
-            ParamError::Negative { field } => write!(f, "parameter `{field}` must be >= 0"),
-            ParamError::InertiaNotSymmetric => f.write_str("parameter `inertia` is not symmetric"),
-            ParamError::InertiaNotPositiveDefinite => {
-                f.write_str("parameter `inertia` is not positive definite")
+    impl From<QuadrotorParams> for Flat {
+        fn from(p: QuadrotorParams) -> Self {
+            let a = p.airframe;
+            Self {
+                mass: a.mass,
+                inertia: a.inertia,
+                arm_length: a.arm_length,
+                thrust_coefficient: a.thrust_coefficient,
+                torque_to_thrust: a.torque_to_thrust,
+                motor_max_thrust: a.motor_max_thrust,
+                motor_time_constant: p.motor_time_constant,
+                gravity: a.gravity,
+                linear_drag: p.linear_drag,
+                velocity_moment: p.velocity_moment,
+                torque_offset: p.torque_offset,
             }
         }
     }
 }
-
-#[cfg(feature = "std")]
-impl std::error::Error for ParamError {}
 
 #[cfg(feature = "std")]
 mod io {

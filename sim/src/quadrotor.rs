@@ -117,15 +117,15 @@ impl<T: Real> Quadrotor<T> {
             .ok_or(ParamError::InertiaNotPositiveDefinite)?;
         let vm = p.velocity_moment;
         Ok(Self {
-            mass: T::from_f64(p.mass),
-            inv_mass: T::from_f64(1.0 / p.mass),
-            inertia: m3(&p.inertia),
+            mass: T::from_f64(p.airframe.mass),
+            inv_mass: T::from_f64(1.0 / p.airframe.mass),
+            inertia: m3(&p.airframe.inertia),
             inertia_inv: m3(&jinv),
             mixer: XMixer {
                 lever: T::from_f64(p.lever()),
-                kappa: T::from_f64(p.torque_to_thrust),
+                kappa: T::from_f64(p.airframe.torque_to_thrust),
             },
-            kf: T::from_f64(p.thrust_coefficient),
+            kf: T::from_f64(p.airframe.thrust_coefficient),
             max_rpm: T::from_f64(p.max_rpm()),
             tau_m: T::from_f64(p.motor_time_constant),
             inv_tau_m: if p.motor_time_constant > 0.0 {
@@ -133,7 +133,7 @@ impl<T: Real> Quadrotor<T> {
             } else {
                 T::ZERO
             },
-            gravity: T::from_f64(p.gravity),
+            gravity: T::from_f64(p.airframe.gravity),
             drag: v3(p.linear_drag),
             velocity_moment: core::array::from_fn(|i| {
                 [T::from_f64(vm[i][0]), T::from_f64(vm[i][1])]
@@ -141,7 +141,8 @@ impl<T: Real> Quadrotor<T> {
             torque_offset: v3(p.torque_offset),
             has_aero: p.linear_drag.iter().any(|d| *d != 0.0)
                 || vm.iter().flatten().any(|m| *m != 0.0),
-            diagonal_inertia: (0..3).all(|i| (0..3).all(|j| i == j || p.inertia[i][j] == 0.0)),
+            diagonal_inertia: (0..3)
+                .all(|i| (0..3).all(|j| i == j || p.airframe.inertia[i][j] == 0.0)),
         })
     }
 

@@ -450,8 +450,8 @@ fn fast_paths_agree_with_the_general_path() {
     let fast = QuadrotorParams::crazyflie21_logging();
     let mut general = fast.clone();
     general.linear_drag = [0.0, 0.0, 1e-300];
-    general.inertia[0][1] = 1e-300;
-    general.inertia[1][0] = 1e-300;
+    general.airframe.inertia[0][1] = 1e-300;
+    general.airframe.inertia[1][0] = 1e-300;
     let (a, b) = (
         Quadrotor::<f64>::new(&fast).unwrap(),
         Quadrotor::<f64>::new(&general).unwrap(),

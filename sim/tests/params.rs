@@ -14,16 +14,19 @@ fn presets_are_valid_and_differ_only_in_mass() {
     let l = QuadrotorParams::crazyflie21_logging();
     s.validate().unwrap();
     l.validate().unwrap();
-    assert_eq!(s.mass, 0.027);
-    assert_eq!(l.mass, 0.0347);
+    assert_eq!(s.airframe.mass, 0.027);
+    assert_eq!(l.airframe.mass, 0.0347);
     assert_eq!(
         QuadrotorParams {
-            mass: 0.027,
+            airframe: vehicle::Airframe {
+                mass: 0.027,
+                ..l.airframe
+            },
             ..l.clone()
         },
         s
     );
-    assert_eq!(l.inertia[2][2], 29.261652e-6);
+    assert_eq!(l.airframe.inertia[2][2], 29.261652e-6);
     let expect = (0.12f64 / 2.2e-10).sqrt();
     assert!((l.max_rpm() - expect).abs() <= sim::tolerances::ALGEBRA_REL * expect);
 }
@@ -120,13 +123,13 @@ fn bad_files_give_typed_errors() {
 #[test]
 fn inertia_validation() {
     let mut p = QuadrotorParams::crazyflie21_logging();
-    p.inertia[0][1] = 1e-6;
+    p.airframe.inertia[0][1] = 1e-6;
     assert_eq!(p.validate(), Err(ParamError::InertiaNotSymmetric));
-    p.inertia[1][0] = 1e-6;
+    p.airframe.inertia[1][0] = 1e-6;
     p.validate().unwrap();
-    p.inertia = [[1e-5, 2e-5, 0.0], [2e-5, 1e-5, 0.0], [0.0, 0.0, 1e-5]];
+    p.airframe.inertia = [[1e-5, 2e-5, 0.0], [2e-5, 1e-5, 0.0], [0.0, 0.0, 1e-5]];
     assert_eq!(p.validate(), Err(ParamError::InertiaNotPositiveDefinite));
-    p.inertia[2][2] = f64::NAN;
+    p.airframe.inertia[2][2] = f64::NAN;
     assert_eq!(
         p.validate(),
         Err(ParamError::NonFinite { field: "inertia" })
@@ -138,12 +141,12 @@ fn inertia_validation() {
 fn products_of_inertia_are_honoured() {
     // A full inertia: the cached inverse must invert it.
     let mut p = QuadrotorParams::crazyflie21_logging();
-    p.inertia = [
+    p.airframe.inertia = [
         [16e-6, 1e-6, -0.5e-6],
         [1e-6, 17e-6, 0.3e-6],
         [-0.5e-6, 0.3e-6, 29e-6],
     ];
-    p.gravity = 0.0;
+    p.airframe.gravity = 0.0;
     let quad = Quadrotor::<f64>::new(&p).unwrap();
     let mut x = quad.hover_state(linalg::Vector3::zeros());
     x.omega = linalg::Vector3::new(1.0, -2.0, 3.0);

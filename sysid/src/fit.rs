@@ -20,7 +20,7 @@ use sim::QuadrotorParams;
 pub fn rpm_torque(p: &QuadrotorParams, kf: f64, rpm: &[f64; 4]) -> Vector3<f64> {
     let f: [f64; 4] = core::array::from_fn(|i| kf * rpm[i] * rpm[i]);
     let l = p.lever();
-    let k = p.torque_to_thrust;
+    let k = p.airframe.torque_to_thrust;
     Vector3::new(
         l * (-f[0] - f[1] + f[2] + f[3]),
         l * (-f[0] + f[1] + f[2] - f[3]),
@@ -29,7 +29,7 @@ pub fn rpm_torque(p: &QuadrotorParams, kf: f64, rpm: &[f64; 4]) -> Vector3<f64> 
 }
 
 fn inertia(p: &QuadrotorParams) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| p.inertia[i][j])
+    Matrix3::from_fn(|i, j| p.airframe.inertia[i][j])
 }
 
 /// One sample of the rotational and translational residuals.
@@ -55,7 +55,7 @@ pub fn residuals(f: &Flight, p: &QuadrotorParams, kf: f64) -> Vec<Residual> {
             let w = f.gyro[i];
             let torque = j * wd + w.cross(&(j * w)) - rpm_torque(p, kf, &f.rpm[i]);
             let thrust: f64 = f.rpm[i].iter().map(|r| kf * r * r).sum();
-            let force = f.acc[i] * p.mass - Vector3::new(0.0, 0.0, thrust);
+            let force = f.acc[i] * p.airframe.mass - Vector3::new(0.0, 0.0, thrust);
             Some(Residual {
                 i,
                 torque,
@@ -84,10 +84,10 @@ pub fn hover_check(f: &Flight, p: &QuadrotorParams, kf_stand: f64) -> HoverCheck
     let (mut sxy, mut sxx, mut ratio, mut n) = (0.0, 0.0, 0.0, 0usize);
     for i in (0..f.len()).filter(|&i| f.airborne[i]) {
         let s2: f64 = f.rpm[i].iter().map(|r| r * r).sum();
-        let y = p.mass * f.acc[i].z();
+        let y = p.airframe.mass * f.acc[i].z();
         sxy += s2 * y;
         sxx += s2 * s2;
-        ratio += kf_stand * s2 / (p.mass * p.gravity);
+        ratio += kf_stand * s2 / (p.airframe.mass * p.airframe.gravity);
         n += 1;
     }
     HoverCheck {
@@ -104,7 +104,7 @@ pub fn kf_from_flights(flights: &[&Flight], p: &QuadrotorParams) -> f64 {
     for f in flights {
         for i in (0..f.len()).filter(|&i| f.airborne[i]) {
             let s2: f64 = f.rpm[i].iter().map(|r| r * r).sum();
-            sxy += s2 * p.mass * f.acc[i].z();
+            sxy += s2 * p.airframe.mass * f.acc[i].z();
             sxx += s2 * s2;
         }
     }
@@ -141,7 +141,10 @@ impl AeroFit {
     /// The parameter set with these terms applied to `base`.
     pub fn params(&self, base: &QuadrotorParams) -> QuadrotorParams {
         QuadrotorParams {
-            thrust_coefficient: self.kf,
+            airframe: sim::Airframe {
+                thrust_coefficient: self.kf,
+                ..base.airframe
+            },
             torque_offset: self.torque_offset,
             velocity_moment: self.velocity_moment,
             linear_drag: self.linear_drag,

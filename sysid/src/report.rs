@@ -72,7 +72,7 @@ pub fn identify(data: &Path) -> Result<Identification, SysidError> {
             let (mut s, mut n) = (0.0, 0usize);
             for i in (0..f.len()).filter(|&i| f.airborne[i]) {
                 let t: f64 = f.pwm[i].iter().map(|&u| p.thrust(u, f.vbat[i])).sum();
-                s += t / (base.mass * f.acc[i].z());
+                s += t / (base.airframe.mass * f.acc[i].z());
                 n += 1;
             }
             pwm_on_flights.push((f.name.clone(), p.model, s / n.max(1) as f64));
@@ -333,10 +333,8 @@ pub mod names {
 
 /// Runs the k-step validation on every flight with the LOO parameters of `id`.
 pub fn validate(id: &Identification) -> Result<Vec<FlightValidation>, SysidError> {
-    let naive = QuadrotorParams {
-        thrust_coefficient: id.stand_kf.kf,
-        ..QuadrotorParams::crazyflie21_logging()
-    };
+    let mut naive = QuadrotorParams::crazyflie21_logging();
+    naive.airframe.thrust_coefficient = id.stand_kf.kf;
     let base = QuadrotorParams::crazyflie21_logging();
     let mut out = Vec::new();
     for (f, (loo, _)) in id.flights.iter().zip(&id.loo) {

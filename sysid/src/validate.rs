@@ -125,7 +125,7 @@ struct Trim {
 
 impl Trim {
     fn new(f: &Flight, p: &QuadrotorParams) -> Self {
-        let res = residuals(f, p, p.thrust_coefficient);
+        let res = residuals(f, p, p.airframe.thrust_coefficient);
         let mut sum = vec![Vector3::zeros(); f.len() + 1];
         let mut cnt = vec![0usize; f.len() + 1];
         let mut by_i = vec![None; f.len()];

@@ -121,7 +121,10 @@ fn committed_parameter_file_matches_a_fresh_fit() {
     let fresh = &id.params;
     let close = |a: f64, b: f64| (a - b).abs() <= tol::PARAMS_REL * a.abs().max(b.abs()).max(1e-30);
     assert!(
-        close(committed.thrust_coefficient, fresh.thrust_coefficient),
+        close(
+            committed.airframe.thrust_coefficient,
+            fresh.airframe.thrust_coefficient
+        ),
         "stale: rerun `cargo run -p sysid --release -- fit $RFR_DATA`"
     );
     for ax in 0..3 {
@@ -143,5 +146,5 @@ fn committed_parameter_file_matches_a_fresh_fit() {
             );
         }
     }
-    assert_eq!(committed.mass, 0.0347);
+    assert_eq!(committed.airframe.mass, 0.0347);
 }

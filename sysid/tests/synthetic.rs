@@ -12,8 +12,10 @@ const DT: f64 = 0.002;
 const N: usize = 6000;
 
 fn truth() -> QuadrotorParams {
+    let mut airframe = sim::Airframe::crazyflie21_logging();
+    airframe.thrust_coefficient = 2.16e-10;
     QuadrotorParams {
-        thrust_coefficient: 2.16e-10,
+        airframe,
         torque_offset: [-2.5e-4, 1.2e-4, 4.0e-5],
         velocity_moment: [[1.0e-5, 3.8e-4], [-6.5e-4, 2.0e-5], [-1.0e-5, 2.0e-5]],
         linear_drag: [1.4e-2, 1.2e-2, 7.0e-3],
@@ -72,8 +74,8 @@ fn fly(p: &QuadrotorParams) -> Flight {
             3e-5 * (23.0 * t).cos(),
             1e-5 * (11.0 * t).sin(),
         );
-        let thrust = p.mass
-            * (p.gravity - 1.5 * (x.position.z() - 0.7) - 1.0 * x.velocity.z()
+        let thrust = p.airframe.mass
+            * (p.airframe.gravity - 1.5 * (x.position.z() - 0.7) - 1.0 * x.velocity.z()
                 + 0.6 * (3.0 * t).sin());
         let forces = quad.forces_from_wrench(&Wrench { thrust, torque });
         let rpm: [f64; 4] = core::array::from_fn(|k| quad.force_to_rpm(forces[k]));
@@ -107,7 +109,11 @@ fn fit_recovers_known_aerodynamic_terms() {
     eprintln!("fit: {a:?}");
     let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
     // ω̇ from the local quadratic fit is the only approximation: tight bounds.
-    assert!(rel(a.kf, p.thrust_coefficient) < 1e-3, "kf {:e}", a.kf);
+    assert!(
+        rel(a.kf, p.airframe.thrust_coefficient) < 1e-3,
+        "kf {:e}",
+        a.kf
+    );
     for ax in 0..3 {
         assert!(
             (a.torque_offset[ax] - p.torque_offset[ax]).abs() < 2e-6,
@@ -144,7 +150,7 @@ fn hover_check_recovers_kf() {
     let h = fit::hover_check(&flight, &QuadrotorParams::crazyflie21_logging(), 2.3e-10);
     // m a_z = kf Σrpm² − d_z v_bz: the drag term is small, so kf within 1 %.
     assert!(
-        (h.kf_flight / p.thrust_coefficient - 1.0).abs() < 0.01,
+        (h.kf_flight / p.airframe.thrust_coefficient - 1.0).abs() < 0.01,
         "{:e}",
         h.kf_flight
     );

@@ -1,6 +1,9 @@
 //! The one description of the Bitcraze Crazyflie 2.1 that the rest of rfr shares:
 //!
 //! * [`cf21`] — its physical constants in SI units, each with its source;
+//! * [`airframe`] — [`Airframe`], the one parameter type built from them (mass,
+//!   inertia, arm, κ, motor limit and thrust coefficient) that `sim`, `control` and
+//!   `planning` start from;
 //! * [`mixer`] — the X-layout mixer: motor forces → thrust and body torque
 //!   ([`XMixer::wrench`]) and back ([`XMixer::forces`], [`InverseX::forces`]);
 //! * [`motor`] — the motor maps: `f = kf·rpm²`, force ↔ PWM, the firmware's
@@ -22,6 +25,7 @@
 #![deny(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
+pub mod airframe;
 pub mod cf21;
 pub mod flat;
 pub mod mixer;
@@ -29,5 +33,6 @@ pub mod motor;
 #[cfg(test)]
 mod tolerances;
 
+pub use airframe::{Airframe, ParamError};
 pub use flat::{flat_attitude, unit_derivs, FlatAttitude, UnitDerivs};
 pub use mixer::{InverseX, XMixer};

@@ -40,8 +40,8 @@ pub fn nominal_plant() -> QuadrotorParams {
 /// time constant.
 pub fn mismatched_plant() -> QuadrotorParams {
     let mut p = nominal_plant();
-    p.mass *= 1.1;
-    for row in p.inertia.iter_mut() {
+    p.airframe.mass *= 1.1;
+    for row in p.airframe.inertia.iter_mut() {
         for v in row.iter_mut() {
             *v *= 1.2;
         }
@@ -52,18 +52,7 @@ pub fn mismatched_plant() -> QuadrotorParams {
 
 /// The controller's model: always the nominal plant.
 pub fn controller_params<T: Real>() -> Params<T> {
-    let p = nominal_plant();
-    Params {
-        mass: T::from_f64(p.mass),
-        inertia: Vector3::new(
-            T::from_f64(p.inertia[0][0]),
-            T::from_f64(p.inertia[1][1]),
-            T::from_f64(p.inertia[2][2]),
-        ),
-        gravity: T::from_f64(p.gravity),
-        max_thrust: T::from_f64(4.0 * p.motor_max_thrust),
-        ..Params::crazyflie(T::from_f64(p.mass))
-    }
+    Params::from_airframe(&nominal_plant().airframe)
 }
 
 /// One logged control step (controller rate).

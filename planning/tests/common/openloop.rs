@@ -11,16 +11,7 @@ use sim::{
 
 /// The flatness vehicle with exactly the simulator's constants.
 pub fn vehicle_for<T: Real>(p: &QuadrotorParams) -> Vehicle<T> {
-    let j = linalg::Matrix3::from_fn(|i, k| T::from_f64(p.inertia[i][k]));
-    Vehicle::new(
-        T::from_f64(p.mass),
-        j,
-        T::from_f64(p.arm_length),
-        T::from_f64(p.torque_to_thrust),
-        T::from_f64(p.gravity),
-        T::from_f64(p.motor_max_thrust),
-    )
-    .expect("simulator parameters are valid")
+    Vehicle::from_airframe(&p.airframe).expect("simulator parameters are valid")
 }
 
 /// The simulator state that the flat state describes (motors at the nominal speeds).

@@ -18,15 +18,15 @@ pub fn full_params() -> QuadrotorParams {
 
 /// A torque-free rigid body: gravity 0, motors off.
 pub fn torque_free(inertia_diag: [f64; 3]) -> QuadrotorParams {
-    QuadrotorParams {
+    QuadrotorParams::with_airframe(vehicle::Airframe {
         inertia: [
             [inertia_diag[0], 0.0, 0.0],
             [0.0, inertia_diag[1], 0.0],
             [0.0, 0.0, inertia_diag[2]],
         ],
         gravity: 0.0,
-        ..QuadrotorParams::crazyflie21_logging()
-    }
+        ..vehicle::Airframe::crazyflie21_logging()
+    })
 }
 
 /// `|a − b| ≤ ALGEBRA_REL · max(|a|, |b|)`.
