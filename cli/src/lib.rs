@@ -1,13 +1,13 @@
-//! Library side of the `rfr` command: scenarios, the simulated mission loop, reports.
-//! The binary (`src/main.rs`) is a thin clap front end over these modules.
+//! Library side of the `rfr` command: reports (plots, HTML, CSV) and MeshCat. The
+//! missions, replays and sweeps are the `mission` crate's; the binary (`src/main.rs`) is
+//! a clap front end over both.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod meshcat;
-pub mod mission;
-pub mod plan;
 pub mod raster;
-pub mod replay;
 pub mod report;
-pub mod scenario;
-pub mod sweep;
+
+/// `rfr plan`'s file format and planner (the `mission` crate's; re-exported for the
+/// fuzz harness).
+pub use mission::plan;

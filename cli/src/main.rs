@@ -5,8 +5,9 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
-use rfr::mission::{self, EstimatorKind, FlightConfig};
-use rfr::{report, scenario};
+use mission::flight::{self, EstimatorKind, FlightConfig};
+use mission::scenario;
+use rfr::report;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -189,12 +190,12 @@ fn parse_motor_fault(s: &str) -> Result<(usize, f64), String> {
 }
 
 impl FaultArgs {
-    fn faults(&self) -> mission::Faults {
+    fn faults(&self) -> flight::Faults {
         let mut motor_scale = [self.motor_constant_scale; 4];
         if let Some((m, k)) = self.motor_fault {
             motor_scale[m - 1] *= k;
         }
-        mission::Faults {
+        flight::Faults {
             imu_bias: self.imu_bias.unwrap_or([0.0; 6]),
             init_tilt_deg: [self.init_tilt_deg, self.init_tilt_azimuth_deg],
             flow_dropouts: self.flow_dropout.clone(),
@@ -234,8 +235,8 @@ struct SweepArgs {
     /// inertia, motor-constant, noise, imu-bias, init-tilt, flow-dropout, tof-outliers,
     /// motor-fault (flow-dropout and tof-outliers act on the MEKF only). Ranges:
     /// cli/src/sweep.rs, `ranges`.
-    #[arg(long, default_value = "all", value_parser = rfr::sweep::Perturbations::parse)]
-    perturb: rfr::sweep::Perturbations,
+    #[arg(long, default_value = "all", value_parser = mission::sweep::Perturbations::parse)]
+    perturb: mission::sweep::Perturbations,
     /// Tracking bound [mm RMS]; default 50 mm, the controller's limit for the figure-8
     /// with model mismatch (docs/control.md).
     #[arg(long, default_value_t = 50.0)]
@@ -298,7 +299,7 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         gains: gains(a.gains),
         faults: a.faults.faults(),
     };
-    let flight = mission::fly(&m, &cfg)?;
+    let flight = flight::fly(&m, &cfg)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;
@@ -393,7 +394,7 @@ fn load_params(p: &Option<PathBuf>) -> Result<sim::QuadrotorParams> {
 }
 
 fn sweep(a: &SweepArgs) -> Result<()> {
-    use rfr::sweep;
+    use mission::sweep;
     use std::io::IsTerminal as _;
     sweep::check_runs(a.runs)?;
     if !(a.tracking_bound_mm.is_finite() && a.tracking_bound_mm > 0.0) {
@@ -412,7 +413,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
         estimator: a.estimator,
         seed: a.seed,
         gains: gains(a.gains),
-        faults: mission::Faults::default(),
+        faults: flight::Faults::default(),
     };
     // Fail early on a configuration no run could fly.
     sweep::draw(a.seed, &a.perturb, m.duration)
@@ -547,8 +548,8 @@ fn sweep(a: &SweepArgs) -> Result<()> {
 }
 
 fn replay(a: &ReplayArgs) -> Result<()> {
-    use estimators::replay::{rms, ReplayKind};
-    let r = rfr::replay::run(&a.log, a.estimator)?;
+    use mission::replay::{rms, ReplayKind};
+    let r = mission::replay::run(&a.log, a.estimator)?;
     if r.vs_onboard.is_empty() {
         anyhow::bail!(
             "{}: nothing to compare (no on-board estimate rows)",
@@ -558,7 +559,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_replay_csv(&a.out.join("replay.csv"), &r)?;
-    let fmt = |x: Option<estimators::replay::Rms>| match x {
+    let fmt = |x: Option<mission::replay::Rms>| match x {
         None => "–".to_string(),
         Some(m) if r.attitude_only => format!("attitude {:.2} deg", m.attitude_deg),
         Some(m) => format!(
@@ -596,7 +597,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
     }
     // Tilt (body z axis direction) is what an IMU observes; yaw drifts without a heading
     // source, so the attitude RMS of the attitude-only filters is mostly yaw.
-    let tilt = |rows: &[estimators::replay::Row]| {
+    let tilt = |rows: &[mission::replay::Row]| {
         let ez = linalg::Vector3::new(0.0, 0.0, 1.0);
         let sq: f64 = rows
             .iter()
@@ -632,7 +633,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
 }
 
 fn log2csv(a: &Log2CsvArgs) -> Result<()> {
-    let log = rfr::replay::read_log(&a.log)?;
+    let log = mission::replay::read_log(&a.log)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let stem = a
@@ -650,7 +651,7 @@ fn log2csv(a: &Log2CsvArgs) -> Result<()> {
 }
 
 fn plan(a: &PlanArgs) -> Result<()> {
-    let traj = rfr::plan::plan_file(&a.file)?;
+    let traj = mission::plan::plan_file(&a.file)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let csv = a.out.join("trajectory.csv");

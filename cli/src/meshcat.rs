@@ -12,9 +12,9 @@
 //! What it cannot do: ZMTP heartbeats, CURVE security or any socket type but REQ; the
 //! viewer's real-time playback (the flight is sent as one recorded animation).
 
-use crate::mission::Sample;
-use crate::scenario::Gate;
 use anyhow::{bail, Context, Result};
+use mission::flight::Sample;
+use mission::scenario::Gate;
 use std::io::{Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
 use std::time::Duration;

@@ -1,8 +1,8 @@
 //! Flight outputs: `flight.csv` (SI units, one row per controller tick) and a
 //! self-contained `report.html` (inline SVG plots, no scripts, no network).
 
-use crate::mission::{Flight, Sample};
 use anyhow::{Context, Result};
+use mission::flight::{Flight, Sample};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -469,7 +469,7 @@ pub fn flight_plots(flight: &Flight) -> Result<Vec<Plot>> {
 
 /// Plots of a reference trajectory: position, velocity, acceleration per axis, and the
 /// tilt the flatness map implies (angle between thrust and vertical).
-pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<Plot>> {
+pub fn reference_plots(m: &mission::scenario::Mission) -> Result<Vec<Plot>> {
     let n = 600;
     let ts: Vec<f64> = (0..=n).map(|i| m.duration * i as f64 / n as f64).collect();
     let refs: Vec<_> = ts.iter().map(|&t| (t, m.reference(t))).collect();
@@ -520,7 +520,7 @@ pub fn reference_plots(m: &crate::scenario::Mission) -> Result<Vec<Plot>> {
 
 /// Plots of a sweep: tracking RMS per seed (crashes at the top edge), its empirical CDF
 /// against the bound, and the CDF of the MEKF's per-run mean NEES.
-pub fn sweep_plots(runs: &[crate::sweep::Run], bound: f64) -> Result<Vec<Plot>> {
+pub fn sweep_plots(runs: &[mission::sweep::Run], bound: f64) -> Result<Vec<Plot>> {
     let ok: Vec<(f64, f64, Option<f64>)> = runs
         .iter()
         .filter_map(|r| r.summary.as_ref().ok().map(|s| (r.draw.seed as f64, s)))
@@ -625,7 +625,7 @@ pub fn sweep_plots(runs: &[crate::sweep::Run], bound: f64) -> Result<Vec<Plot>> 
 /// Writes `replay.csv`: the replayed estimate and the on-board one at each on-board row
 /// (position m, world velocity m/s, attitude roll/pitch/yaw rad; NaN where the filter
 /// has no such state).
-pub fn write_replay_csv(path: &Path, r: &crate::replay::Outcome) -> Result<()> {
+pub fn write_replay_csv(path: &Path, r: &mission::replay::Outcome) -> Result<()> {
     let mut w = csv::Writer::from_path(path)
         .with_context(|| format!("cannot create {}", path.display()))?;
     w.write_record([
@@ -683,8 +683,8 @@ pub fn write_replay_csv(path: &Path, r: &crate::replay::Outcome) -> Result<()> {
 
 /// Plots of a replay: position (unless attitude-only) and attitude against the on-board
 /// estimate and motion capture, and the errors over time.
-pub fn replay_plots(r: &crate::replay::Outcome) -> Result<Vec<Plot>> {
-    use estimators::replay::Row;
+pub fn replay_plots(r: &mission::replay::Outcome) -> Result<Vec<Plot>> {
+    use mission::replay::Row;
     let mocap = !r.vs_mocap.is_empty();
     let at = |rows: &[Row], f: &dyn Fn(&Row) -> f64| -> Vec<(f64, f64)> {
         rows.iter().map(|x| (x.t, f(x))).collect()

@@ -7,19 +7,15 @@
 //!   velocity body, attitude error) with code-generated Jacobians ([`generated`], from
 //!   `codegen/rfr_codegen/mekf.py`), scalar Joseph-form updates, gating and the
 //!   attitude reset of Mueller, Hehn, D'Andrea (2015);
-//! * [`units`] — the one place where Crazyflie log/firmware units become SI;
-//! * `replay` (feature `replay`, std) — Crazyflie uSD logs replayed through the MEKF.
+//! * [`units`] — the one place where Crazyflie log/firmware units become SI.
 //!
-//! Without the `replay` feature everything is `no_std`, allocation-free and generic over
-//! [`linalg::Real`]. None of the filters estimate accelerometer bias or use the
+//! Everything is `no_std`, allocation-free and generic over [`linalg::Real`] (the
+//! replays of real logs are the `mission` crate's). None of the filters estimate accelerometer bias or use the
 //! magnetometer; the complementary filters estimate attitude only.
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
-
-#[cfg(feature = "replay")]
-extern crate std;
 
 pub mod error;
 #[rustfmt::skip]
@@ -28,8 +24,6 @@ pub mod generated;
 pub mod madgwick;
 pub mod mahony;
 pub mod mekf;
-#[cfg(feature = "replay")]
-pub mod replay;
 #[doc(hidden)]
 pub mod tolerances;
 pub mod units;

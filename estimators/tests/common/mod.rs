@@ -7,8 +7,6 @@ use linalg::decomp::Cholesky;
 use linalg::{Matrix3, Quaternion, Vector3, Vector9};
 use std::path::PathBuf;
 
-pub mod replay;
-
 pub const G: f64 = 9.81;
 
 /// Truth at one instant: position, world velocity, world acceleration, attitude

@@ -1,4 +1,4 @@
-//! Replays of Crazyflie uSD logs through the [`Mekf`] (feature `replay`, needs `std`).
+//! Replays of Crazyflie uSD logs through the [`Mekf`].
 //!
 //! Two kinds of log are understood (see [`detect`]):
 //!
@@ -12,20 +12,20 @@
 //!   [`replay_mocap_with`]); compared with the pose (just before fusing it) and with the
 //!   on-board estimate.
 //!
-//! Units are converted by [`crate::units`] only. Samples the filter refuses (a time step
+//! Units are converted by [`estimators::units`] only. Samples the filter refuses (a time step
 //! of zero or above 1 s, non-finite values) are skipped and counted, never fatal; a log
 //! that lacks an event or a column is a [`ReplayError`]. What it cannot do: the on-board
 //! estimator's exact sample timing (the replay sorts the logged timestamps, ties in log
 //! order of kind) and the firmware's bias-free assumptions are reproduced only as far as
 //! the logs record them.
 
-use crate::mekf::{tof_std, MekfStats};
-use crate::units::{
+use core::fmt;
+use estimators::mekf::{tof_std, MekfStats};
+use estimators::units::{
     acc_from_g, flow_from_deck, flow_std_from_deck, gyro_from_deg_s, quat_from_xyzw, range_from_mm,
     FLOW_RESOLUTION,
 };
-use crate::{FilterError, Mekf, MekfConfig};
-use core::fmt;
+use estimators::{FilterError, Mekf, MekfConfig};
 use flightlog::{Event, Log, LogError};
 use linalg::{Quaternion, Vector3};
 use std::vec::Vec;

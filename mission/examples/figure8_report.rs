@@ -1,18 +1,19 @@
 //! Figure-8 tracking report: flies `$RFR_DATA/trajectories/figure8.csv` at 1.0× and
 //! 0.6× with the nominal and the mismatched plant (closed loop of
-//! `tests/common/harness.rs`), writes four-panel SVG plots of the tracking errors
+//! `mission::closed_loop`), writes four-panel SVG plots of the tracking errors
 //! (position, attitude, velocity, angular velocity) to `docs/control/` and prints a
 //! Markdown table of RMS / max errors.
 //!
-//! `RFR_DATA=../shared/data cargo run -p control --example figure8_report --release`
+//! `RFR_DATA=../shared/data cargo run -p mission --example figure8_report --release`
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-#[path = "../tests/common/harness.rs"]
-mod harness;
+#[path = "../tests/common/mod.rs"]
+mod common;
 
-use harness::*;
+use common::{figure8, rfr_data};
 use linalg::{so3, Vector3};
+use mission::closed_loop::*;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -6,10 +6,11 @@
 
 mod common;
 
-use common::harness::*;
+use common::{figure8, rfr_data};
 use control::tolerances::*;
 use control::*;
 use linalg::{Quaternion, Vector3};
+use mission::closed_loop::*;
 use sim::QuadrotorParams;
 
 fn cfg(ff: FeedForward) -> Config {

@@ -1,24 +1,22 @@
 //! Minimum-snap scenarios flown in the simulator: the course example (60° tilt at the
 //! gate), a slalom through three windows rolled ±25°, and the figure-8 re-planned through
 //! its own knots. Each: flatness reference, open-loop propagation of the flatness inputs
-//! (planning's harness) and closed loop with the Lee controller (control's harness).
+//! (planning's open-loop test helper) and closed loop with the Lee controller
+//! (`mission::closed_loop`).
 //! Closed loop must pass each gate centre within 2 cm and its required attitude within 3°.
 //!
-//! `RFR_PLOTS=1 cargo test -p planning --features std --test minsnap_scenarios` also
-//! writes the figures docs/planning/minsnap_<scenario>.svg.
-#![cfg(feature = "std")]
+//! `RFR_PLOTS=1 cargo test -p mission --test minsnap_scenarios` also writes the figures
+//! docs/planning/minsnap_<scenario>.svg.
 #![allow(clippy::unwrap_used, clippy::expect_used, dead_code)]
 
-#[path = "../../control/tests/common/harness.rs"]
-mod harness;
-mod minsnap_common;
-#[path = "common/openloop.rs"]
+mod common;
+#[path = "../../planning/tests/common/openloop.rs"]
 mod openloop;
 
 use control::Config;
-use harness::{fly_trajectory, nominal_plant, tuned_gains};
 use linalg::{Quaternion, Vector3};
-use minsnap_common::tol;
+use mission::closed_loop::{self as harness, fly_trajectory, nominal_plant, tuned_gains};
+use mission::tolerances as tol;
 use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, Problem, ReducedSolver};
 use planning::{flat_state, CfTrajectory, Trajectory, Vehicle};
@@ -396,7 +394,7 @@ fn slalom_through_rolled_windows() {
 
 #[test]
 fn figure8_replanned_through_its_own_knots() {
-    let Some(path) = harness::rfr_data().map(|d| d.join("trajectories").join("figure8.csv")) else {
+    let Some(path) = common::rfr_data().map(|d| d.join("trajectories").join("figure8.csv")) else {
         return;
     };
     let orig: Trajectory<f64, 31> = planning::csv::read_csv_file(&path).unwrap();

@@ -1,15 +1,15 @@
-//! Path-based wrappers of the library replay (`estimators::replay`, feature `replay`)
+//! Path-based wrappers of the library replay (`mission::replay`)
 //! and the golden-CSV check of the real-data tests.
 
-use estimators::replay::{flow_tof_config, replay_flow_tof, replay_mocap};
-pub use estimators::replay::{FlowMapping, Row};
 use estimators::MekfConfig;
 use flightlog::Log;
+use mission::replay::{flow_tof_config, replay_flow_tof, replay_mocap};
+pub use mission::replay::{FlowMapping, Row};
 use std::path::Path;
 
 /// RMS differences of position (m), world velocity (m/s) and attitude (deg).
 pub fn rms(rows: &[Row]) -> (f64, f64, f64) {
-    let r = estimators::replay::rms(rows).expect("replay produced no rows");
+    let r = mission::replay::rms(rows).expect("replay produced no rows");
     (r.position_m, r.velocity_m_s, r.attitude_deg)
 }
 

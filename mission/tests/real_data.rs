@@ -5,7 +5,7 @@
 mod common;
 use common::replay::*;
 use common::*;
-use estimators::tolerances as tol;
+use mission::tolerances as tol;
 
 #[test]
 fn fr00_flow_tof_replay_matches_onboard_estimate() {
@@ -102,7 +102,7 @@ fn flights_imu_mocap_replay() {
 /// not calibrated yet.
 #[test]
 fn pose_replay_attitude_matches_mocap_on_every_flight() {
-    use estimators::replay::{replay_mocap_with, rms as rms_of, MocapFusion};
+    use mission::replay::{replay_mocap_with, rms as rms_of, MocapFusion};
     let Some(dir) = data_dir("pose replay") else {
         return;
     };

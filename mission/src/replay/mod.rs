@@ -1,20 +1,24 @@
 //! `rfr replay`: an estimator run on a real uSD log, compared with the on-board estimate
 //! and, where logged, motion capture.
 //!
-//! The MEKF replays are `estimators::replay`'s (flow + ToF logs, IMU + motion-capture
-//! logs). The attitude-only filters (Mahony, Madgwick) have no replay there; this module
+//! The MEKF replays are [`mekf`]'s (flow + ToF logs, IMU + motion-capture logs). The attitude-only filters (Mahony, Madgwick) have no replay there; this module
 //! feeds them the logged IMU in time order and compares attitudes only.
 //!
 //! What it cannot do: replay the attitude filters with the on-board estimator's exact
 //! sample timing (ties are broken IMU first), or give them position or velocity.
 
-use crate::mission::EstimatorKind;
+use crate::flight::EstimatorKind;
 use anyhow::{bail, Context, Result};
-use estimators::replay::{self, ReplayKind, Row};
+pub mod mekf;
+
 use estimators::units::{acc_from_g, gyro_from_deg_s, quat_from_xyzw};
 use estimators::{Madgwick, Mahony};
 use flightlog::{Event, Log};
 use linalg::{Quaternion, Vector3};
+pub use mekf::{
+    detect, flow_tof_config, replay_flow_tof, replay_mocap, replay_mocap_with, rms, FlowMapping,
+    MocapFusion, Replay, ReplayError, ReplayKind, Rms, Row,
+};
 use std::path::Path;
 
 /// A replay's result, whatever the estimator.
@@ -54,7 +58,7 @@ pub fn read_log(path: &Path) -> Result<Log> {
 /// An unreadable log, one with neither layout, or a refused initial state.
 pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
     let log = read_log(path)?;
-    let kind = replay::detect(&log).with_context(|| {
+    let kind = mekf::detect(&log).with_context(|| {
         format!(
             "{} has neither IMU + flow + ToF events nor fixedFrequency + estPose (motion capture)",
             path.display()
@@ -66,12 +70,12 @@ pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
         }
         EstimatorKind::Mekf => {
             let r = match kind {
-                ReplayKind::FlowTof => replay::replay_flow_tof(
+                ReplayKind::FlowTof => mekf::replay_flow_tof(
                     &log,
-                    &replay::flow_tof_config(),
-                    replay::FlowMapping::Correct,
+                    &mekf::flow_tof_config(),
+                    mekf::FlowMapping::Correct,
                 ),
-                ReplayKind::Mocap => replay::replay_mocap(&log, &Default::default()),
+                ReplayKind::Mocap => mekf::replay_mocap(&log, &Default::default()),
             }
             .map_err(|e| anyhow::anyhow!("replay of {} failed: {e}", path.display()))?;
             let s = r.stats;

@@ -9,7 +9,7 @@
 //! What it cannot do: perturb the controller's model (the controller always assumes the
 //! nominal parameter set), or draw correlated faults (each is independent).
 
-use crate::mission::{self, Faults, FlightConfig, Summary};
+use crate::flight::{self, Faults, FlightConfig, Summary};
 use crate::scenario::Mission;
 use anyhow::{bail, Result};
 use rayon::prelude::*;
@@ -182,7 +182,7 @@ pub fn draw(seed: u64, p: &Perturbations, duration: f64) -> Draw {
     // The dropout starts after the first second and ends before the mission does.
     let dropout = uniform(
         &mut r,
-        (1.0, (duration - 1.0 - mission::FLOW_DROPOUT_S).max(1.0)),
+        (1.0, (duration - 1.0 - flight::FLOW_DROPOUT_S).max(1.0)),
     );
     let weak = ((r.uniform() * 4.0) as usize).min(3) + 1;
 
@@ -297,7 +297,7 @@ pub fn run(
         .into_par_iter()
         .map(|i| {
             let d = draw(first_seed.wrapping_add(i), p, mission.duration);
-            let summary = mission::fly(mission, &d.apply(base))
+            let summary = flight::fly(mission, &d.apply(base))
                 .map(|f| f.summary)
                 .map_err(|e| format!("{e:#}"));
             tick();

@@ -1,14 +1,14 @@
-//! The library replay (`estimators::replay`) on small synthetic logs: detection, a clean
+//! The library replay (`mission::replay`) on small synthetic logs: detection, a clean
 //! hover replay, typed errors for logs that lack what the replay needs, refused samples
 //! counted instead of panicking.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use estimators::replay::{
-    detect, replay_flow_tof, replay_mocap, rms, FlowMapping, ReplayError, ReplayKind,
-};
 use estimators::MekfConfig;
 use flightlog::writer::LogWriter;
 use flightlog::{Log, LogError, VarType};
+use mission::replay::{
+    detect, replay_flow_tof, replay_mocap, rms, FlowMapping, ReplayError, ReplayKind,
+};
 
 const ONBOARD: [&str; 10] = [
     "stateEstimate.x",

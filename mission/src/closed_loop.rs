@@ -1,15 +1,17 @@
 //! Closed loop of `control` with the `sim` quadrotor (perfect state): sim at 1 kHz,
 //! controller at 500 Hz (every 2nd tick, zero-order hold), power distribution to PWM,
 //! PWM back to motor forces (what the motors are asked for), RK4.
-//! Shared by `tests/closed_loop.rs` and `examples/figure8_report.rs`.
-#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
+//! The controller's scalar is a parameter (f32 as flown, f64 to separate the
+//! controller's rounding from its design); the closed-loop tests and figures fly it.
+//! It panics on an invalid plant or a failed step: it is test support, where a
+//! panic is the failure.
+#![allow(clippy::expect_used)]
 
 use control::flat::flat_attitude;
 use control::{Config, LeeController, LeeGains, Mixer, Output, Params, Reference, Setpoint, State};
 use linalg::{Matrix3, Quaternion, Real, Vector3};
 use planning::{FlatOutput, Trajectory};
 use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
-use std::path::PathBuf;
 
 /// Simulation step (s): the Crazyflie's 1 kHz main loop.
 pub const SIM_DT: f64 = 1e-3;
@@ -73,11 +75,13 @@ pub struct Sample {
     pub t: f64,
     /// True state.
     pub x: QuadrotorState<f64>,
-    /// Reference position / velocity (world).
+    /// Reference position (world).
     pub p_ref: Vector3<f64>,
+    /// Reference velocity (world).
     pub v_ref: Vector3<f64>,
-    /// Reference attitude (from flatness) and body rates; for position setpoints only.
+    /// Reference attitude (from flatness); for position setpoints only.
     pub r_ref: Matrix3<f64>,
+    /// Reference body rates (from flatness); for position setpoints only.
     pub w_ref: Vector3<f64>,
     /// Controller output.
     pub out: Output<f64>,
@@ -88,14 +92,22 @@ pub struct Sample {
 }
 
 /// The closed loop. `C` is the controller's scalar (f32 or f64); the plant is f64.
+#[derive(Debug)]
 pub struct ClosedLoop<C: Real> {
+    /// The plant.
     pub quad: Quadrotor<f64>,
+    /// The controller.
     pub ctrl: LeeController<C>,
+    /// The power distribution.
     pub mixer: Mixer<C>,
+    /// True state.
     pub x: QuadrotorState<f64>,
+    /// Time (s).
     pub t: f64,
+    /// 1 kHz ticks so far.
     pub tick: u64,
     forces: [f64; 4],
+    /// Log at the controller rate.
     pub log: Vec<Sample>,
     /// When set, the vehicle is pinned to this state (an obstruction holding it).
     pub pinned: Option<QuadrotorState<f64>>,
@@ -255,23 +267,6 @@ impl<C: Real> ClosedLoop<C> {
             self.tick(setpoint);
         }
     }
-}
-
-/// `RFR_DATA` under the policy of [`testkit::data`]: `None` (after a printed skip reason)
-/// when unset; a failure when `CI` is set without it.
-pub fn rfr_data() -> Option<PathBuf> {
-    testkit::data_dir("figure-8 trajectory")
-}
-
-/// The figure-8 of `$RFR_DATA/trajectories/figure8.csv`, lifted to 1 m and time-scaled
-/// by `scale` (0.6 = faster). Panics (test failure) if the file is missing.
-pub fn figure8(data: &std::path::Path, scale: f64) -> Trajectory<f64, 31> {
-    let path = data.join("trajectories").join("figure8.csv");
-    let t: Trajectory<f64, 31> =
-        planning::csv::read_csv_file(&path).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
-    t.time_scaled(scale)
-        .and_then(|t| t.translated(&Vector3::new(0.0, 0.0, 1.0), 0.0))
-        .expect("scaled figure-8")
 }
 
 /// Result of a figure-8 run.

@@ -25,7 +25,8 @@ pub const CTRL_DT: f64 = 2e-3;
 pub const CRASH_ERROR: f64 = 3.0;
 
 /// Which estimator feeds the controller.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum EstimatorKind {
     /// Perfect state (no estimator).
     Truth,

@@ -1,7 +1,7 @@
 //! Figures for `docs/estimation/`: the fr00 replay (flow + ToF) against the on-board
 //! estimate, with the deck-axis mistake beside it.
 //!
-//! `RFR_DATA=../shared/data cargo run -p estimators --example estimation_figures`
+//! `RFR_DATA=../shared/data cargo run -p mission --example estimation_figures`
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/common/mod.rs"]

@@ -1,2 +1,0 @@
-//! Shared test code.
-pub mod harness;

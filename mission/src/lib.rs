@@ -1,0 +1,25 @@
+//! The closed loop of rfr on the host, and the replays of real logs.
+//!
+//! * [`flight`] — one simulated mission at the Crazyflie's rates: the `sim` plant (f64,
+//!   RK4, 1 kHz), its sensors and their rates, injected faults, the estimator of choice,
+//!   the Lee controller and the mixer (f32, as on the STM32F405), the log of the flight;
+//! * [`closed_loop`] — the same loop with perfect state and the controller in f32 or
+//!   f64, step by step (the closed-loop tests and figures);
+//! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
+//!   CSV files, minimum-snap plans from TOML);
+//! * [`sweep`] — Monte Carlo over seeds and perturbations;
+//! * [`replay`] — Crazyflie uSD logs replayed through every estimator.
+//!
+//! `std` only: the flight code it drives (`control`, `estimators`, `planning`) stays
+//! `no_std`, and nothing here is flown.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod closed_loop;
+pub mod flight;
+pub mod plan;
+pub mod replay;
+pub mod scenario;
+pub mod sweep;
+#[doc(hidden)]
+pub mod tolerances;

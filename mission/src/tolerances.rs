@@ -1,0 +1,40 @@
+//! The crate's one tolerance table (used by its tests). Each entry says why it has its
+//! value. Not part of the API.
+/// Golden CSV replays: values are printed with 9 significant digits; rebuilt numbers may
+/// differ in the last printed digit between compilers/targets (libm, FMA contraction).
+pub const GOLDEN_RELATIVE: f64 = 1e-6;
+/// fr00 replay (IMU + flow + ToF, firmware defaults and ToF cone) vs the on-board
+/// estimate, position RMS (m). Measured 0.069 m (the replay integrates flow with slightly
+/// different gains and from a fresh covariance). The flow mapping mistakes give 1.14 m
+/// (axes not swapped) and 1.55 m (sign flipped): 0.10 m separates them by > 10×.
+pub const FR00_POSITION_M: f64 = 0.10;
+/// fr00 vs on-board, world velocity RMS (m/s). Measured 0.121 m/s (the replay follows
+/// the flow more closely); swap 1.40, sign 2.06 m/s.
+pub const FR00_VELOCITY_M_S: f64 = 0.15;
+/// fr00 vs on-board, attitude RMS (deg). Measured 0.74°; swap 6.3°, sign 9.6°.
+pub const FR00_ATTITUDE_DEG: f64 = 1.0;
+/// Flights (IMU + mocap positions): position vs each motion-capture pose before it is
+/// fused, i.e. the prediction error over the ≈18 ms between poses. Measured 1.9–6.7 mm
+/// (jana00 worst, the fastest flight).
+pub const FLIGHT_VS_MOCAP_POSITION_M: f64 = 0.01;
+/// Flights: attitude vs motion capture (deg). Measured 1.4–2.9°: yaw is observed only
+/// through the accelerations, and jana00 starts with the mocap's own attitude noise. (The
+/// on-board estimate itself differs from mocap by 4.1–8.0° RMS on these flights.)
+pub const FLIGHT_VS_MOCAP_ATTITUDE_DEG: f64 = 4.0;
+/// Flights, full pose fused (position + quaternion, the firmware's extpose defaults):
+/// attitude vs motion capture at each pose before fusing it (deg). The goal a lab sets
+/// for a motion-capture-aided filter: 1°, tighter than the position-only 4° above.
+pub const POSE_REPLAY_ATTITUDE_DEG: f64 = 1.0;
+/// Flights: position vs on-board (m). Measured 2.2–6.5 mm (both fuse the same mocap).
+pub const FLIGHT_VS_ONBOARD_POSITION_M: f64 = 0.01;
+/// Flights: velocity vs on-board (m/s). Measured 13–18 mm/s.
+pub const FLIGHT_VS_ONBOARD_VELOCITY_M_S: f64 = 0.03;
+/// Flights: attitude vs on-board (deg). Measured 2.2–7.5°, dominated by the on-board
+/// estimate's own 4–8° disagreement with motion capture (see above); 10° catches a frame
+/// or sign error (≥ 90° off) without asserting the on-board estimate is right.
+pub const FLIGHT_VS_ONBOARD_ATTITUDE_DEG: f64 = 10.0;
+/// Constraint satisfaction of a direct (KKT) solve in f64, in the row's units
+/// (m, m/s, m/s²; snap rows carry 840/T⁴ factors): backward-stable LU on the
+/// equilibrated KKT (κ ≈ 1e4 after scaling) leaves ≈ κ·ε ≈ 1e-12; bound 1e-8 (the same
+/// bound as planning's minimum-snap tests).
+pub const EQ_RESIDUAL_F64: f64 = 1e-8;
