@@ -401,36 +401,32 @@ fn figure8_replanned_through_its_own_knots() {
     let orig = orig.translated(&Vector3::new(0.0, 0.0, 1.0), 0.0).unwrap();
     let n = orig.pieces().len();
     let durations: Vec<f64> = orig.pieces().iter().map(|p| p.duration).collect();
-    // This runs in a thread with a large stack: the dense KKT of 12 pieces is ~300 KB.
-    let handle = std::thread::Builder::new()
-        .stack_size(64 << 20)
-        .spawn(move || {
-            let mut p = Problem::<f64, 96, 120>::new(&durations).unwrap();
-            p.add_continuity(4).unwrap();
-            let mut t = 0.0;
-            let mut knots = vec![];
-            for k in 0..=n {
-                let pos = orig.eval(t).pos;
-                knots.push((t, pos));
-                if k == 0 || k == n {
-                    p.rest(k, pos, 4).unwrap();
-                } else {
-                    p.fix(k, 0, pos).unwrap();
-                }
-                if k < n {
-                    t += durations[k];
-                }
-            }
-            let kkt = KktSolver::<f64, 220>::new(&p).unwrap();
-            let s = kkt.solve(&p).unwrap();
-            (
-                s.to_trajectory::<31>().unwrap(),
-                knots,
-                p.cost(&s.coef[0]) + p.cost(&s.coef[1]),
-            )
-        })
-        .unwrap();
-    let (traj, knots, cost) = handle.join().unwrap();
+    let mut p = Problem::<f64, 96, 120>::new(&durations).unwrap();
+    p.add_continuity(4).unwrap();
+    let mut t = 0.0;
+    let mut knots = vec![];
+    for k in 0..=n {
+        let pos = orig.eval(t).pos;
+        knots.push((t, pos));
+        if k == 0 || k == n {
+            p.rest(k, pos, 4).unwrap();
+        } else {
+            p.fix(k, 0, pos).unwrap();
+        }
+        if k < n {
+            t += durations[k];
+        }
+    }
+    // The dense KKT of 12 pieces is ≈ 0.4 MB: factored in a boxed solver's own storage,
+    // so it never passes through the test thread's stack.
+    let mut kkt = Box::new(KktSolver::<f64, 220>::UNFACTORED);
+    kkt.factor(&p).unwrap();
+    let s = kkt.solve(&p).unwrap();
+    let (traj, knots, cost) = (
+        s.to_trajectory::<31>().unwrap(),
+        knots,
+        p.cost(&s.coef[0]) + p.cost(&s.coef[1]),
+    );
     println!(
         "figure-8 re-planned: {} pieces, ∫‖snap‖² (x+y) = {cost:.1}",
         traj.pieces().len()
