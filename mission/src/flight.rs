@@ -6,10 +6,10 @@
 //! tick; the MEKF predicts at 100 Hz from the 1 kHz IMU and fuses flow (100 Hz) and ToF
 //! (40 Hz) as they arrive.
 
+use crate::flight_code::{FlightCode, HostFlightCode, Readings};
 use crate::scenario::Mission;
 use anyhow::{bail, Context, Result};
-use control::{power::THRUST_MAX, Config, LeeController, LeeGains, Mixer, Params, Reference};
-use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
+use control::{power::THRUST_MAX, LeeGains};
 use linalg::{Quaternion, Vector3};
 use sim::sensors::{
     FlowParams, FlowSensor, Imu, ImuParams, Mocap, MocapParams, TofParams, TofReading, TofSensor,
@@ -214,37 +214,6 @@ pub struct Summary {
     pub nees_undefined: u32,
 }
 
-enum Estimator {
-    Truth,
-    Mahony(Mahony<f32>),
-    Madgwick(Madgwick<f32>),
-    Mekf(Box<Mekf<f32>>),
-}
-
-fn f32v(v: &Vector3<f64>) -> Vector3<f32> {
-    Vector3::new(v[0] as f32, v[1] as f32, v[2] as f32)
-}
-fn f64v(v: &Vector3<f32>) -> Vector3<f64> {
-    Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64)
-}
-fn f32q(q: &Quaternion<f64>) -> Quaternion<f32> {
-    Quaternion::new(q.w as f32, q.x as f32, q.y as f32, q.z as f32)
-}
-fn f64q(q: &Quaternion<f32>) -> Quaternion<f64> {
-    Quaternion::new(q.w as f64, q.x as f64, q.y as f64, q.z as f64)
-}
-
-/// The MEKF's settings: the firmware's defaults, except the initial horizontal
-/// position std — the firmware's 100 m says "unknown"; a simulated mission starts on a
-/// known spot, so 1 cm (flow never observes absolute x, y: the error after that is the
-/// integral of the velocity error).
-fn mekf_config() -> MekfConfig<f32> {
-    MekfConfig {
-        init_std_xy: 0.01,
-        ..MekfConfig::default()
-    }
-}
-
 /// The plant: the vehicle's parameters with the model mismatch applied.
 fn plant_params(c: &FlightConfig) -> Result<QuadrotorParams> {
     let mut p = c.params.clone();
@@ -272,71 +241,34 @@ fn plant_params(c: &FlightConfig) -> Result<QuadrotorParams> {
     Ok(p)
 }
 
-/// The controller's model of the vehicle (nominal parameters, f32).
-fn controller_params(p: &QuadrotorParams) -> Params<f32> {
-    let mut c = Params::crazyflie(p.mass as f32);
-    c.inertia = Vector3::new(
-        p.inertia[0][0] as f32,
-        p.inertia[1][1] as f32,
-        p.inertia[2][2] as f32,
-    );
-    c.gravity = p.gravity as f32;
-    c.max_thrust = (4.0 * p.motor_max_thrust) as f32;
-    c
-}
-
-fn reference(f: &planning::FlatOutput<f64>) -> Reference<f32> {
-    Reference {
-        position: f32v(&f.pos),
-        velocity: f32v(&f.vel),
-        acceleration: f32v(&f.acc),
-        jerk: f32v(&f.jerk),
-        snap: Some(f32v(&f.snap)),
-        yaw: f.yaw as f32,
-        yaw_rate: f.yaw_rate as f32,
-        yaw_acceleration: f.yaw_acc as f32,
-        angular_velocity: None,
-        angular_acceleration: None,
-    }
-}
-
-/// Flies `mission` with `config`; never panics on bad parameters (typed error instead).
+/// Flies `mission` with `config` and the host flight code ([`HostFlightCode`]); never
+/// panics on bad parameters (typed error instead).
 pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
+    fly_with(mission, config, |x0| HostFlightCode::new(config, x0))
+}
+
+/// Flies `mission` with `config`'s plant, sensors and faults, and the flight code
+/// `make` builds for the initial state. The loop, per 1 kHz tick: sensors sample the
+/// true state, the flight code runs on what arrived, the plant integrates one step under
+/// the motor forces the last PWM encodes (scaled by the motor faults), and the flight
+/// ends early when the vehicle hits the floor, flips over or leaves the reference by
+/// more than [`CRASH_ERROR`].
+///
+/// # Errors
+/// Invalid parameters or faults, or flight code that cannot start.
+pub fn fly_with<F: FlightCode>(
+    mission: &Mission,
+    config: &FlightConfig,
+    make: impl FnOnce(&QuadrotorState<f64>) -> Result<F>,
+) -> Result<Flight> {
     if !(config.noise_scale.is_finite() && config.noise_scale >= 0.0) {
         bail!("noise scale must be ≥ 0, got {}", config.noise_scale);
     }
     let plant = Quadrotor::<f64>::new(&plant_params(config)?).context("invalid plant")?;
     let nominal = Quadrotor::<f64>::new(&config.params).context("invalid vehicle parameters")?;
-    let ns = config.noise_scale;
-    let seed = config.seed;
     let faults = &config.faults;
     faults.validate()?;
-
-    // Sensors.
-    let mut imu_p = ImuParams::default();
-    imu_p.gyro_noise_density *= ns;
-    imu_p.accel_noise_density *= ns;
-    imu_p.gyro_bias_random_walk *= ns;
-    imu_p.accel_bias_random_walk *= ns;
-    for i in 0..3 {
-        imu_p.gyro_initial_bias[i] += faults.imu_bias[i];
-        imu_p.accel_initial_bias[i] += faults.imu_bias[3 + i];
-    }
-    let mut imu = Imu::<f64>::new(&imu_p, seed.wrapping_mul(4).wrapping_add(1))?;
-    let mut flow_p = FlowParams::default();
-    flow_p.noise_std *= ns;
-    let mut flow = FlowSensor::<f64>::new(&flow_p, seed.wrapping_mul(4).wrapping_add(2))?;
-    // The filter assumes the firmware's flow std (0.2 model px), whatever the sim's noise.
-    let flow_std = FlowParams::default().noise_std;
-    let mut tof_p = TofParams::default();
-    tof_p.std_a *= ns;
-    let mut tof = TofSensor::<f64>::new(&tof_p, seed.wrapping_mul(4).wrapping_add(3))?;
-    // A separate stream, so that enabling outliers does not change the other noise.
-    let mut outlier_rng = sim::sensors::Rng::new(seed ^ 0x0075_7469_6C65_7273);
-    let mut mocap_p = MocapParams::default();
-    mocap_p.position_std *= ns;
-    mocap_p.attitude_std *= ns;
-    let mut mocap = Mocap::<f64>::new(&mocap_p, seed.wrapping_mul(4).wrapping_add(4))?;
+    let mut sensors = Sensors::new(config)?;
 
     // Start hovering at the reference's start point with the motors at hover speed.
     let r0 = mission.reference(0.0);
@@ -347,159 +279,39 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
         x.attitude =
             Quaternion::from_axis_angle(&Vector3::new(az.cos(), az.sin(), 0.0), tilt) * x.attitude;
     }
-    let q0 = f32q(&x.attitude);
-
-    let mut est = match config.estimator {
-        EstimatorKind::Truth => Estimator::Truth,
-        EstimatorKind::Mahony => {
-            let mut m = Mahony::new(0.8, 0.002);
-            m.set_attitude(q0)
-                .map_err(|e| anyhow::anyhow!("cannot start Mahony: {e:?}"))?;
-            Estimator::Mahony(m)
-        }
-        EstimatorKind::Madgwick => {
-            let mut m = Madgwick::new(0.01);
-            m.set_attitude(q0)
-                .map_err(|e| anyhow::anyhow!("cannot start Madgwick: {e:?}"))?;
-            Estimator::Madgwick(m)
-        }
-        EstimatorKind::Mekf => Estimator::Mekf(Box::new(
-            Mekf::new(mekf_config(), f32v(&r0.pos), q0)
-                .map_err(|e| anyhow::anyhow!("cannot start the MEKF: {e:?}"))?,
-        )),
-    };
+    let mut code = make(&x)?;
     let mut nees = (0.0f64, 0u32);
 
-    let mut ctrl = LeeController::new(
-        config.gains,
-        controller_params(&config.params),
-        Config::default(),
-    );
-    let mixer = Mixer::<f32>::crazyflie();
     let mut forces = [nominal.hover_force(); 4];
-    let mut gyro_meas = Vector3::<f32>::zeros();
-    let mut pose = (x.position, x.velocity);
     let mut samples = Vec::with_capacity((mission.duration / CTRL_DT) as usize + 2);
     let mut summary = Summary::default();
-    let mut prev_flow_t = 0.0;
 
     let ticks = (mission.duration / SIM_DT).round() as u64;
     for k in 0..ticks {
         let t = k as f64 * SIM_DT;
 
-        // Sensors.
-        let u = MotorCommand::Force(forces);
-        let sf = plant.specific_force(&x, &u);
-        if let Some(s) = imu.poll(t, &sf, &x.omega) {
-            gyro_meas = f32v(&s.gyro);
-            let (g, a) = (f32v(&s.gyro), f32v(&s.accel));
-            let dt = imu.schedule.period() as f32;
-            match &mut est {
-                Estimator::Truth => {}
-                Estimator::Mahony(m) => {
-                    let _ = m.update(&g, &a, dt);
+        let sf = plant.specific_force(&x, &MotorCommand::Force(forces));
+        let readings = sensors.read(k, t, &x, sf, plant.gravity());
+        let rf = mission.reference(t);
+        let act = code.step(&readings, &rf);
+        if k % 10 == 0 {
+            match code.nees(&x) {
+                Some(Some(v)) => {
+                    nees.0 += v;
+                    nees.1 += 1;
                 }
-                Estimator::Madgwick(m) => {
-                    let _ = m.update(&g, &a, dt);
-                }
-                Estimator::Mekf(m) => {
-                    let _ = m.add_imu(&g, &a, dt);
-                }
+                Some(None) => summary.nees_undefined += 1,
+                None => {}
             }
         }
-        if let Estimator::Mekf(m) = &mut est {
-            if flow.schedule.due(t) {
-                let dt = t - prev_flow_t;
-                prev_flow_t = t;
-                if dt > 0.0 {
-                    let reading = flow.sample(&x, dt);
-                    if let Some(r) = reading.filter(|_| !faults.flow_lost(t)) {
-                        let _ = m.update_flow(
-                            r.dpixel[0] as f32,
-                            r.dpixel[1] as f32,
-                            flow_std as f32,
-                            r.dt as f32,
-                        );
-                    }
-                }
-            }
-            if let Some(TofReading::Range { distance, std }) = tof.poll(t, &x) {
-                let d = if faults.tof_outlier_rate > 0.0
-                    && outlier_rng.uniform() < faults.tof_outlier_rate
-                {
-                    outlier_rng.uniform() * tof_p.max_range
-                } else {
-                    distance
-                };
-                let _ = m.update_tof(d as f32, (std as f32).max(1e-3));
-            }
-            if k % 10 == 0 {
-                match mekf_nees(m, &x) {
-                    Some(v) => {
-                        nees.0 += v;
-                        nees.1 += 1;
-                    }
-                    None => summary.nees_undefined += 1,
-                }
-            }
-        } else if !matches!(est, Estimator::Truth) {
-            // Attitude-only filters: position and velocity from a second-order
-            // complementary filter — IMU acceleration rotated by the estimated attitude
-            // predicts, motion capture corrects (gains for a 10 rad/s crossover, ζ = 1).
-            let q = match &est {
-                Estimator::Mahony(m) => f64q(&m.attitude()),
-                Estimator::Madgwick(m) => f64q(&m.attitude()),
-                _ => x.attitude,
-            };
-            let acc_w = q.rotate(&sf) - Vector3::new(0.0, 0.0, plant.gravity());
-            pose.1 += acc_w * SIM_DT;
-            pose.0 += pose.1 * SIM_DT;
-            if let Some(m) = mocap.poll(t, &x) {
-                let e = m.position - pose.0;
-                let dt = mocap.schedule.period();
-                pose.0 += e * (20.0 * dt);
-                pose.1 += e * (100.0 * dt);
-            }
-        }
-
-        // Controller at 500 Hz.
-        if k % 2 == 0 {
-            let (p_est, v_est, q_est) = match &est {
-                Estimator::Truth => (f32v(&x.position), f32v(&x.velocity), f32q(&x.attitude)),
-                Estimator::Mahony(m) => (f32v(&pose.0), f32v(&pose.1), m.attitude()),
-                Estimator::Madgwick(m) => (f32v(&pose.0), f32v(&pose.1), m.attitude()),
-                Estimator::Mekf(m) => (m.position(), m.velocity_world(), m.attitude()),
-            };
-            let omega = match est {
-                Estimator::Truth => f32v(&x.omega),
-                _ => gyro_meas,
-            };
-            let state = control::State {
-                position: p_est,
-                velocity: v_est,
-                attitude: q_est,
-                angular_velocity: omega,
-            };
-            let rf = mission.reference(t);
-            let out = ctrl.step(
-                &state,
-                &control::Setpoint::Position(reference(&rf)),
-                CTRL_DT as f32,
-            );
-            let cmd = mixer.distribute(out.command.thrust, &out.command.torque, None);
-            if !cmd.forces.iter().all(|f| f.is_finite()) {
+        if let Some(a) = act {
+            if !a.finite {
                 summary.nan_motor_commands += 1;
             }
             forces = core::array::from_fn(|i| {
-                f64::from(cmd.pwm[i]) / 65535.0 * THRUST_MAX * faults.motor_scale[i]
+                f64::from(a.pwm[i]) / 65535.0 * THRUST_MAX * faults.motor_scale[i]
             });
-            let last_cmd = (
-                out.command.thrust as f64,
-                f64v(&out.command.torque),
-                cmd.pwm,
-                cmd.saturated,
-            );
-            if cmd.saturated {
+            if a.saturated {
                 summary.saturation_time += CTRL_DT;
             }
             samples.push(Sample {
@@ -507,13 +319,13 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
                 p_ref: rf.pos,
                 v_ref: rf.vel,
                 x,
-                p_est: f64v(&p_est),
-                v_est: f64v(&v_est),
-                q_est: f64q(&q_est),
-                thrust: last_cmd.0,
-                torque: last_cmd.1,
-                pwm: last_cmd.2,
-                saturated: last_cmd.3,
+                p_est: a.p_est,
+                v_est: a.v_est,
+                q_est: a.q_est,
+                thrust: a.thrust,
+                torque: a.torque,
+                pwm: a.pwm,
+                saturated: a.saturated,
             });
         }
 
@@ -542,39 +354,124 @@ pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
             break;
         }
     }
-    summary.controller_faults = ctrl.fault_count();
-    if let Estimator::Mekf(m) = &est {
-        let s = m.stats();
-        summary.estimator_rejections = u64::from(s.gated)
-            + u64::from(s.rejected_non_finite)
-            + u64::from(s.rejected_out_of_range)
-            + u64::from(s.rejected_numeric);
-        if nees.1 > 0 && summary.nees_undefined == 0 {
-            summary.nees_mean = Some(nees.0 / f64::from(nees.1));
-        }
+    let stats = code.stats();
+    summary.controller_faults = stats.controller_faults;
+    summary.estimator_rejections = stats.estimator_rejections;
+    if nees.1 > 0 && summary.nees_undefined == 0 {
+        summary.nees_mean = Some(nees.0 / f64::from(nees.1));
     }
     finish_summary(&mut summary, &samples);
     Ok(Flight { samples, summary })
 }
 
-/// NEES `eᵀ P⁻¹ e` of the MEKF's error state (p, v_body, δ) with `q_true = q̂ ⊗ exp(δ)`,
-/// in f64 from the filter's f32 state; `None` if P is not positive definite.
-fn mekf_nees(m: &Mekf<f32>, x: &QuadrotorState<f64>) -> Option<f64> {
-    let q = f64q(&m.attitude());
-    let mut e = linalg::Vector9::<f64>::zeros();
-    let p_err = x.position - f64v(&m.position());
-    let v_err = x.attitude.conjugate().rotate(&x.velocity) - f64v(&m.velocity_body());
-    let d = (q.conjugate() * x.attitude).log();
-    for i in 0..3 {
-        e[i] = p_err[i];
-        e[3 + i] = v_err[i];
-        e[6 + i] = d[i];
+/// The simulated sensors of a mission at their rates, with the injected sensor faults.
+struct Sensors {
+    imu: Imu<f64>,
+    flow: FlowSensor<f64>,
+    /// The std the filter assumes for flow (the firmware's 0.2 model px), whatever the
+    /// simulated noise.
+    flow_std: f64,
+    prev_flow_t: f64,
+    tof: TofSensor<f64>,
+    tof_max_range: f64,
+    outlier_rng: sim::sensors::Rng,
+    mocap: Mocap<f64>,
+    faults: Faults,
+}
+
+impl Sensors {
+    /// Each sensor draws from its own stream of the flight's seed, so that what one
+    /// reads (or whether it is read) does not change the others' noise.
+    fn new(config: &FlightConfig) -> Result<Self> {
+        let ns = config.noise_scale;
+        let seed = config.seed;
+        let faults = &config.faults;
+        let mut imu_p = ImuParams::default();
+        imu_p.gyro_noise_density *= ns;
+        imu_p.accel_noise_density *= ns;
+        imu_p.gyro_bias_random_walk *= ns;
+        imu_p.accel_bias_random_walk *= ns;
+        for i in 0..3 {
+            imu_p.gyro_initial_bias[i] += faults.imu_bias[i];
+            imu_p.accel_initial_bias[i] += faults.imu_bias[3 + i];
+        }
+        let imu = Imu::<f64>::new(&imu_p, seed.wrapping_mul(4).wrapping_add(1))?;
+        let mut flow_p = FlowParams::default();
+        flow_p.noise_std *= ns;
+        let flow = FlowSensor::<f64>::new(&flow_p, seed.wrapping_mul(4).wrapping_add(2))?;
+        let mut tof_p = TofParams::default();
+        tof_p.std_a *= ns;
+        let tof = TofSensor::<f64>::new(&tof_p, seed.wrapping_mul(4).wrapping_add(3))?;
+        let mut mocap_p = MocapParams::default();
+        mocap_p.position_std *= ns;
+        mocap_p.attitude_std *= ns;
+        let mocap = Mocap::<f64>::new(&mocap_p, seed.wrapping_mul(4).wrapping_add(4))?;
+        Ok(Self {
+            imu,
+            flow,
+            flow_std: FlowParams::default().noise_std,
+            prev_flow_t: 0.0,
+            tof,
+            tof_max_range: tof_p.max_range,
+            outlier_rng: sim::sensors::Rng::new(seed ^ 0x0075_7469_6C65_7273),
+            mocap,
+            faults: faults.clone(),
+        })
     }
-    let c = m.covariance();
-    let p = linalg::Matrix9::<f64>::from_fn(|i, j| f64::from(c[(i, j)]));
-    let ch = linalg::decomp::Cholesky::new(&p)?;
-    let v = e.dot(&ch.solve(&e));
-    v.is_finite().then_some(v)
+
+    /// What arrives in tick `k` at time `t` from the true state `x` and specific force.
+    fn read(
+        &mut self,
+        k: u64,
+        t: f64,
+        x: &QuadrotorState<f64>,
+        sf: Vector3<f64>,
+        gravity: f64,
+    ) -> Readings {
+        let imu = self
+            .imu
+            .poll(t, &sf, &x.omega)
+            .map(|s| (s.gyro, s.accel, self.imu.schedule.period()));
+        let mut flow = None;
+        if self.flow.schedule.due(t) {
+            let dt = t - self.prev_flow_t;
+            self.prev_flow_t = t;
+            if dt > 0.0 {
+                flow = self
+                    .flow
+                    .sample(x, dt)
+                    .filter(|_| !self.faults.flow_lost(t))
+                    .map(|r| (r.dpixel, r.dt, self.flow_std));
+            }
+        }
+        let tof = match self.tof.poll(t, x) {
+            Some(TofReading::Range { distance, std }) => {
+                let rate = self.faults.tof_outlier_rate;
+                let d = if rate > 0.0 && self.outlier_rng.uniform() < rate {
+                    self.outlier_rng.uniform() * self.tof_max_range
+                } else {
+                    distance
+                };
+                Some((d, std))
+            }
+            _ => None,
+        };
+        let mocap = self
+            .mocap
+            .poll(t, x)
+            .map(|m| (m.position, self.mocap.schedule.period()));
+        Readings {
+            tick: k,
+            t,
+            imu,
+            flow,
+            tof,
+            mocap,
+            truth: *x,
+            specific_force: sf,
+            gravity,
+        }
+    }
 }
 
 fn finish_summary(s: &mut Summary, samples: &[Sample]) {

@@ -3,6 +3,8 @@
 //! * [`flight`] — one simulated mission at the Crazyflie's rates: the `sim` plant (f64,
 //!   RK4, 1 kHz), its sensors and their rates, injected faults, the estimator of choice,
 //!   the Lee controller and the mixer (f32, as on the STM32F405), the log of the flight;
+//! * [`flight_code`] — the flight code behind one interface ([`flight_code::FlightCode`]:
+//!   sensor readings in, motor command out), with the host build of the flight stack;
 //! * [`closed_loop`] — the same loop with perfect state and the controller in f32 or
 //!   f64, step by step (the closed-loop tests and figures);
 //! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
@@ -17,6 +19,7 @@
 
 pub mod closed_loop;
 pub mod flight;
+pub mod flight_code;
 pub mod plan;
 pub mod replay;
 pub mod scenario;
