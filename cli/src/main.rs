@@ -6,7 +6,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mission::flight::{self, EstimatorKind, FlightConfig};
-use mission::scenario;
+use mission::{scenario, summary};
 use rfr::report;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -304,55 +304,7 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;
     let s = &flight.summary;
-    let table = vec![
-        ("scenario".to_string(), format!("{:?}", a.scenario)),
-        ("estimator".to_string(), format!("{:?}", a.estimator)),
-        (
-            "tracking RMS / max".to_string(),
-            format!(
-                "{:.1} / {:.1} mm",
-                s.tracking_rms * 1e3,
-                s.tracking_max * 1e3
-            ),
-        ),
-        (
-            "control RMS (est − ref)".to_string(),
-            format!("{:.1} mm", s.control_rms * 1e3),
-        ),
-        (
-            "estimation RMS: position".to_string(),
-            format!("{:.1} mm", s.est_pos_rms * 1e3),
-        ),
-        (
-            "estimation RMS: velocity".to_string(),
-            format!("{:.1} mm/s", s.est_vel_rms * 1e3),
-        ),
-        (
-            "estimation RMS: attitude".to_string(),
-            format!("{:.2} deg", s.est_att_rms_deg),
-        ),
-        (
-            "motor saturation".to_string(),
-            format!("{:.3} s", s.saturation_time),
-        ),
-        (
-            "controller faults".to_string(),
-            s.controller_faults.to_string(),
-        ),
-        (
-            "estimator rejections".to_string(),
-            s.estimator_rejections.to_string(),
-        ),
-        (
-            "NaN motor commands".to_string(),
-            s.nan_motor_commands.to_string(),
-        ),
-        ("NaN estimates".to_string(), s.nan_estimates.to_string()),
-        (
-            "crashed".to_string(),
-            s.crash.clone().unwrap_or_else(|| "no".into()),
-        ),
-    ];
+    let table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
     let plots = report::flight_plots(&flight)?;
     report::write_html(&a.out.join("report.html"), "rfr fly", &table, &plots)?;
     if a.png {
@@ -443,98 +395,22 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     let st = sweep::stats(&runs, a.tracking_bound_mm * 1e-3);
     sweep::write_csv(&a.out.join("runs.csv"), &runs)?;
 
-    let pct = |k: usize| 100.0 * k as f64 / st.runs.max(1) as f64;
-    let mut table = vec![
-        ("scenario".to_string(), format!("{:?}", a.scenario)),
-        ("estimator".to_string(), format!("{:?}", a.estimator)),
-        ("perturbations".to_string(), a.perturb.describe()),
-        (
-            "runs (seeds)".to_string(),
-            format!(
-                "{} ({}..={})",
-                st.runs,
-                a.seed,
-                a.seed.wrapping_add(a.runs - 1)
-            ),
-        ),
-        (
-            "NaN motor commands / NaN estimates".to_string(),
-            format!("{} / {}", st.nan_commands, st.nan_estimates),
-        ),
-        (
-            "crashed".to_string(),
-            format!("{} ({:.1} %)", st.crashes, pct(st.crashes)),
-        ),
-        (
-            format!("within {:.0} mm RMS, no crash", a.tracking_bound_mm),
-            format!("{} ({:.1} %)", st.within_bound, pct(st.within_bound)),
-        ),
-        (
-            format!(
-                "controller alone: est. within {:.0} mm, no crash",
-                a.tracking_bound_mm
-            ),
-            format!(
-                "{} ({:.1} %)",
-                st.control_within_bound,
-                pct(st.control_within_bound)
-            ),
-        ),
-        (
-            "tracking RMS median / p95 (no crash)".to_string(),
-            format!(
-                "{:.1} / {:.1} mm",
-                st.tracking_rms_p50_p95.0 * 1e3,
-                st.tracking_rms_p50_p95.1 * 1e3
-            ),
-        ),
-    ];
-    if st.failed_to_start > 0 {
-        table.push((
-            "failed to start".to_string(),
-            st.failed_to_start.to_string(),
-        ));
-    }
-    if let Some((n, mean, med, p95)) = st.nees {
-        table.push((
-            "MEKF NEES per run (9 dof; consistent ≈ 9)".to_string(),
-            format!("mean {mean:.2}, median {med:.2}, p95 {p95:.2} over {n} runs"),
-        ));
-    }
-    if st.nees_undefined_runs > 0 {
-        table.push((
-            "runs with NEES undefined (P not pos. def.)".to_string(),
-            st.nees_undefined_runs.to_string(),
-        ));
-    }
-    table.push((
-        "wall time".to_string(),
-        format!("{wall:.1} s on {} threads", pool.current_num_threads()),
-    ));
-    let base_flags = format!(
-        "--scenario {} --estimator {}{}",
-        a.scenario.arg(),
-        format!("{:?}", a.estimator).to_lowercase(),
-        if let Some(d) = a.duration {
-            format!(" --duration {d}")
-        } else {
-            String::new()
-        }
+    let table = summary::sweep_table(
+        &summary::SweepInfo {
+            scenario: format!("{:?}", a.scenario),
+            scenario_arg: a.scenario.arg(),
+            estimator: a.estimator,
+            perturb: &a.perturb,
+            seed: a.seed,
+            runs: a.runs,
+            duration: a.duration,
+            tracking_bound_mm: a.tracking_bound_mm,
+            wall_s: wall,
+            threads: pool.current_num_threads(),
+        },
+        &st,
+        &runs,
     );
-    let worst = sweep::worst(&runs, 5);
-    for (i, r) in worst.iter().enumerate() {
-        let outcome = match &r.summary {
-            Ok(s) => match &s.crash {
-                Some(c) => c.clone(),
-                None => format!("tracking RMS {:.1} mm", s.tracking_rms * 1e3),
-            },
-            Err(e) => format!("failed to start: {e}"),
-        };
-        table.push((
-            format!("worst #{} (seed {})", i + 1, r.draw.seed),
-            format!("{outcome}; rfr fly {base_flags} {}", r.draw.fly_flags()),
-        ));
-    }
     let plots = report::sweep_plots(&runs, st.bound)?;
     report::write_html(&a.out.join("report.html"), "rfr sweep", &table, &plots)?;
     if a.png {
@@ -548,7 +424,6 @@ fn sweep(a: &SweepArgs) -> Result<()> {
 }
 
 fn replay(a: &ReplayArgs) -> Result<()> {
-    use mission::replay::{rms, ReplayKind};
     let r = mission::replay::run(&a.log, a.estimator)?;
     if r.vs_onboard.is_empty() {
         anyhow::bail!(
@@ -559,67 +434,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_replay_csv(&a.out.join("replay.csv"), &r)?;
-    let fmt = |x: Option<mission::replay::Rms>| match x {
-        None => "–".to_string(),
-        Some(m) if r.attitude_only => format!("attitude {:.2} deg", m.attitude_deg),
-        Some(m) => format!(
-            "position {:.1} mm, velocity {:.1} mm/s, attitude {:.2} deg",
-            m.position_m * 1e3,
-            m.velocity_m_s * 1e3,
-            m.attitude_deg
-        ),
-    };
-    let mut table = vec![
-        ("log".to_string(), a.log.display().to_string()),
-        (
-            "layout".to_string(),
-            match r.kind {
-                ReplayKind::FlowTof => "IMU + optical flow + ToF (no motion capture)".into(),
-                ReplayKind::Mocap => "IMU + motion capture".into(),
-            },
-        ),
-        ("estimator".to_string(), format!("{:?}", a.estimator)),
-        (
-            format!("RMS vs on-board ({} rows)", r.vs_onboard.len()),
-            fmt(rms(&r.vs_onboard)),
-        ),
-    ];
-    if !r.vs_mocap.is_empty() {
-        let mut m = rms(&r.vs_mocap);
-        if let Some(x) = m.as_mut() {
-            // Motion capture has no velocity: the rows carry the on-board one.
-            x.velocity_m_s = f64::NAN;
-        }
-        table.push((
-            format!("RMS vs motion capture ({} poses)", r.vs_mocap.len()),
-            fmt(m).replace(", velocity NaN mm/s", ""),
-        ));
-    }
-    // Tilt (body z axis direction) is what an IMU observes; yaw drifts without a heading
-    // source, so the attitude RMS of the attitude-only filters is mostly yaw.
-    let tilt = |rows: &[mission::replay::Row]| {
-        let ez = linalg::Vector3::new(0.0, 0.0, 1.0);
-        let sq: f64 = rows
-            .iter()
-            .map(|x| {
-                let c = x.q.rotate(&ez).dot(&x.ref_q.rotate(&ez)).clamp(-1.0, 1.0);
-                c.acos().powi(2)
-            })
-            .sum();
-        (sq / rows.len().max(1) as f64).sqrt().to_degrees()
-    };
-    let mut t = format!("vs on-board {:.2} deg", tilt(&r.vs_onboard));
-    if !r.vs_mocap.is_empty() {
-        t += &format!(", vs motion capture {:.2} deg", tilt(&r.vs_mocap));
-    }
-    table.push(("tilt RMS (roll/pitch part)".to_string(), t));
-    table.push(("samples refused".to_string(), r.skipped.to_string()));
-    if !r.attitude_only {
-        table.push((
-            "measurements gated/rejected".to_string(),
-            r.rejected.to_string(),
-        ));
-    }
+    let table = summary::replay_table(&a.log.display().to_string(), a.estimator, &r);
     let plots = report::replay_plots(&r)?;
     report::write_html(&a.out.join("report.html"), "rfr replay", &table, &plots)?;
     if a.png {
@@ -702,73 +517,13 @@ fn print_identified(p: &sim::QuadrotorParams) {
 
 /// `rfr sysid FILE`: identification from one thrust-stand CSV or one flight log.
 fn sysid_file(a: &SysidArgs) -> Result<()> {
-    use sim::QuadrotorParams;
-    let path = &a.data;
-    let is_csv = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let (params, header) = if is_csv {
-        let rows = sysid::stand::read_stand(path)
-            .with_context(|| format!("cannot read thrust-stand CSV {}", path.display()))?;
-        let kf = sysid::stand::fit_kf(&rows)
-            .with_context(|| format!("thrust-coefficient fit on {} failed", path.display()))?;
-        println!(
-            "thrust coefficient   {:.4e} N/rpm² (R² {:.4}, {} rows)",
-            kf.kf, kf.r2, kf.n
-        );
-        let mut maps = String::new();
-        for m in sysid::stand::PwmModel::ALL {
-            let f = sysid::stand::fit_pwm(&rows, m)
-                .with_context(|| format!("PWM map fit on {} failed", path.display()))?;
-            println!(
-                "PWM map {:<40} rms {:.4} N, cross-validated {:.4} N",
-                m.formula(),
-                f.rms,
-                f.cv_rms
-            );
-            maps.push_str(&format!(
-                "#   {} : coefficients {:?} (rms {:.4} N)\n",
-                m.formula(),
-                f.coef,
-                f.rms
-            ));
-        }
-        let mut p = QuadrotorParams::crazyflie21_stock();
-        p.thrust_coefficient = kf.kf;
-        let header = format!(
-            "# Crazyflie 2.1 stock parameters with the thrust coefficient fitted by\n\
-             #   rfr sysid {}\n\
-             # (thrust stand; everything else from sim::params::crazyflie21_stock()).\n\
-             # PWM -> thrust maps (not used by the simulator, which takes rpm):\n{maps}",
-            path.display()
-        );
-        (p, header)
-    } else {
-        let f = sysid::flight::Flight::load(path)
-            .with_context(|| format!("cannot load flight log {}", path.display()))?;
-        let base = QuadrotorParams::crazyflie21_logging();
-        let fit = sysid::fit::fit_aero(&[&f], &base)
-            .with_context(|| format!("identification on {} failed", path.display()))?;
-        let p = fit.params(&base);
-        let header = format!(
-            "# Crazyflie 2.1 logging configuration identified from one flight by\n\
-             #   rfr sysid {}\n\
-             # (thrust coefficient, torque offset, velocity moment, linear drag; the rest\n\
-             # from sim::params::crazyflie21_logging()). One flight: no held-out check —\n\
-             # `rfr sysid DATA` on a folder fits all flights with leave-one-out residuals.\n",
-            path.display()
-        );
-        (p, header)
-    };
-    params
-        .validate()
-        .map_err(|e| anyhow::anyhow!("identified parameters are not valid: {e}"))?;
-    let body = params
-        .to_toml_string()
-        .map_err(|e| anyhow::anyhow!("cannot write parameters: {e}"))?;
+    let fit = sysid::single::identify_file(&a.data)?;
+    for l in &fit.lines {
+        println!("{l}");
+    }
     let out = a.out.join("params.toml");
-    sysid::report::write_file(&out, &format!("{header}{body}"))?;
-    print_identified(&params);
+    sysid::report::write_file(&out, &fit.toml()?)?;
+    print_identified(&fit.params);
     println!("wrote {}", out.display());
     Ok(())
 }
@@ -777,86 +532,31 @@ fn sysid_file(a: &SysidArgs) -> Result<()> {
 /// baseline, the model with the given parameters, and the model with the causal torque
 /// trim (`sysid::validate`).
 fn validate_log(a: &ValidateArgs) -> Result<()> {
-    use sysid::validate::{self as v, Predictor};
-    let f = sysid::flight::Flight::load(&a.data)
-        .with_context(|| format!("cannot use {} as a flight log", a.data.display()))?;
-    let params = match &a.params {
-        Some(p) => sim::QuadrotorParams::load(p)
-            .with_context(|| format!("cannot load parameters from {}", p.display()))?,
-        None => sim::QuadrotorParams::crazyflie21_logging(),
+    use sysid::validate as v;
+    let params = || {
+        Ok(match &a.params {
+            Some(p) => sim::QuadrotorParams::load(p)
+                .with_context(|| format!("cannot load parameters from {}", p.display()))?,
+            None => sim::QuadrotorParams::crazyflie21_logging(),
+        })
     };
-    let starts = v::start_samples(&f);
-    if starts.is_empty() {
-        anyhow::bail!(
-            "{}: no start samples (needs motion capture and {} clean airborne steps)",
-            a.data.display(),
-            sysid::tolerances::K_MAX
-        );
-    }
-    let model = |trim| Predictor::Model {
-        params: Box::new(params.clone()),
-        swap: None,
-        trim,
-    };
-    let preds = [
-        ("const-vel", Predictor::ConstantVelocity),
-        ("model", model(false)),
-        ("model + trim", model(true)),
-    ];
-    let mut curves = Vec::new();
-    for (n, p) in &preds {
-        curves.push((*n, v::run(&f, p, &starts)?));
-    }
-    let mut table = vec![
-        ("flight".to_string(), a.data.display().to_string()),
-        ("start samples".to_string(), starts.len().to_string()),
-        (
-            "parameters".to_string(),
-            a.params
-                .as_ref()
-                .map_or("34.7 g logging configuration".into(), |p| {
-                    p.display().to_string()
-                }),
-        ),
-    ];
-    let mut md = format!(
-        "# k-step prediction: {}\n\n{} start samples; RMS position [mm] / rotation [deg].\n\n| k |",
-        a.data.display(),
-        starts.len()
-    );
-    for (n, _) in &curves {
-        md += &format!(" {n} |");
-    }
-    md += &format!("\n|---|{}\n", "---|".repeat(curves.len()));
-    for &k in &sysid::tolerances::REPORT_K {
-        let cells: Vec<String> = curves
-            .iter()
-            .map(|(_, c)| {
-                c.get(k - 1).map_or("–".into(), |e| {
-                    format!("{:.2} / {:.3}", e.pos_rms() * 1e3, e.rot_rms().to_degrees())
-                })
-            })
-            .collect();
-        md += &format!("| {k} | {} |\n", cells.join(" | "));
-        table.push((
-            format!("k = {k}: pos [mm] / rot [deg]"),
-            curves
-                .iter()
-                .zip(&cells)
-                .map(|((n, _), c)| format!("{n} {c}"))
-                .collect::<Vec<_>>()
-                .join("; "),
-        ));
-    }
+    let label = a
+        .params
+        .as_ref()
+        .map_or("34.7 g logging configuration".into(), |p| {
+            p.display().to_string()
+        });
+    let r = sysid::single::validate_log(&a.data, params, &label)?;
+    let (curves, md, table) = (&r.curves, &r.markdown, &r.table);
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
-    sysid::report::write_file(&a.out.join("validation.md"), &md)?;
+    sysid::report::write_file(&a.out.join("validation.md"), md)?;
     let colors = [
         plotters::style::RGBColor(85, 85, 85),
         plotters::style::RGBColor(214, 39, 40),
         plotters::style::RGBColor(31, 119, 180),
     ];
-    let labels = ["const-vel", "model", "model + trim"];
+    let labels = sysid::single::LOG_PREDICTORS;
     let plot =
         |stem: &str, title: &str, unit: &'static str, get: &dyn Fn(&v::KErr) -> f64| report::Plot {
             stem: stem.into(),
@@ -900,7 +600,7 @@ fn validate_log(a: &ValidateArgs) -> Result<()> {
             &|e| e.omega_rms(),
         ),
     ];
-    report::write_html(&a.out.join("report.html"), "rfr validate", &table, &plots)?;
+    report::write_html(&a.out.join("report.html"), "rfr validate", table, &plots)?;
     print!("{md}");
     println!("wrote {}/validation.md and report.html", a.out.display());
     Ok(())

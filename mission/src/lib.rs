@@ -10,6 +10,7 @@
 //! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
 //!   CSV files, minimum-snap plans from TOML);
 //! * [`sweep`] — Monte Carlo over seeds and perturbations;
+//! * [`summary`] — the summary tables `rfr` prints;
 //! * [`replay`] — Crazyflie uSD logs replayed through every estimator.
 //!
 //! `std` only: the flight code it drives (`control`, `estimators`, `planning`) stays
@@ -23,6 +24,7 @@ pub mod flight_code;
 pub mod plan;
 pub mod replay;
 pub mod scenario;
+pub mod summary;
 pub mod sweep;
 #[doc(hidden)]
 pub mod tolerances;

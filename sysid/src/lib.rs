@@ -8,6 +8,7 @@
 //!   squares, leave-one-flight-out residuals.
 //! * [`validate`] — k-step prediction against constant-velocity and naive baselines.
 //! * [`report`] — the `fit` / `validate` commands: parameter file and markdown reports.
+//! * [`single`] — the same from one thrust-stand CSV or one flight log.
 //!
 //! What it cannot do: identify inertia, arm length, κ or the motor time constant (they
 //! come from the parameter set), or anything the logs do not excite.
@@ -19,6 +20,7 @@ pub mod fit;
 pub mod flight;
 pub mod lsq;
 pub mod report;
+pub mod single;
 pub mod stand;
 pub mod tolerances;
 pub mod validate;
