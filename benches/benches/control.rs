@@ -8,14 +8,14 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
 use control::{
-    Config, FeedForward, LeeController, LeeGains, Mixer, Params, Reference, Setpoint, State,
+    Config, FeedForward, LeeController, LeeGains, Mixer, Params, Reference, Setpoint, VehicleState,
 };
 use criterion::{criterion_group, criterion_main, Criterion};
 use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
 
 /// An aggressive reference and a state 1–2 cm / a few degrees off it, at phase `k`.
-fn inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
+fn inputs(k: u32) -> (VehicleState<f32>, Setpoint<f32>) {
     let t = k as f32 * 0.002;
     let (s, c) = (1.7 * t).sin_cos();
     let r = Reference {
@@ -30,7 +30,7 @@ fn inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
         angular_velocity: None,
         angular_acceleration: None,
     };
-    let x = State {
+    let x = VehicleState {
         position: r.position + Vector3::new(0.01, -0.02, 0.015),
         velocity: r.velocity + Vector3::new(-0.05, 0.02, 0.0),
         attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),

@@ -9,10 +9,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use linalg::{Quaternion, Real, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 use std::hint::black_box;
 
-fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
+fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorInput<T>) {
     let p = if full {
         QuadrotorParams {
             motor_time_constant: 0.03,
@@ -30,7 +30,7 @@ fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<
     x.attitude = Quaternion::from_euler(T::from_f64(0.1), T::from_f64(-0.05), T::from_f64(0.5));
     x.omega = Vector3::new(T::from_f64(0.5), T::from_f64(-0.3), T::from_f64(1.0));
     let h = quad.hover_rpm();
-    let u = MotorCommand::Rpm([
+    let u = MotorInput::Rpm([
         h * T::from_f64(1.001),
         h * T::from_f64(0.999),
         h * T::from_f64(1.0005),

@@ -10,7 +10,7 @@ use linalg::{Quaternion, Vector3};
 use std::hint::black_box;
 use testkit::cpu_ns;
 fn main() {
-    let inputs: Vec<(State<f32>, Setpoint<f32>)> = (0..64)
+    let inputs: Vec<(VehicleState<f32>, Setpoint<f32>)> = (0..64)
         .map(|k| {
             let t = k as f32 * 0.002;
             let (s, c) = (1.7 * t).sin_cos();
@@ -26,7 +26,7 @@ fn main() {
                 angular_velocity: None,
                 angular_acceleration: None,
             };
-            let x = State {
+            let x = VehicleState {
                 position: r.position + Vector3::new(0.01, -0.02, 0.015),
                 velocity: r.velocity,
                 attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),

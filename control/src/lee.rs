@@ -21,7 +21,7 @@
 use crate::flat::flat_attitude_sc;
 use crate::gains::{Config, FeedForward, LeeGains, Params};
 use crate::types::{
-    AttitudeSetpoint, Command, Fault, Output, RateSetpoint, Reference, Setpoint, State,
+    AttitudeSetpoint, Command, Fault, Output, RateSetpoint, Reference, Setpoint, VehicleState,
 };
 use linalg::{so3, Matrix3, Quaternion, Real, Vector3};
 
@@ -119,14 +119,14 @@ impl<T: Real> LeeController<T> {
     }
 
     /// One control step of length `dt` (s). See the type's docs for bad input.
-    pub fn step(&mut self, state: &State<T>, setpoint: &Setpoint<T>, dt: T) -> Output<T> {
+    pub fn step(&mut self, state: &VehicleState<T>, setpoint: &Setpoint<T>, dt: T) -> Output<T> {
         self.step_with_diagnostics(state, setpoint, dt).0
     }
 
     /// [`Self::step`], also returning the internal errors (default on a fault).
     pub fn step_with_diagnostics(
         &mut self,
-        state: &State<T>,
+        state: &VehicleState<T>,
         setpoint: &Setpoint<T>,
         dt: T,
     ) -> (Output<T>, Diagnostics<T>) {
@@ -167,7 +167,7 @@ impl<T: Real> LeeController<T> {
     #[allow(clippy::type_complexity)]
     fn try_step(
         &self,
-        state: &State<T>,
+        state: &VehicleState<T>,
         setpoint: &Setpoint<T>,
         dt: T,
     ) -> Result<(Command<T>, Vector3<T>, Vector3<T>, Diagnostics<T>), Fault> {
@@ -239,7 +239,7 @@ impl<T: Real> LeeController<T> {
     #[allow(clippy::type_complexity)]
     fn position_loop(
         &self,
-        state: &State<T>,
+        state: &VehicleState<T>,
         r: &Matrix3<T>,
         rf: &Reference<T>,
         dt: T,

@@ -24,9 +24,9 @@ mod types;
 
 pub use gains::{Config, FeedForward, LeeGains, Params};
 pub use lee::{level_attitude, Diagnostics, LeeController};
-pub use power::{Mixer, Mixing, MotorCommand};
+pub use power::{Mixer, MixerOutput, Mixing};
 pub use types::{
-    AttitudeSetpoint, Command, Fault, Output, RateSetpoint, Reference, Setpoint, State,
+    AttitudeSetpoint, Command, Fault, Output, RateSetpoint, Reference, Setpoint, VehicleState,
 };
 
 #[cfg(test)]

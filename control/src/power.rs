@@ -48,7 +48,7 @@ pub enum Mixing {
 
 /// Result of the power distribution.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct MotorCommand<T: Real> {
+pub struct MixerOutput<T: Real> {
     /// Motor forces (N) after saturation, before the truncation to integer PWM (what
     /// `pwm` encodes at nominal voltage, to within one PWM step of 1.8 µN).
     pub forces: [T; 4],
@@ -97,11 +97,11 @@ impl<T: Real> Mixer<T> {
         thrust: T,
         torque: &Vector3<T>,
         battery_voltage: Option<T>,
-    ) -> MotorCommand<T> {
+    ) -> MixerOutput<T> {
         if !(thrust.is_finite() && torque.is_finite()) {
-            return MotorCommand {
+            return MixerOutput {
                 saturated: true,
-                ..MotorCommand::default()
+                ..MixerOutput::default()
             };
         }
         let quarter = T::from_f64(0.25);
@@ -143,10 +143,10 @@ impl<T: Real> Mixer<T> {
                 *p = (*p - excess).max(T::ZERO);
             }
         }
-        let mut out = MotorCommand {
+        let mut out = MixerOutput {
             yaw_scale,
             saturated,
-            ..MotorCommand::default()
+            ..MixerOutput::default()
         };
         let vbat = battery_voltage
             .filter(|v| v.is_finite() && *v >= T::from_f64(MIN_COMPENSATION_VOLTAGE));

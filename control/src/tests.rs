@@ -25,7 +25,7 @@ fn hover_sp() -> Setpoint<f64> {
 fn hover_at_reference_gives_weight_and_zero_torque() {
     for ff in [FeedForward::Full, FeedForward::FirmwareCompat] {
         let mut c = ctrl(ff);
-        let s = State::at_rest(Vector3::new(0.0, 0.0, 1.0));
+        let s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 1.0));
         let o = c.step(&s, &hover_sp(), DT);
         assert_eq!(o.fault, None);
         assert!((o.command.thrust - 0.034 * 9.81).abs() < F64_IDENTITY);
@@ -43,7 +43,7 @@ fn position_gains_are_accelerations() {
             Params::crazyflie(m),
             Config::default(),
         );
-        let s = State::at_rest(Vector3::new(0.0, 0.0, 0.99));
+        let s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 0.99));
         let o = c.step(&s, &hover_sp(), DT);
         let expect = m * (9.81 + 7.0 * 0.01);
         assert!((o.command.thrust - expect).abs() < F64_IDENTITY, "{m}");
@@ -54,7 +54,7 @@ fn position_gains_are_accelerations() {
 #[test]
 fn thrust_is_projection_on_body_z() {
     let mut c = ctrl(FeedForward::Full);
-    let mut s = State::at_rest(Vector3::new(0.0, 0.0, 1.0));
+    let mut s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 1.0));
     let tilt = 0.3;
     s.attitude = Quaternion::from_euler(tilt, 0.0, 0.0);
     let o = c.step(&s, &hover_sp(), DT);
@@ -71,7 +71,7 @@ fn restoring_signs() {
         .enumerate()
     {
         c.reset();
-        let mut s = State::at_rest(Vector3::new(0.0, 0.0, 1.0));
+        let mut s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 1.0));
         s.attitude = Quaternion::from_euler(r, p, y);
         let o = c.step(&s, &hover_sp(), DT);
         assert!(
@@ -83,7 +83,7 @@ fn restoring_signs() {
     // Vehicle at x = −0.1 (reference ahead in +x): desired attitude pitches forward,
     // i.e. positive pitch (nose down rotates thrust to +x), so the torque about y is > 0.
     c.reset();
-    let s = State::at_rest(Vector3::new(-0.1, 0.0, 1.0));
+    let s = VehicleState::at_rest(Vector3::new(-0.1, 0.0, 1.0));
     let (o, d) = c.step_with_diagnostics(&s, &hover_sp(), DT);
     assert!(d.desired_rotation.col(2)[0] > 0.0);
     assert!(o.command.torque[1] > 0.0);
@@ -100,10 +100,10 @@ fn attitude_torque_matches_eq16() {
     let w = Vector3::new(1.0, -2.0, 0.5);
     let wd = Vector3::new(-0.5, 0.7, 1.2);
     let dwd = Vector3::new(3.0, -1.0, 2.0);
-    let s = State {
+    let s = VehicleState {
         attitude: q,
         angular_velocity: w,
-        ..State::at_rest(Vector3::zeros())
+        ..VehicleState::at_rest(Vector3::zeros())
     };
     let sp = Setpoint::Attitude(AttitudeSetpoint {
         attitude: qd,
@@ -140,10 +140,10 @@ fn firmware_compat_drops_the_last_feed_forward_term() {
     let w = Vector3::new(4.0, -3.0, 1.0);
     let wd = Vector3::new(5.0, -2.0, 0.5);
     let dwd = Vector3::new(40.0, 30.0, -5.0);
-    let s = State {
+    let s = VehicleState {
         attitude: q,
         angular_velocity: w,
-        ..State::at_rest(Vector3::zeros())
+        ..VehicleState::at_rest(Vector3::zeros())
     };
     let sp = Setpoint::Attitude(AttitudeSetpoint {
         attitude: qd,
@@ -174,7 +174,7 @@ fn position_integral_is_clamped_only_in_full_mode() {
         c.gains.ki = Vector3::new(1.0, 1.0, 1.0);
     }
     // 5 cm error: inside the integration zone
-    let s = State::at_rest(Vector3::new(0.0, 0.0, 0.95));
+    let s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 0.95));
     for _ in 0..10_000 {
         full.step(&s, &hover_sp(), DT);
         fw.step(&s, &hover_sp(), DT);
@@ -184,7 +184,7 @@ fn position_integral_is_clamped_only_in_full_mode() {
     assert!((fw.position_integral()[2] + 0.05 * 20.0).abs() < 1e-9 * 20.0);
     // 0.5 m error: outside the zone, the full controller does not integrate at all
     full.reset();
-    let far = State::at_rest(Vector3::new(0.0, 0.0, 0.5));
+    let far = VehicleState::at_rest(Vector3::new(0.0, 0.0, 0.5));
     for _ in 0..100 {
         full.step(&far, &hover_sp(), DT);
     }
@@ -194,7 +194,7 @@ fn position_integral_is_clamped_only_in_full_mode() {
 #[test]
 fn attitude_integral_is_clamped() {
     let mut c = ctrl(FeedForward::Full);
-    let mut s = State::at_rest(Vector3::new(0.0, 0.0, 1.0));
+    let mut s = VehicleState::at_rest(Vector3::new(0.0, 0.0, 1.0));
     s.attitude = Quaternion::from_euler(0.5, 0.0, 0.0);
     for _ in 0..10_000 {
         c.step(&s, &Setpoint::Attitude(level_attitude(0.0, 0.3)), DT);
@@ -206,7 +206,7 @@ fn attitude_integral_is_clamped() {
 #[test]
 fn rate_mode() {
     let mut c = ctrl(FeedForward::Full);
-    let mut s = State::at_rest(Vector3::zeros());
+    let mut s = VehicleState::at_rest(Vector3::zeros());
     s.angular_velocity = Vector3::new(1.0, 2.0, 3.0);
     let wd = Vector3::new(0.5, 2.0, 2.0);
     let sp = Setpoint::Rate(RateSetpoint {
@@ -225,7 +225,7 @@ fn rate_mode() {
 fn bad_input_holds_then_cuts_and_never_nans() {
     let mut c = ctrl(FeedForward::Full);
     c.config.fault_hold_steps = 3;
-    let good = State::at_rest(Vector3::new(0.0, 0.0, 0.9));
+    let good = VehicleState::at_rest(Vector3::new(0.0, 0.0, 0.9));
     let valid = c.step(&good, &hover_sp(), DT);
     assert_eq!(valid.fault, None);
     let i_before = c.position_integral();
@@ -289,7 +289,7 @@ fn f32_matches_f64() {
         angular_velocity: None,
         angular_acceleration: None,
     };
-    let s64 = State {
+    let s64 = VehicleState {
         position: Vector3::new(0.31, -0.21, 0.98),
         velocity: Vector3::new(0.9, 0.55, 0.05),
         attitude: Quaternion::from_euler(0.1, 0.2, 0.25),
@@ -309,7 +309,7 @@ fn f32_matches_f64() {
         angular_acceleration: None,
     };
     let q = s64.attitude;
-    let s32 = State {
+    let s32 = VehicleState {
         position: v32(s64.position),
         velocity: v32(s64.velocity),
         attitude: Quaternion::new(q.w as f32, q.x as f32, q.y as f32, q.z as f32),
@@ -336,7 +336,7 @@ fn f32_matches_f64() {
 #[test]
 fn thrust_limit_keeps_altitude_priority() {
     let mut c = ctrl(FeedForward::Full);
-    let s = State::at_rest(Vector3::new(-5.0, 0.0, 1.0)); // 5 m away: 35 m/s² demanded
+    let s = VehicleState::at_rest(Vector3::new(-5.0, 0.0, 1.0)); // 5 m away: 35 m/s² demanded
     let (o, d) = c.step_with_diagnostics(&s, &hover_sp(), DT);
     let zd = d.desired_rotation.col(2);
     let a_max = c.params.max_thrust / c.params.mass;

@@ -4,7 +4,7 @@ use linalg::{Quaternion, Real, Vector3};
 
 /// The vehicle state the controller acts on (SI units, world frame z up).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct State<T: Real> {
+pub struct VehicleState<T: Real> {
     /// Position in the world frame (m).
     pub position: Vector3<T>,
     /// Velocity in the world frame (m/s).
@@ -15,7 +15,7 @@ pub struct State<T: Real> {
     pub angular_velocity: Vector3<T>,
 }
 
-impl<T: Real> State<T> {
+impl<T: Real> VehicleState<T> {
     /// At rest at `position`, level, yaw 0.
     pub fn at_rest(position: Vector3<T>) -> Self {
         Self {

@@ -9,7 +9,7 @@ use control::flat::flat_attitude;
 use control::power::{compensate, THRUST_MAX};
 use control::{
     AttitudeSetpoint, Config, Fault, LeeController, LeeGains, Mixer, Mixing, Params, RateSetpoint,
-    Reference, Setpoint, State,
+    Reference, Setpoint, VehicleState,
 };
 use linalg::{Quaternion, Vector3};
 use proptest::prelude::*;
@@ -41,8 +41,8 @@ fn quat() -> impl Strategy<Value = Quaternion<f32>> {
     ]
 }
 
-fn state() -> impl Strategy<Value = State<f32>> {
-    (v3(), v3(), quat(), v3()).prop_map(|(p, v, q, w)| State {
+fn state() -> impl Strategy<Value = VehicleState<f32>> {
+    (v3(), v3(), quat(), v3()).prop_map(|(p, v, q, w)| VehicleState {
         position: p,
         velocity: v,
         attitude: q,
@@ -90,7 +90,7 @@ fn setpoint() -> impl Strategy<Value = Setpoint<f32>> {
     prop_oneof![2 => reference, 1 => attitude, 1 => rate]
 }
 
-fn finite_input(st: &State<f32>, sp: &Setpoint<f32>, dt: f32) -> bool {
+fn finite_input(st: &VehicleState<f32>, sp: &Setpoint<f32>, dt: f32) -> bool {
     st.is_finite() && sp.is_finite() && dt.is_finite() && dt > 0.0
 }
 
@@ -234,10 +234,10 @@ fn lee_and_mixer_give_finite_bounded_commands() {
 fn zero_quaternion_state_holds_then_cuts_thrust_firmware_453() {
     let mut c = controller(false);
     let hover = Setpoint::Position(Reference::hover(Vector3::new(0.0, 0.0, 1.0), 0.0));
-    let good = State::at_rest(Vector3::new(0.0, 0.0, 1.0));
+    let good = VehicleState::at_rest(Vector3::new(0.0, 0.0, 1.0));
     let valid = c.step(&good, &hover, 0.002).command;
     assert!(valid.thrust > 0.0);
-    let bad = State {
+    let bad = VehicleState {
         attitude: Quaternion::new(0.0, 0.0, 0.0, 0.0),
         ..good
     };
@@ -276,7 +276,7 @@ fn huge_finite_state_gives_limited_command() {
     for firmware in [false, true] {
         let mut c = controller(firmware);
         for big in [1e6f32, 1e20, 1e30, 3e38] {
-            let st = State::at_rest(Vector3::new(big, -big, big));
+            let st = VehicleState::at_rest(Vector3::new(big, -big, big));
             let sp = Setpoint::Position(Reference {
                 acceleration: Vector3::new(big, 0.0, -big),
                 jerk: Vector3::new(0.0, big, 0.0),

@@ -14,12 +14,12 @@
 //! (`figure8_reference`) is the same formula as the one the replay evaluates in f32.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, State};
+use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, VehicleState};
 use linalg::Vector3;
 use sim::sensors::{
     FlowParams, FlowSensor, Imu, ImuParams, Mocap, MocapParams, TofParams, TofReading, TofSensor,
 };
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -149,7 +149,7 @@ fn record() -> String {
                 acceleration: Vector3::new(ar[0], ar[1], ar[2]),
                 ..Reference::default()
             };
-            let st = State {
+            let st = VehicleState {
                 position: x.position,
                 velocity: x.velocity,
                 attitude: x.attitude,
@@ -160,7 +160,7 @@ fn record() -> String {
                 thrust: c.thrust,
                 torque: c.torque,
             });
-            u = MotorCommand::Force(f.map(|v| v.max(0.0)));
+            u = MotorInput::Force(f.map(|v| v.max(0.0)));
         }
     }
     let tol = firmware::tolerances::RECORDED_FIGURE8_TRACKING_M;

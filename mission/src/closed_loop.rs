@@ -8,10 +8,12 @@
 #![allow(clippy::expect_used)]
 
 use control::flat::flat_attitude;
-use control::{Config, LeeController, LeeGains, Mixer, Output, Params, Reference, Setpoint, State};
+use control::{
+    Config, LeeController, LeeGains, Mixer, Output, Params, Reference, Setpoint, VehicleState,
+};
 use linalg::{Matrix3, Quaternion, Real, Vector3};
 use planning::{FlatOutput, Trajectory};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 
 /// Simulation step (s): the Crazyflie's 1 kHz main loop.
 pub const SIM_DT: f64 = 1e-3;
@@ -121,9 +123,9 @@ fn from_c<C: Real>(v: &Vector3<C>) -> Vector3<f64> {
 }
 
 /// The controller's view of the true state.
-pub fn perfect_state<C: Real>(x: &QuadrotorState<f64>) -> State<C> {
+pub fn perfect_state<C: Real>(x: &QuadrotorState<f64>) -> VehicleState<C> {
     let q = x.attitude;
-    State {
+    VehicleState {
         position: to_c(&x.position),
         velocity: to_c(&x.velocity),
         attitude: Quaternion::new(
@@ -244,7 +246,7 @@ impl<C: Real> ClosedLoop<C> {
             .quad
             .step(
                 &self.x,
-                &MotorCommand::Force(self.forces),
+                &MotorInput::Force(self.forces),
                 SIM_DT,
                 Integrator::Rk4,
             )

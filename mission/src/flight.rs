@@ -14,7 +14,7 @@ use linalg::{Quaternion, Vector3};
 use sim::sensors::{
     FlowParams, FlowSensor, Imu, ImuParams, Mocap, MocapParams, TofParams, TofReading, TofSensor,
 };
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 
 /// Plant step \[s\] (1 kHz main loop).
 pub const SIM_DT: f64 = 1e-3;
@@ -290,7 +290,7 @@ pub fn fly_with<F: FlightCode>(
     for k in 0..ticks {
         let t = k as f64 * SIM_DT;
 
-        let sf = plant.specific_force(&x, &MotorCommand::Force(forces));
+        let sf = plant.specific_force(&x, &MotorInput::Force(forces));
         let readings = sensors.read(k, t, &x, sf, plant.gravity());
         let rf = mission.reference(t);
         let act = code.step(&readings, &rf);
@@ -330,7 +330,7 @@ pub fn fly_with<F: FlightCode>(
         }
 
         // Vehicle.
-        x = match plant.step(&x, &MotorCommand::Force(forces), SIM_DT, Integrator::Rk4) {
+        x = match plant.step(&x, &MotorInput::Force(forces), SIM_DT, Integrator::Rk4) {
             Ok(nx) => nx,
             Err(e) => {
                 summary.crash = Some(format!("simulation failed at t = {t:.3} s: {e:?}"));

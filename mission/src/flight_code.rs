@@ -289,7 +289,7 @@ impl FlightCode for HostFlightCode {
             Estimator::Truth => f32v(&x.omega),
             _ => self.gyro_meas,
         };
-        let state = control::State {
+        let state = control::VehicleState {
             position: p_est,
             velocity: v_est,
             attitude: q_est,

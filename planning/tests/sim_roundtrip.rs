@@ -9,7 +9,7 @@ use common::openloop::{sim_state, vehicle_for};
 use common::tolerances::*;
 use linalg::{Quaternion, Vector3};
 use planning::{flat_state, FlatOutput, Vehicle};
-use sim::{Dynamics, MotorCommand, Quadrotor, QuadrotorParams};
+use sim::{Dynamics, MotorInput, Quadrotor, QuadrotorParams};
 
 fn rel(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     (*a - *b).amax() / (1.0 + b.amax())
@@ -32,7 +32,7 @@ fn check(
         return false;
     }
     let x = sim_state(quad, &fs);
-    let d = quad.derivative(&x, &MotorCommand::Force(fs.motor_forces));
+    let d = quad.derivative(&x, &MotorInput::Force(fs.motor_forces));
     assert_eq!(d.velocity, fs.output.vel);
     assert!(
         rel(&d.acceleration, &fs.output.acc) < SIM_DERIV_REL_F64,
@@ -46,7 +46,7 @@ fn check(
     );
     assert_eq!(d.body_rate, fs.omega);
     // The ideal accelerometer reads the thrust only: Rᵀ(a + g e₃) = (0, 0, T/m).
-    let sf = quad.specific_force(&x, &MotorCommand::Force(fs.motor_forces));
+    let sf = quad.specific_force(&x, &MotorInput::Force(fs.motor_forces));
     let expect = Vector3::new(0.0, 0.0, fs.thrust / vehicle.mass());
     assert!(rel(&sf, &expect) < SIM_DERIV_REL_F64);
     // q̇ against central differences of the reference attitude (same hemisphere), where

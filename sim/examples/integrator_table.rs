@@ -12,7 +12,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a panic is a bug in this tool
 
 use linalg::{Quaternion, Real, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -20,7 +20,7 @@ use std::time::Instant;
 const T_END: f64 = 2.0;
 const STEPS: [f64; 8] = [0.02, 0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, 0.0001];
 
-fn setup<T: Real>() -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
+fn setup<T: Real>() -> (Quadrotor<T>, QuadrotorState<T>, MotorInput<T>) {
     let p = QuadrotorParams {
         motor_time_constant: 0.03,
         linear_drag: [0.01, 0.012, 0.02],
@@ -38,14 +38,14 @@ fn setup<T: Real>() -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
         omega: Vector3::new(f(1.0), f(-0.5), f(2.0)),
         motor_rpm: [h * f(0.95), h * f(1.02), h * f(1.01), h * f(0.99)],
     };
-    let u = MotorCommand::Rpm([h * f(1.01), h * f(0.995), h * f(1.003), h * f(0.999)]);
+    let u = MotorInput::Rpm([h * f(1.01), h * f(0.995), h * f(1.003), h * f(0.999)]);
     (quad, x, u)
 }
 
 fn run(
     quad: &Quadrotor<f64>,
     x0: &QuadrotorState<f64>,
-    u: &MotorCommand<f64>,
+    u: &MotorInput<f64>,
     h: f64,
     m: Integrator,
 ) -> QuadrotorState<f64> {

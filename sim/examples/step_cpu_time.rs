@@ -7,11 +7,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a panic is a bug in this tool
 
 use linalg::{Quaternion, Real, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 use std::hint::black_box;
 use testkit::cpu_ns;
 
-fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
+fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorInput<T>) {
     let p = if full {
         QuadrotorParams {
             motor_time_constant: 0.03,
@@ -28,7 +28,7 @@ fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<
     x.attitude = Quaternion::from_euler(T::from_f64(0.1), T::from_f64(-0.05), T::from_f64(0.5));
     x.omega = Vector3::new(T::from_f64(0.5), T::from_f64(-0.3), T::from_f64(1.0));
     let h = quad.hover_rpm();
-    let u = MotorCommand::Rpm([h, h * T::from_f64(0.999), h, h * T::from_f64(1.001)]);
+    let u = MotorInput::Rpm([h, h * T::from_f64(0.999), h, h * T::from_f64(1.001)]);
     (quad, x, u)
 }
 

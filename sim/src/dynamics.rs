@@ -1,6 +1,6 @@
 //! The interface shared by the 1D, 2D and 3D models, and the four integrators.
 //!
-//! A model implements [`Dynamics`]: a state type (implementing [`State`]), an action
+//! A model implements [`Dynamics`]: a state type (implementing [`OdeState`]), an action
 //! type (held constant over a step, zero-order hold), and the time derivative. The
 //! derivative type implements [`Tangent`] (linear combinations).
 //!
@@ -20,7 +20,7 @@
 //! # Re-normalisation policy
 //!
 //! The quaternion is re-normalised exactly once, at the end of every step
-//! ([`State::project`]), for all four integrators; stage states inside RK4 are not
+//! ([`OdeState::project`]), for all four integrators; stage states inside RK4 are not
 //! normalised (the derivative is a smooth function of a non-unit `q` whose exact flow
 //! keeps `|q|` constant, so the order is not affected). The Euclidean methods drift off
 //! the unit sphere by O(h²) per step without it; the exp-map methods only by rounding.
@@ -41,7 +41,7 @@ pub trait Tangent<T: Real>: Copy {
 }
 
 /// A model state: a vector space, optionally with a rotation (unit quaternion) part.
-pub trait State<T: Real>: Copy {
+pub trait OdeState<T: Real>: Copy {
     /// The derivative / tangent type.
     type Deriv: Tangent<T>;
     /// Vector-space update `x + h·d` (a quaternion is added as a 4-vector, not
@@ -71,11 +71,11 @@ pub trait State<T: Real>: Copy {
 /// A continuous-time model `ẋ = f(x, u)`.
 pub trait Dynamics<T: Real> {
     /// State type.
-    type State: State<T>;
+    type State: OdeState<T>;
     /// Action (input), held constant over one integration step.
     type Action: Copy;
     /// The time derivative `f(x, u)`.
-    fn derivative(&self, x: &Self::State, u: &Self::Action) -> <Self::State as State<T>>::Deriv;
+    fn derivative(&self, x: &Self::State, u: &Self::Action) -> <Self::State as OdeState<T>>::Deriv;
     /// Applied after every step: algebraic parts of the state (e.g. a motor with zero
     /// time constant that follows its command). Default: identity.
     fn after_step(&self, x: Self::State, u: &Self::Action) -> Self::State {
@@ -154,7 +154,7 @@ impl core::fmt::Display for StepError {
 impl std::error::Error for StepError {}
 
 /// One step of `dt` seconds with the action held constant, then the re-normalisation
-/// policy ([`State::project`]) and [`Dynamics::after_step`].
+/// policy ([`OdeState::project`]) and [`Dynamics::after_step`].
 ///
 /// Never allocates. Errors: `dt` not finite/positive, or a non-finite result.
 #[inline]

@@ -3,14 +3,14 @@
 //! # Public API (stable)
 //!
 //! * [`Dynamics`] — the interface of every model: `State`, `Action`,
-//!   `derivative(&x, &u)`; [`State`] / [`Tangent`] give the integrators what they need.
+//!   `derivative(&x, &u)`; [`OdeState`] / [`Tangent`] give the integrators what they need.
 //! * [`step`]`(&model, &x, &u, dt, Integrator::Rk4) -> Result<State, StepError>` — one
 //!   zero-order-hold step with [`Integrator`] `Euler | Rk4 | ExpEuler | ExpRk4`; no
 //!   allocation; the quaternion is re-normalised once per step (see [`dynamics`]).
 //! * Models: [`Vertical`] (1D, [`VerticalState`], action = thrust \[N\]), [`Planar`]
 //!   (2D y–z, [`PlanarState`], action = `[f_right, f_left]` \[N\]) and [`Quadrotor`] (3D,
 //!   [`QuadrotorState`]: position/velocity world, quaternion body→world, body ω, rotor
-//!   rpm; action [`MotorCommand`] `Rpm([..;4])` or `Force([..;4])`).
+//!   rpm; action [`MotorInput`] `Rpm([..;4])` or `Force([..;4])`).
 //! * [`Quadrotor`] helpers: `new(&QuadrotorParams)`, `step`, `wrench_from_forces`,
 //!   `forces_from_wrench` (Crazyflie mixer), `rpm_to_force` / `force_to_rpm`
 //!   (`f = kf·rpm²`), `hover_state`, `hover_command`, `specific_force`, `motor_wrench`.
@@ -39,7 +39,7 @@
 //!
 //! ```
 //! use sim::sensors::{Imu, ImuParams, TofParams, TofReading, TofSensor};
-//! use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, Wrench};
+//! use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, Wrench};
 //! use linalg::Vector3;
 //! let quad = Quadrotor::<f64>::new(&QuadrotorParams::crazyflie21_logging()).unwrap();
 //! let mut imu = Imu::<f64>::new(&ImuParams::default(), 1).unwrap();
@@ -50,7 +50,7 @@
 //!     let t = k as f64 * 1e-3;
 //!     // A controller would compute this wrench; the mixer turns it into motor forces.
 //!     let w = Wrench { thrust: quad.mass() * quad.gravity(), torque: Vector3::zeros() };
-//!     let u = MotorCommand::Force(quad.forces_from_wrench(&w));
+//!     let u = MotorInput::Force(quad.forces_from_wrench(&w));
 //!     if imu.poll(t, &quad.specific_force(&x, &u), &x.omega).is_some() { n_imu += 1; }
 //!     if let Some(TofReading::Range { .. }) = tof.poll(t, &x) { n_tof += 1; }
 //!     x = quad.step(&x, &u, 1e-3, Integrator::Rk4).unwrap();
@@ -76,10 +76,10 @@ pub mod sensors;
 pub mod tolerances;
 pub mod vertical;
 
-pub use dynamics::{simulate, step, step_raw, Dynamics, Integrator, State, StepError, Tangent};
+pub use dynamics::{simulate, step, step_raw, Dynamics, Integrator, OdeState, StepError, Tangent};
 #[cfg(feature = "std")]
 pub use params::LoadError;
 pub use params::{ParamError, QuadrotorParams};
 pub use planar::{Planar, PlanarState};
-pub use quadrotor::{MotorCommand, Quadrotor, QuadrotorDeriv, QuadrotorState, Wrench};
+pub use quadrotor::{MotorInput, Quadrotor, QuadrotorDeriv, QuadrotorState, Wrench};
 pub use vertical::{Vertical, VerticalState};

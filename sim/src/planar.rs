@@ -5,7 +5,7 @@
 //! `ÿ = −F sin θ / m`, `z̈ = F cos θ / m − g`, `θ̈ = l (f1 − f0) / I`.
 //! No drag, no motor dynamics, no ground contact.
 
-use crate::dynamics::{Dynamics, State, Tangent};
+use crate::dynamics::{Dynamics, OdeState, Tangent};
 use crate::params::ParamError;
 use crate::vertical::{check_nonneg, check_pos};
 use linalg::Real;
@@ -96,7 +96,7 @@ impl<T: Real> PlanarState<T> {
     }
 }
 
-impl<T: Real> State<T> for PlanarState<T> {
+impl<T: Real> OdeState<T> for PlanarState<T> {
     type Deriv = PlanarState<T>;
     #[inline]
     fn add_scaled(&self, d: &Self, h: T) -> Self {

@@ -23,7 +23,7 @@
 //! Not modelled: ground contact (the vehicle falls through z = 0), rotor gyroscopic
 //! torques, ground effect, battery voltage.
 
-use crate::dynamics::{Dynamics, State, Tangent};
+use crate::dynamics::{Dynamics, OdeState, Tangent};
 use crate::params::{ParamError, QuadrotorParams};
 use linalg::{Matrix3, Quaternion, Real, Vector3};
 use vehicle::{motor, XMixer};
@@ -62,7 +62,7 @@ pub struct QuadrotorDeriv<T> {
 
 /// Motor command, the action of the 3D model.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum MotorCommand<T> {
+pub enum MotorInput<T> {
     /// Rotor speeds M1..M4 \[rpm\].
     Rpm([T; 4]),
     /// Thrust forces M1..M4 \[N\] (converted with `rpm = sqrt(f/kf)`, negative → 0).
@@ -191,10 +191,10 @@ impl<T: Real> Quadrotor<T> {
     }
     /// The command as clamped rotor speeds \[rpm\] (NaN → 0).
     #[inline]
-    pub fn command_rpm(&self, u: &MotorCommand<T>) -> [T; 4] {
+    pub fn command_rpm(&self, u: &MotorInput<T>) -> [T; 4] {
         match u {
-            MotorCommand::Rpm(r) => core::array::from_fn(|i| r[i].clamp(T::ZERO, self.max_rpm)),
-            MotorCommand::Force(f) => core::array::from_fn(|i| self.force_to_rpm(f[i])),
+            MotorInput::Rpm(r) => core::array::from_fn(|i| r[i].clamp(T::ZERO, self.max_rpm)),
+            MotorInput::Force(f) => core::array::from_fn(|i| self.force_to_rpm(f[i])),
         }
     }
 
@@ -232,14 +232,14 @@ impl<T: Real> Quadrotor<T> {
         }
     }
     /// The command that holds [`Self::hover_state`].
-    pub fn hover_command(&self) -> MotorCommand<T> {
-        MotorCommand::Rpm([self.hover_rpm(); 4])
+    pub fn hover_command(&self) -> MotorInput<T> {
+        MotorInput::Rpm([self.hover_rpm(); 4])
     }
 
     /// Rotor speeds that act on the body now: the motor state, or with `τ_m = 0` the
     /// clamped command.
     #[inline]
-    fn effective_rpm(&self, x: &QuadrotorState<T>, u: &MotorCommand<T>) -> ([T; 4], [T; 4]) {
+    fn effective_rpm(&self, x: &QuadrotorState<T>, u: &MotorInput<T>) -> ([T; 4], [T; 4]) {
         let cmd = self.command_rpm(u);
         if self.tau_m > T::ZERO {
             (
@@ -292,14 +292,14 @@ impl<T: Real> Quadrotor<T> {
 
     /// Specific force (what an ideal accelerometer reads), body frame \[m/s²\]:
     /// `Rᵀ(v̇ + g e_z)` = body force / m.
-    pub fn specific_force(&self, x: &QuadrotorState<T>, u: &MotorCommand<T>) -> Vector3<T> {
+    pub fn specific_force(&self, x: &QuadrotorState<T>, u: &MotorInput<T>) -> Vector3<T> {
         let (rpm, _) = self.effective_rpm(x, u);
         let (force_b, _) = self.body_loads(x, &rpm);
         force_b * self.inv_mass
     }
 
     /// Wrench of the rotors acting now (motor state, or the command when `τ_m = 0`).
-    pub fn motor_wrench(&self, x: &QuadrotorState<T>, u: &MotorCommand<T>) -> Wrench<T> {
+    pub fn motor_wrench(&self, x: &QuadrotorState<T>, u: &MotorInput<T>) -> Wrench<T> {
         let (rpm, _) = self.effective_rpm(x, u);
         let f: [T; 4] = core::array::from_fn(|i| motor::thrust_from_rpm(self.kf, rpm[i]));
         self.wrench_from_forces(&f)
@@ -317,10 +317,10 @@ impl<T: Real> Quadrotor<T> {
 
 impl<T: Real> Dynamics<T> for Quadrotor<T> {
     type State = QuadrotorState<T>;
-    type Action = MotorCommand<T>;
+    type Action = MotorInput<T>;
 
     #[inline]
-    fn derivative(&self, x: &QuadrotorState<T>, u: &MotorCommand<T>) -> QuadrotorDeriv<T> {
+    fn derivative(&self, x: &QuadrotorState<T>, u: &MotorInput<T>) -> QuadrotorDeriv<T> {
         let (rpm, cmd) = self.effective_rpm(x, u);
         let (force_b, torque) = self.body_loads(x, &rpm);
         let q = x.attitude;
@@ -359,7 +359,7 @@ impl<T: Real> Dynamics<T> for Quadrotor<T> {
     }
 
     #[inline]
-    fn after_step(&self, mut x: QuadrotorState<T>, u: &MotorCommand<T>) -> QuadrotorState<T> {
+    fn after_step(&self, mut x: QuadrotorState<T>, u: &MotorInput<T>) -> QuadrotorState<T> {
         if self.tau_m <= T::ZERO {
             x.motor_rpm = self.command_rpm(u);
         }
@@ -374,12 +374,12 @@ impl<T: Real> Quadrotor<T> {
     pub fn step(
         &self,
         x: &QuadrotorState<T>,
-        u: &MotorCommand<T>,
+        u: &MotorInput<T>,
         dt: T,
         method: crate::Integrator,
     ) -> Result<QuadrotorState<T>, crate::StepError> {
         // Convert a force command to rpm once per step, not once per stage (4 sqrt).
-        let u = MotorCommand::Rpm(self.command_rpm(u));
+        let u = MotorInput::Rpm(self.command_rpm(u));
         crate::dynamics::step(self, x, &u, dt, method)
     }
 }
@@ -459,7 +459,7 @@ impl<T: Real> Tangent<T> for QuadrotorDeriv<T> {
     }
 }
 
-impl<T: Real> State<T> for QuadrotorState<T> {
+impl<T: Real> OdeState<T> for QuadrotorState<T> {
     type Deriv = QuadrotorDeriv<T>;
 
     #[inline]

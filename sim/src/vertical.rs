@@ -3,7 +3,7 @@
 //! `ż = v`, `v̇ = clamp(u, 0, u_max)/m − g − (d/m) v` (linear drag `d` \[N/(m/s)\]).
 //! No ground contact.
 
-use crate::dynamics::{Dynamics, State, Tangent};
+use crate::dynamics::{Dynamics, OdeState, Tangent};
 use crate::params::ParamError;
 use linalg::Real;
 
@@ -80,7 +80,7 @@ impl<T: Real> Tangent<T> for VerticalState<T> {
     }
 }
 
-impl<T: Real> State<T> for VerticalState<T> {
+impl<T: Real> OdeState<T> for VerticalState<T> {
     type Deriv = VerticalState<T>;
     #[inline]
     fn add_scaled(&self, d: &Self, h: T) -> Self {

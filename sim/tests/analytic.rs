@@ -8,7 +8,7 @@ use common::*;
 use linalg::{Quaternion, Real, Vector3};
 use sim::tolerances as tol;
 use sim::{
-    step, step_raw, Dynamics, Integrator, MotorCommand, Planar, PlanarState, Quadrotor,
+    step, step_raw, Dynamics, Integrator, MotorInput, Planar, PlanarState, Quadrotor,
     QuadrotorParams, QuadrotorState, Vertical, VerticalState, Wrench,
 };
 
@@ -22,7 +22,7 @@ fn hover_derivative_is_zero<T: Real>(rel: f64) {
         let g = quad.gravity().to_f64();
         let x = quad.hover_state(Vector3::new(T::ONE, T::TWO, T::ONE));
         let f = quad.hover_force();
-        for u in [quad.hover_command(), MotorCommand::Force([f; 4])] {
+        for u in [quad.hover_command(), MotorInput::Force([f; 4])] {
             let d = quad.derivative(&x, &u);
             let worst = d
                 .velocity
@@ -73,7 +73,7 @@ fn hover_holds_over_many_steps() {
 fn free_fall_matches_half_g_t2() {
     let quad = Quadrotor::<f64>::new(&QuadrotorParams::crazyflie21_logging()).unwrap();
     let x0 = quad.hover_state(Vector3::new(0.0, 0.0, 10.0));
-    let off = MotorCommand::Rpm([0.0; 4]);
+    let off = MotorInput::Rpm([0.0; 4]);
     let (h, n) = (1e-3, 1000usize);
     let g = 9.81;
     for m in [Integrator::Rk4, Integrator::ExpRk4] {
@@ -102,7 +102,7 @@ fn free_fall_matches_half_g_t2() {
 #[test]
 fn torque_free_spin_about_principal_axes_stays() {
     let quad = Quadrotor::<f64>::new(&torque_free([1e-5, 2e-5, 3e-5])).unwrap();
-    let off = MotorCommand::Rpm([0.0; 4]);
+    let off = MotorInput::Rpm([0.0; 4]);
     for axis in 0..3 {
         let mut x = quad.hover_state(Vector3::zeros());
         x.attitude = Quaternion::from_euler(0.3, -0.2, 1.0);
@@ -135,7 +135,7 @@ fn torque_free_spin_about_principal_axes_stays() {
 #[test]
 fn asymmetric_body_conserves_momentum_energy_and_flips() {
     let quad = Quadrotor::<f64>::new(&torque_free([1e-5, 2e-5, 3e-5])).unwrap();
-    let off = MotorCommand::Rpm([0.0; 4]);
+    let off = MotorInput::Rpm([0.0; 4]);
     let mut x0 = quad.hover_state(Vector3::zeros());
     x0.omega = Vector3::new(0.01, 5.0, 0.01); // about the intermediate axis
     for m in [Integrator::Rk4, Integrator::ExpRk4] {
@@ -188,7 +188,7 @@ fn asymmetric_body_conserves_momentum_energy_and_flips() {
 #[test]
 fn quaternion_renormalisation_policy() {
     let quad = Quadrotor::<f64>::new(&torque_free([1e-5, 2e-5, 3e-5])).unwrap();
-    let off = MotorCommand::Rpm([0.0; 4]);
+    let off = MotorInput::Rpm([0.0; 4]);
     let mut x0 = quad.hover_state(Vector3::zeros());
     x0.omega = Vector3::new(0.0, 0.0, 5.0);
     let h = 1e-3;
@@ -353,7 +353,7 @@ fn motor_conversions_and_limits() {
     assert_eq!(quad.force_to_rpm(-1.0), 0.0);
     assert_eq!(quad.rpm_to_force(1e9), quad.max_motor_force());
     assert_eq!(
-        quad.command_rpm(&MotorCommand::Rpm([f64::NAN, -5.0, 1e9, rpm])),
+        quad.command_rpm(&MotorInput::Rpm([f64::NAN, -5.0, 1e9, rpm])),
         [0.0, 0.0, quad.max_rpm(), rpm]
     );
     // Hover consistency of the logging configuration: 4 kf rpm² = m g.
@@ -372,7 +372,7 @@ fn first_order_motor_reaches_command() {
     let quad = Quadrotor::<f64>::new(&p).unwrap();
     let mut x = quad.hover_state(Vector3::new(0.0, 0.0, 1.0));
     x.motor_rpm = [10_000.0; 4];
-    let cmd = MotorCommand::Rpm([20_000.0; 4]);
+    let cmd = MotorInput::Rpm([20_000.0; 4]);
     let t = 0.05; // one time constant
     let y = sim::simulate(&quad, &x, &cmd, 1e-4, 500, Integrator::Rk4).unwrap();
     let expect = 20_000.0 - 10_000.0 * (-t / 0.05f64).exp();
@@ -432,12 +432,7 @@ fn invalid_inputs_give_typed_errors() {
     );
     // A NaN command is a defined input (clamped to 0 rpm), never NaN in the state.
     let y = quad
-        .step(
-            &x,
-            &MotorCommand::Force([f64::NAN; 4]),
-            1e-3,
-            Integrator::Rk4,
-        )
+        .step(&x, &MotorInput::Force([f64::NAN; 4]), 1e-3, Integrator::Rk4)
         .unwrap();
     assert!(y.velocity.z() < 0.0);
     let _: QuadrotorState<f64> = y;
@@ -471,7 +466,7 @@ fn fast_paths_agree_with_the_general_path() {
 fn inherent_step_equals_generic_step() {
     let quad = Quadrotor::<f64>::new(&full_params()).unwrap();
     let x = smooth_initial(&quad);
-    let u = MotorCommand::Force([0.08, 0.09, 0.085, 0.2]); // one above the limit
+    let u = MotorInput::Force([0.08, 0.09, 0.085, 0.2]); // one above the limit
     for m in Integrator::ALL {
         assert_eq!(
             quad.step(&x, &u, 1e-3, m),
@@ -486,7 +481,7 @@ fn exp_map_retraction_matches_linalg_exp() {
     // The integrators' own exp (Taylor below 0.05 rad) against linalg's Quaternion::exp,
     // on both sides of the switch, through a single ExpEuler step of a torque-free body.
     let quad = Quadrotor::<f64>::new(&torque_free([1e-5, 1e-5, 1e-5])).unwrap();
-    let off = MotorCommand::Rpm([0.0; 4]);
+    let off = MotorInput::Rpm([0.0; 4]);
     for theta in [1e-9, 1e-4, 0.01, 0.0499, 0.0501, 0.3, 2.0] {
         let mut x = quad.hover_state(Vector3::zeros());
         x.attitude = Quaternion::from_euler(0.3, 0.2, -0.5);

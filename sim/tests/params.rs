@@ -147,7 +147,7 @@ fn products_of_inertia_are_honoured() {
     let quad = Quadrotor::<f64>::new(&p).unwrap();
     let mut x = quad.hover_state(linalg::Vector3::zeros());
     x.omega = linalg::Vector3::new(1.0, -2.0, 3.0);
-    let off = sim::MotorCommand::Rpm([0.0; 4]);
+    let off = sim::MotorInput::Rpm([0.0; 4]);
     let l0 = quad.angular_momentum_world(&x);
     let y = sim::simulate(&quad, &x, &off, 1e-3, 5000, sim::Integrator::Rk4).unwrap();
     let l1 = quad.angular_momentum_world(&y);

@@ -18,7 +18,7 @@ use crate::flight::Flight;
 use crate::tolerances as tol;
 use crate::SysidError;
 use linalg::{Quaternion, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 
 /// A predictor.
 #[derive(Debug, Clone)]
@@ -202,7 +202,7 @@ pub fn run(f: &Flight, pred: &Predictor, starts: &[(usize, usize)]) -> Result<Cu
                 x = q
                     .step(
                         &x,
-                        &MotorCommand::Rpm(rpm),
+                        &MotorInput::Rpm(rpm),
                         f.t[j] - f.t[j - 1],
                         Integrator::Rk4,
                     )

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use linalg::{Quaternion, Vector3};
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState, Wrench};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams, QuadrotorState, Wrench};
 use sysid::fit;
 use sysid::flight::Flight;
 
@@ -77,7 +77,7 @@ fn fly(p: &QuadrotorParams) -> Flight {
                 + 0.6 * (3.0 * t).sin());
         let forces = quad.forces_from_wrench(&Wrench { thrust, torque });
         let rpm: [f64; 4] = core::array::from_fn(|k| quad.force_to_rpm(forces[k]));
-        let u = MotorCommand::Rpm(rpm);
+        let u = MotorInput::Rpm(rpm);
         f.t.push(t);
         f.gyro.push(x.omega);
         f.acc.push(quad.specific_force(&x, &u));

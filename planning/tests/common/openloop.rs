@@ -6,7 +6,7 @@
 use linalg::{Real, Vector3};
 use planning::{flat_state, FlatState, Trajectory, Vehicle};
 use sim::{
-    Dynamics, Integrator, MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState, State, Tangent,
+    Dynamics, Integrator, MotorInput, OdeState, Quadrotor, QuadrotorParams, QuadrotorState, Tangent,
 };
 
 /// The flatness vehicle with exactly the simulator's constants.
@@ -100,7 +100,7 @@ pub fn run<T: Real, const MAXP: usize>(
     let quad = Quadrotor::<T>::new(params).expect("valid parameters");
     let vehicle = vehicle_for::<T>(params);
     let reference = |t: f64| flat_state(&vehicle, &traj.eval(T::from_f64(t)));
-    let cmd = |fs: &FlatState<T>| MotorCommand::Force(fs.motor_forces);
+    let cmd = |fs: &FlatState<T>| MotorInput::Force(fs.motor_forces);
     let mut x = sim_state(&quad, &reference(0.0));
     // Never sample past `duration` (the clamped end state is hover): largest k·dt ≤ it.
     let mut n = (duration / dt).floor() as usize + 1;

@@ -68,9 +68,9 @@ pub fn smooth_initial<T: Real>(quad: &Quadrotor<T>) -> QuadrotorState<T> {
 }
 
 /// A constant command near hover with small differential torques.
-pub fn smooth_command<T: Real>(quad: &Quadrotor<T>) -> sim::MotorCommand<T> {
+pub fn smooth_command<T: Real>(quad: &Quadrotor<T>) -> sim::MotorInput<T> {
     let h = quad.hover_rpm();
-    sim::MotorCommand::Rpm([
+    sim::MotorInput::Rpm([
         h * T::from_f64(1.01),
         h * T::from_f64(0.995),
         h * T::from_f64(1.003),

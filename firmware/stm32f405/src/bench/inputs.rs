@@ -2,7 +2,7 @@
 //! generators) or taken from the recorded figure-8 (SI units through the firmware's own
 //! conversions).
 
-use control::{Reference, Setpoint, State};
+use control::{Reference, Setpoint, VehicleState};
 use firmware::abi::{RfrAxis3, RfrFlow};
 use firmware::convert;
 use linalg::{Matrix9, Quaternion, Real, Vector3};
@@ -26,7 +26,7 @@ pub fn spd9(seed: u32) -> Matrix9<f32> {
 
 /// The host control benchmark's reference and state at phase `k` (benches/benches/control.rs):
 /// an aggressive figure-8-like reference, the state 1–2 cm / a few degrees off it.
-pub fn lee_inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
+pub fn lee_inputs(k: u32) -> (VehicleState<f32>, Setpoint<f32>) {
     let t = k as f32 * 0.002;
     let (s, c) = Real::sin_cos(1.7 * t);
     let r = Reference {
@@ -41,7 +41,7 @@ pub fn lee_inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
         angular_velocity: None,
         angular_acceleration: None,
     };
-    let x = State {
+    let x = VehicleState {
         position: r.position + Vector3::new(0.01, -0.02, 0.015),
         velocity: r.velocity + Vector3::new(-0.05, 0.02, 0.0),
         attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),
