@@ -49,7 +49,7 @@ enum Command {
 
 #[derive(Args)]
 struct PlanArgs {
-    /// The plan file (TOML; format in `rfr plan --help` and cli/src/plan.rs).
+    /// The plan file (TOML; format in `rfr plan --help` and mission/src/plan.rs).
     file: PathBuf,
     /// Also write each plot as PNG.
     #[arg(long)]
@@ -234,7 +234,7 @@ struct SweepArgs {
     /// Perturbations drawn per run: all, none, or a comma-separated list of mass,
     /// inertia, motor-constant, noise, imu-bias, init-tilt, flow-dropout, tof-outliers,
     /// motor-fault (flow-dropout and tof-outliers act on the MEKF only). Ranges:
-    /// cli/src/sweep.rs, `ranges`.
+    /// mission/src/sweep.rs, `ranges`.
     #[arg(long, default_value = "all", value_parser = mission::sweep::Perturbations::parse)]
     perturb: mission::sweep::Perturbations,
     /// Tracking bound [mm RMS]; default 50 mm, the controller's limit for the figure-8

@@ -10,7 +10,7 @@ use planning::{flat_state, FlatOutput, Piece, Trajectory, Vehicle};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-/// The `rfr plan` problem size (cli/src/plan.rs: 12 pieces, 160 rows), smaller here:
+/// The `rfr plan` problem size (mission/src/plan.rs: 12 pieces, 160 rows), smaller here:
 /// 4 pieces keep the dense KKT solve cheap enough for property tests.
 const PIECES: usize = 4;
 const NV: usize = 8 * PIECES;
