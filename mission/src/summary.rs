@@ -167,7 +167,7 @@ pub fn sweep_table(i: &SweepInfo<'_>, st: &Stats, runs: &[Run]) -> Table {
             String::new()
         }
     );
-    let worst = sweep::worst(&runs, 5);
+    let worst = sweep::worst(runs, 5);
     for (i, r) in worst.iter().enumerate() {
         let outcome = match &r.summary {
             Ok(s) => match &s.crash {
