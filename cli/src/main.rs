@@ -306,10 +306,8 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     let s = &flight.summary;
     let table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
     let plots = report::flight_plots(&flight)?;
-    report::write_html(&a.out.join("report.html"), "rfr fly", &table, &plots)?;
-    if a.png {
-        let files = report::write_pngs(&a.out, &plots)?;
-        println!("wrote {} PNG plots", files.len());
+    if let Some(n) = publish(&a.out, "rfr fly", &table, &plots, a.png)? {
+        println!("wrote {n} PNG plots");
     }
     for (k, v) in &table {
         println!("{k:<28} {v}");
@@ -328,6 +326,22 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         println!("streamed to MeshCat: open {web}");
     }
     Ok(s.crash.is_none())
+}
+
+/// Writes `out/report.html` (and, with `png`, each plot as PNG: their number).
+fn publish(
+    out: &std::path::Path,
+    title: &str,
+    table: &summary::Table,
+    plots: &[report::Plot],
+    png: bool,
+) -> Result<Option<usize>> {
+    report::write_html(&out.join("report.html"), title, table, plots)?;
+    Ok(if png {
+        Some(report::write_pngs(out, plots)?.len())
+    } else {
+        None
+    })
 }
 
 fn gains(g: Gains) -> control::LeeGains<f32> {
@@ -412,10 +426,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
         &runs,
     );
     let plots = report::sweep_plots(&runs, st.bound)?;
-    report::write_html(&a.out.join("report.html"), "rfr sweep", &table, &plots)?;
-    if a.png {
-        report::write_pngs(&a.out, &plots)?;
-    }
+    publish(&a.out, "rfr sweep", &table, &plots, a.png)?;
     for (k, v) in &table {
         println!("{k:<42} {v}");
     }
@@ -436,10 +447,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
     report::write_replay_csv(&a.out.join("replay.csv"), &r)?;
     let table = summary::replay_table(&a.log.display().to_string(), a.estimator, &r);
     let plots = report::replay_plots(&r)?;
-    report::write_html(&a.out.join("report.html"), "rfr replay", &table, &plots)?;
-    if a.png {
-        report::write_pngs(&a.out, &plots)?;
-    }
+    publish(&a.out, "rfr replay", &table, &plots, a.png)?;
     for (k, v) in &table {
         println!("{k:<36} {v}");
     }

@@ -263,6 +263,26 @@ fn micros(t: u64, t0: u64) -> f64 {
     t.saturating_sub(t0) as f64 * 1e-6
 }
 
+/// Feeds IMU row `i` (gyro `g`, accelerometer `a` columns, log units) logged at `t`,
+/// integrated over the time since the previous one (the first only sets the clock); a
+/// sample the filter refuses is counted in `out.skipped`.
+fn feed_imu(
+    f: &mut Mekf<f64>,
+    out: &mut Replay,
+    last_imu: &mut Option<u64>,
+    t: u64,
+    (g, a, i): (&[&[f64]; 3], &[&[f64]; 3], usize),
+) {
+    if let Some(tp) = *last_imu {
+        let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
+        let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
+        if f.add_imu(&w, &s, micros(t, tp)).is_err() {
+            out.skipped = out.skipped.saturating_add(1);
+        }
+    }
+    *last_imu = Some(t);
+}
+
 /// Flow + ToF replay: the logged IMU, flow and ToF in time order through an MEKF with
 /// `config`, started from the first on-board estimate (position, velocity, attitude);
 /// compared with the on-board estimate at each `fixedFrequency` row
@@ -317,14 +337,7 @@ pub fn replay_flow_tof(
     for (t, kind, i) in items {
         match kind {
             0 => {
-                if let Some(tp) = last_imu {
-                    let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
-                    let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
-                    if f.add_imu(&w, &s, micros(t, tp)).is_err() {
-                        out.skipped = out.skipped.saturating_add(1);
-                    }
-                }
-                last_imu = Some(t);
+                feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i));
             }
             1 => {
                 if let Some(tp) = last_flow {
@@ -426,14 +439,7 @@ pub fn replay_mocap_with(
                 f.update_attitude(&q, MOCAP_QUAT_STD_RAD);
             }
         } else {
-            if let Some(tp) = last_imu {
-                let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
-                let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
-                if f.add_imu(&w, &s, micros(t, tp)).is_err() {
-                    out.skipped = out.skipped.saturating_add(1);
-                }
-            }
-            last_imu = Some(t);
+            feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i));
             out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
         }
     }
