@@ -1,6 +1,6 @@
 //! The `fit` and `validate` commands as library functions (the CLI's `rfr sysid` and
-//! `rfr validate` call these); their markdown reports are [`markdown`]'s, the k-step
-//! figure [`svg`]'s.
+//! `rfr validate` call these), their markdown reports ([`identification_markdown`],
+//! [`validation_markdown`]) and the k-step figure ([`validation_svg`]).
 
 use crate::fit::{self, AeroFit, HeldOut, HoverCheck};
 use crate::flight::{Flight, RpmRepair};
