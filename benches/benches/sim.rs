@@ -9,10 +9,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use linalg::Real;
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorState};
 use std::hint::black_box;
 
-fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
+fn model<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorInput<T>) {
     bench_inputs::sim_model(full).expect("valid parameters")
 }
 

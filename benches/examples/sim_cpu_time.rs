@@ -9,11 +9,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a panic is a bug in this tool
 
 use linalg::Real;
-use sim::{Integrator, MotorCommand, Quadrotor, QuadrotorState};
+use sim::{Integrator, MotorInput, Quadrotor, QuadrotorState};
 use std::hint::black_box;
 use testkit::cpu_ns;
 
-fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>) {
+fn setup<T: Real>(full: bool) -> (Quadrotor<T>, QuadrotorState<T>, MotorInput<T>) {
     bench_inputs::sim_model(full).expect("valid parameters")
 }
 

@@ -9,11 +9,11 @@
 #![no_std]
 #![deny(missing_docs)]
 
-use control::{Reference, Setpoint, State};
+use control::{Reference, Setpoint, VehicleState};
 use estimators::{Mekf, MekfConfig};
 use linalg::{Matrix, Matrix9, Quaternion, Real, Vector3};
 use planning::{Piece, Trajectory};
-use sim::{MotorCommand, Quadrotor, QuadrotorParams, QuadrotorState};
+use sim::{MotorInput, Quadrotor, QuadrotorParams, QuadrotorState};
 pub use testkit::XorShift;
 
 /// The matrix entries' generator: a 32-bit LCG (Numerical Recipes' constants), each
@@ -56,7 +56,7 @@ pub fn spd9(seed: u32) -> Matrix9<f32> {
 
 /// The controller's input at phase `k` (2 ms apart): an aggressive figure-8-like
 /// reference with jerk and snap, and a state 1–2 cm, 5 cm/s and a few degrees off it.
-pub fn lee_inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
+pub fn lee_inputs(k: u32) -> (VehicleState<f32>, Setpoint<f32>) {
     let t = k as f32 * 0.002;
     let (s, c) = Real::sin_cos(1.7 * t);
     let r = Reference {
@@ -71,7 +71,7 @@ pub fn lee_inputs(k: u32) -> (State<f32>, Setpoint<f32>) {
         angular_velocity: None,
         angular_acceleration: None,
     };
-    let x = State {
+    let x = VehicleState {
         position: r.position + Vector3::new(0.01, -0.02, 0.015),
         velocity: r.velocity + Vector3::new(-0.05, 0.02, 0.0),
         attitude: Quaternion::from_euler(0.1 * s - 0.05, 0.2 * c, 0.3 * s + 0.02),
@@ -149,7 +149,7 @@ pub fn mekf_filter() -> Option<Mekf<f32>> {
 /// motors slightly unequal. `None` if the parameters are rejected.
 pub fn sim_model<T: Real>(
     full: bool,
-) -> Option<(Quadrotor<T>, QuadrotorState<T>, MotorCommand<T>)> {
+) -> Option<(Quadrotor<T>, QuadrotorState<T>, MotorInput<T>)> {
     let p = if full {
         QuadrotorParams {
             motor_time_constant: 0.03,
@@ -167,7 +167,7 @@ pub fn sim_model<T: Real>(
     x.attitude = Quaternion::from_euler(T::from_f64(0.1), T::from_f64(-0.05), T::from_f64(0.5));
     x.omega = Vector3::new(T::from_f64(0.5), T::from_f64(-0.3), T::from_f64(1.0));
     let h = quad.hover_rpm();
-    let u = MotorCommand::Rpm([
+    let u = MotorInput::Rpm([
         h * T::from_f64(1.001),
         h * T::from_f64(0.999),
         h * T::from_f64(1.0005),
