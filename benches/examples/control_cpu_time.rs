@@ -11,7 +11,8 @@ use control::*;
 use std::hint::black_box;
 use testkit::cpu_ns;
 fn main() {
-    let inputs: Vec<(VehicleState<f32>, Setpoint<f32>)> = (0..64).map(bench_inputs::lee_inputs).collect();
+    let inputs: Vec<(VehicleState<f32>, Setpoint<f32>)> =
+        (0..64).map(bench_inputs::lee_inputs).collect();
     {
         // linalg's Real versions (libm), as the controller calls them
         let n = 20_000_000u64;

@@ -147,9 +147,7 @@ pub fn mekf_filter() -> Option<Mekf<f32>> {
 /// on (first-order motors, drag, velocity moment, torque offset), otherwise the shipped
 /// logging parameter set. The state is tilted, translating and spinning near hover, the
 /// motors slightly unequal. `None` if the parameters are rejected.
-pub fn sim_model<T: Real>(
-    full: bool,
-) -> Option<(Quadrotor<T>, QuadrotorState<T>, MotorInput<T>)> {
+pub fn sim_model<T: Real>(full: bool) -> Option<(Quadrotor<T>, QuadrotorState<T>, MotorInput<T>)> {
     let p = if full {
         QuadrotorParams {
             motor_time_constant: 0.03,

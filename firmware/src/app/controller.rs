@@ -87,7 +87,11 @@ pub(super) fn axis(v: &RfrVec3) -> Vector3<f32> {
 /// `setpoint_t` → what the Lee controller tracks; `None` when nothing is commanded.
 /// Angles are wrapped to [−π, π] ([`convert::angle_rad`]).
 #[inline(never)]
-pub(super) fn setpoint(sp: &RfrSetpoint, st: &State<f32>, yaw_now: f32) -> Option<Setpoint<f32>> {
+pub(super) fn setpoint(
+    sp: &RfrSetpoint,
+    st: &VehicleState<f32>,
+    yaw_now: f32,
+) -> Option<Setpoint<f32>> {
     let m = &sp.mode;
     let modes = [m.x, m.y, m.z];
     if modes.iter().any(|&k| k == MODE_ABS || k == MODE_VELOCITY) {
@@ -180,7 +184,7 @@ pub(super) fn controller_run(
     c.last_run = Some(tick);
     let before = c.lee.fault_count();
     let q = convert::quat_from_abi(&state.attitude_quaternion);
-    let st = State {
+    let st = VehicleState {
         position: axis(&state.position),
         velocity: axis(&state.velocity),
         attitude: q,
@@ -219,7 +223,7 @@ pub(super) fn apply_params(c: &mut Ctrl) {
 #[inline(never)]
 pub(super) fn lee_command(
     lee: &mut LeeController<f32>,
-    st: &State<f32>,
+    st: &VehicleState<f32>,
     sp: &Setpoint<f32>,
 ) -> Command<f32> {
     lee.step(st, sp, CONTROL_DT).command

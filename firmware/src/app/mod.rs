@@ -27,7 +27,7 @@ use crate::abi::*;
 use crate::convert;
 use control::{
     AttitudeSetpoint, Command, Config, LeeController, LeeGains, Mixer, Params, RateSetpoint,
-    Reference, Setpoint, State,
+    Reference, Setpoint, VehicleState,
 };
 use core::cell::UnsafeCell;
 use core::mem::MaybeUninit;

@@ -6,7 +6,7 @@ use crate::abi::*;
 use crate::app::{self, RfrParams};
 use crate::ffi::*;
 use crate::tolerances::ABI_VS_LIBRARY;
-use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, State};
+use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, VehicleState};
 use core::ptr::{null, null_mut};
 use linalg::{Quaternion, Vector3};
 use std::sync::{Mutex, MutexGuard};
@@ -106,7 +106,7 @@ fn abi_equals_the_library_called_directly() {
         yaw: crate::convert::rad(20.0),
         ..Reference::default()
     };
-    let s = State {
+    let s = VehicleState {
         position: Vector3::new(0.1, 0.0, 0.8),
         velocity: Vector3::new(0.0, 0.0, -0.2),
         attitude: q,
