@@ -5,7 +5,7 @@
 //! whole harness on the host, which must pass too.
 
 use crate::cases::VECTORS;
-use crate::harness::{run_all, Sink};
+use crate::harness::{digest, run_all, Record, Sink, DIGEST_INIT};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::string::String;
@@ -25,12 +25,17 @@ fn render() -> String {
         "//! Host f32 results of the golden on-target cases, as bit patterns.\n\
          //!\n\
          //! GENERATED — do not edit. Generator: `src/bless.rs`, run on the host with\n\
-         //! `RFR_BLESS=1 cargo test --lib --target <host triple>` in firmware/stm32f405.\n\
-         //! Inputs: the case functions in `src/cases/` (seeded `rng::Lcg`).\n\
-         //! `cargo test --lib --target <host triple>` fails when this file is stale.\n\
+         //! `RFR_BLESS=1 cargo test --lib --target <host triple>` in firmware/stm32f405\n\
+         //! (or `RFR_BLESS=1 bash scripts/check-drift.sh` at the root, which refreshes every\n\
+         //! generated artefact). Inputs: the case functions in `src/cases/` (seeded\n\
+         //! `rng::Lcg`, the recorded figure-8). `cargo test --lib --target <host triple>`\n\
+         //! fails when this file is stale.\n\
+         //! A case with a digest keeps only the FNV-1a digest of all its values\n\
+         //! (`harness::digest`), their count, and a sample of its rows.\n\
          #![allow(clippy::unreadable_literal)]\n\n\
-         /// `(case name, host f32 results as bit patterns)`.\n\
-         pub const GOLDEN: &[(&str, &[u32])] = &[\n",
+         use crate::harness::Golden;\n\n\
+         /// The host's result of every golden case.\n\
+         pub const GOLDEN: &[Golden] = &[\n",
     );
     let mut names = std::collections::BTreeSet::new();
     for group in VECTORS {
@@ -42,15 +47,45 @@ fn render() -> String {
             );
             let mut c = Collect(Vec::new());
             (v.compute)(&mut c);
-            let _ = writeln!(t, "    (\n        \"{}\",\n        &[", v.name);
-            for chunk in c.0.chunks(6) {
+            let all = &c.0;
+            let (digest, kept): (Option<u64>, Vec<u32>) = match v.record {
+                Record::Full => (None, all.clone()),
+                Record::Digest { .. } => {
+                    assert_eq!(
+                        v.tolerance.max_ulp, 0,
+                        "{}: a digest admits no ULP; record it in full",
+                        v.name
+                    );
+                    let d = all.iter().fold(DIGEST_INIT, |h, &b| digest(h, b));
+                    let kept = (0..all.len())
+                        .filter(|&n| v.record.sample_index(n).is_some())
+                        .map(|n| all[n])
+                        .collect();
+                    (Some(d), kept)
+                }
+            };
+            let _ = writeln!(t, "    Golden {{\n        name: \"{}\",", v.name);
+            let _ = writeln!(t, "        len: {},", all.len());
+            match (digest, v.record) {
+                (Some(d), Record::Digest { row, every }) => {
+                    let _ = writeln!(t, "        digest: Some({d:#018x}),");
+                    let _ = writeln!(
+                        t,
+                        "        // Rows 0, {every}, {}, … of {row} values.",
+                        2 * every
+                    );
+                }
+                _ => t.push_str("        digest: None,\n"),
+            }
+            t.push_str("        values: &[\n");
+            for chunk in kept.chunks(6) {
                 t.push_str("           ");
                 for b in chunk {
                     let _ = write!(t, " {b:#010x},");
                 }
                 t.push('\n');
             }
-            t.push_str("        ],\n    ),\n");
+            t.push_str("        ],\n    },\n");
         }
     }
     t.push_str("];\n");

@@ -43,6 +43,64 @@ pub struct Vector {
     pub compute: fn(&mut dyn Sink),
     /// Allowed distance from the host's result.
     pub tolerance: Tolerance,
+    /// What the golden file keeps of the host's result.
+    pub record: Record,
+}
+
+/// What the golden file keeps of a case's outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Record {
+    /// Every value.
+    Full,
+    /// The [`digest`] of every value's bit pattern, the count, and every `every`-th row
+    /// of `row` values (rows 0, `every`, 2·`every`, …) for a readable first difference.
+    /// Bit-exact cases only: the digest admits no ULP.
+    Digest {
+        /// Values per row.
+        row: usize,
+        /// Row stride of the kept sample.
+        every: usize,
+    },
+}
+
+impl Record {
+    /// Index in the kept sample of output `n`, `None` when the sample leaves it out.
+    pub fn sample_index(self, n: usize) -> Option<usize> {
+        match self {
+            Record::Full => Some(n),
+            Record::Digest { row, every } => {
+                let r = n / row;
+                (r % every == 0).then_some((r / every) * row + n % row)
+            }
+        }
+    }
+}
+
+/// 64-bit FNV-1a offset basis.
+pub const DIGEST_INIT: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a (64 bit) of the four little-endian bytes of `bits`, continuing from `h`: every
+/// single-bit change of an input changes the result (each byte step is a bijection of
+/// the state), so one flipped bit anywhere in a recording fails the comparison.
+pub fn digest(mut h: u64, bits: u32) -> u64 {
+    for b in bits.to_le_bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The host's record of one golden case (the table in [`crate::golden`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Golden {
+    /// The case's name.
+    pub name: &'static str,
+    /// How many values the case produces.
+    pub len: usize,
+    /// [`digest`] of all of them, for a [`Record::Digest`] case.
+    pub digest: Option<u64>,
+    /// Bit patterns of every value, or of the kept rows of a [`Record::Digest`] case.
+    pub values: &'static [u32],
 }
 
 /// Counts of one run.
@@ -73,9 +131,12 @@ pub fn ulp_distance(a: u32, b: u32) -> Option<u32> {
     u32::try_from((key(a) - key(b)).unsigned_abs()).ok()
 }
 
-/// Compares pushed values with an expected bit-pattern list.
+/// Compares pushed values with an expected bit-pattern list (all values, or the sample
+/// of a [`Record::Digest`] case) and hashes them.
 struct Compare<'a> {
     expected: &'a [u32],
+    record: Record,
+    digest: u64,
     n: usize,
     max_ulp: u32,
     /// First value beyond the tolerance: (index, got, expected).
@@ -86,7 +147,12 @@ struct Compare<'a> {
 impl Sink for Compare<'_> {
     fn push(&mut self, x: f32) {
         let got = x.to_bits();
-        match self.expected.get(self.n) {
+        self.digest = digest(self.digest, got);
+        let Some(k) = self.record.sample_index(self.n) else {
+            self.n += 1;
+            return;
+        };
+        match self.expected.get(k) {
             Some(&want) => {
                 let d = ulp_distance(got, want);
                 match d {
@@ -110,25 +176,28 @@ impl Sink for Compare<'_> {
 }
 
 /// Looks up the host's results for a golden case.
-pub fn golden(name: &str) -> Option<&'static [u32]> {
-    GOLDEN.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+pub fn golden(name: &str) -> Option<&'static Golden> {
+    GOLDEN.iter().find(|g| g.name == name)
 }
 
 /// Runs one golden case against the host's results; prints one line.
 pub fn run_vector(v: &Vector, out: &mut dyn Write) -> bool {
-    let Some(expected) = golden(v.name) else {
+    let Some(g) = golden(v.name) else {
         let _ = writeln!(out, "FAIL {}: no golden entry (bless on the host)", v.name);
         return false;
     };
     let mut c = Compare {
-        expected,
+        expected: g.values,
+        record: v.record,
+        digest: DIGEST_INIT,
         n: 0,
         max_ulp: 0,
         first_bad: None,
         limit: v.tolerance.max_ulp,
     };
     (v.compute)(&mut c);
-    let ok = c.first_bad.is_none() && c.n == expected.len();
+    let digest_ok = g.digest.is_none_or(|d| d == c.digest);
+    let ok = c.first_bad.is_none() && c.n == g.len && digest_ok;
     if ok {
         let _ = writeln!(
             out,
@@ -148,13 +217,20 @@ pub fn run_vector(v: &Vector, out: &mut dyn Write) -> bool {
             c.max_ulp,
             v.tolerance.max_ulp
         );
-    } else {
+    } else if c.n != g.len {
         let _ = writeln!(
             out,
             "FAIL {}: produced {} values, host {}",
+            v.name, c.n, g.len
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "FAIL {}: digest {:#018x}, host {:#018x} (every kept row matches: the \
+             difference is in a row the golden file leaves out)",
             v.name,
-            c.n,
-            expected.len()
+            c.digest,
+            g.digest.unwrap_or(0)
         );
     }
     ok
@@ -230,6 +306,8 @@ mod tests {
         let check = |expected: &[u32], limit: u32| {
             let mut c = Compare {
                 expected,
+                record: Record::Full,
+                digest: DIGEST_INIT,
                 n: 0,
                 max_ulp: 0,
                 first_bad: None,
@@ -250,5 +328,83 @@ mod tests {
         assert!(!check(&exact[..2], 0));
         let longer = [exact[0], exact[1], exact[2], exact[0]];
         assert!(!check(&longer, 0));
+    }
+
+    /// 12 rows of 5 values: a smooth recording like the figure-8's.
+    fn rows(s: &mut dyn Sink) {
+        for r in 0..12u16 {
+            for j in 0..5u16 {
+                s.push(f32::from(r) * 0.25 + f32::from(j));
+            }
+        }
+    }
+
+    fn outputs(f: fn(&mut dyn Sink)) -> std::vec::Vec<u32> {
+        struct V(std::vec::Vec<u32>);
+        impl Sink for V {
+            fn push(&mut self, x: f32) {
+                self.0.push(x.to_bits());
+            }
+        }
+        let mut v = V(std::vec::Vec::new());
+        f(&mut v);
+        v.0
+    }
+
+    /// Compares `produced` with a digest record of `host` (rows of 5, every 4th kept).
+    fn digest_check(host: &[u32], produced: &[u32]) -> bool {
+        let record = Record::Digest { row: 5, every: 4 };
+        let kept: std::vec::Vec<u32> = (0..host.len())
+            .filter(|&n| record.sample_index(n).is_some())
+            .map(|n| host[n])
+            .collect();
+        let d = host.iter().fold(DIGEST_INIT, |h, &b| digest(h, b));
+        let mut c = Compare {
+            expected: &kept,
+            record,
+            digest: DIGEST_INIT,
+            n: 0,
+            max_ulp: 0,
+            first_bad: None,
+            limit: 0,
+        };
+        for &b in produced {
+            c.push(f32::from_bits(b));
+        }
+        c.first_bad.is_none() && c.n == host.len() && c.digest == d
+    }
+
+    #[test]
+    fn digest_record_keeps_every_nth_row() {
+        let r = Record::Digest { row: 5, every: 4 };
+        let kept: std::vec::Vec<usize> = (0..60).filter_map(|n| r.sample_index(n)).collect();
+        assert_eq!(kept, (0..15).collect::<std::vec::Vec<_>>());
+        assert_eq!(r.sample_index(20), Some(5)); // row 4, first value
+        assert_eq!(r.sample_index(7), None); // row 1
+    }
+
+    #[test]
+    fn digest_catches_every_single_bit_flip_outside_the_sample() {
+        let host = outputs(rows);
+        assert!(digest_check(&host, &host));
+        let record = Record::Digest { row: 5, every: 4 };
+        let mut unsampled = 0;
+        for n in 0..host.len() {
+            for bit in 0..32 {
+                let mut p = host.clone();
+                p[n] ^= 1 << bit;
+                assert!(
+                    !digest_check(&host, &p),
+                    "flip of bit {bit} of value {n} passed"
+                );
+            }
+            unsampled += usize::from(record.sample_index(n).is_none());
+        }
+        assert_eq!(unsampled, 45); // most flips are seen only by the digest
+                                   // A value dropped or added fails too.
+        assert!(!digest_check(&host, &host[..host.len() - 1]));
+        let mut longer = host.clone();
+        longer.push(host[0]);
+        assert!(!digest_check(&host, &longer));
     }
 }

@@ -5,7 +5,9 @@
 //! * on the STM32F405 (QEMU `-M netduinoplus2`), `src/main.rs` calls [`harness::run_all`]
 //!   and exits through semihosting with status 0 when every case passed, 1 otherwise;
 //! * on the host, `cargo test --lib --target <host triple>` runs the same cases and checks
-//!   that [`golden`] holds exactly the host's f32 results (`RFR_BLESS=1` rewrites it).
+//!   that [`golden`] holds exactly the host's f32 results (`RFR_BLESS=1` rewrites it);
+//!   a long case is kept as a digest of every bit pattern plus a sample of its rows
+//!   ([`harness::Record`]).
 //!
 //! Two kinds of case exist (see [`harness`]): self-checking [`harness::Case`]s, and golden
 //! [`harness::Vector`]s whose f32 outputs are compared with the host's, bit for bit or

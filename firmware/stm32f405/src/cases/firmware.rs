@@ -19,7 +19,7 @@
 #![allow(unsafe_code)]
 
 use super::firmware_figure8 as rec;
-use crate::harness::{Case, CaseResult, Sink, Vector};
+use crate::harness::{Case, CaseResult, Record, Sink, Vector};
 use crate::tolerances::LIBM;
 use core::sync::atomic::{AtomicBool, Ordering};
 use firmware::abi::*;
@@ -82,6 +82,9 @@ pub const VECTORS: &[Vector] = &[Vector {
     compute: figure8_replay,
     // The MEKF and the controller call libm (sin, cos, atan2, asin, sqrt): LIBM.
     tolerance: LIBM,
+    // 80000 values: the golden file keeps their digest and every 50th tick (20 values
+    // per tick), so it stays reviewable and still fails on any changed bit.
+    record: Record::Digest { row: 20, every: 50 },
 }];
 
 static BUSY: AtomicBool = AtomicBool::new(false);

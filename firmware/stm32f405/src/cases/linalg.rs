@@ -5,7 +5,7 @@
 //! problems. Golden cases (`VECTORS`) must equal the host's f32 bits; self-checking cases
 //! (`CASES`) check properties that hold on the target alone.
 
-use crate::harness::{Case, CaseResult, Sink, Vector};
+use crate::harness::{Case, CaseResult, Record, Sink, Vector};
 use crate::rng::Lcg;
 use crate::tolerances::{self, BASIC_OPS, LIBM};
 use linalg::decomp::Cholesky;
@@ -45,56 +45,67 @@ pub const VECTORS: &[Vector] = &[
         name: "linalg::matmul_9x9",
         compute: matmul_9x9,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::products_3x3",
         compute: products_3x3,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::sandwich_9x9",
         compute: sandwich_9x9,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::cholesky_solve_9x9",
         compute: cholesky_solve_9x9,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::spd_inverse_9x9",
         compute: spd_inverse_9x9,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::lu_inverse_9x9",
         compute: lu_inverse_9x9,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::sqrt_wide_range",
         compute: sqrt_wide_range,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::mul_add_random",
         compute: mul_add_random,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::quaternion_products",
         compute: quaternion_products,
         tolerance: BASIC_OPS,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::quaternion_integration",
         compute: quaternion_integration,
         tolerance: LIBM,
+        record: Record::Full,
     },
     Vector {
         name: "linalg::so3_exp_log_euler",
         compute: so3_exp_log_euler,
         tolerance: LIBM,
+        record: Record::Full,
     },
 ];
 
