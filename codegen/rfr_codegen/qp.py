@@ -743,6 +743,31 @@ def _arr(name: str, ty: str, vals, hidden: bool = True) -> str:
     return f"{h}pub static {name}: [{ty}; {len(vals)}] = [\n{_wrap(items)}\n];\n"
 
 
+# Transitional: also emit the old f32 literals under cfg(test) with a test that the derived
+# tables equal them bit for bit.
+F32_LITERALS = True
+
+
+def _arr_f64(name: str, ty: str, vals, hidden: bool = True) -> str:
+    return _arr(name, ty, vals, hidden)
+
+
+def _f32_derived(name: str, ty: str, vals, hidden: bool = True) -> str:
+    """An f32 table as the compile-time rounding of its f64 twin (`NAME_F64`)."""
+    n = len(_flat(vals))
+    twin = name[: -len("_F32")] + "_F64"
+    h = "#[doc(hidden)]\n" if hidden else ""
+    s = f"{h}pub static {name}: [f32; {n}] = f32_table(&{twin});\n"
+    if F32_LITERALS:
+        s += "#[cfg(test)]\n" + _arr(name + "_LITERAL", "f32", vals, hidden=False).replace(
+            "pub static", "static")
+        _F32_PAIRS.append(name)
+    return s
+
+
+_F32_PAIRS: list = []
+
+
 def _mat(name: str, doc: str, m) -> str:
     rows = "\n".join(f"    [\n{_wrap([fmt(v) for v in r], indent='        ')}\n    ]," for r in m)
     return f"/// {doc}\npub static {name}: [[f64; {len(m[0])}]; {len(m)}] = [\n{rows}\n];\n"
@@ -833,7 +858,7 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
     out.append("\n")
     out.append("use crate::minsnap::{PlanError, Problem};\nuse linalg::{Real, Vector3};\n")
     if mi:
-        out.append("use crate::minsnap::admm::{Detect, GenScalar, QpData, Settings};\n")
+        out.append("use crate::minsnap::admm::{f32_table, Detect, GenScalar, QpData, Settings};\n")
         out.append("use crate::minsnap::reduced::Reduction;\n")
     out.append("\n")
     out.append(f"/// Decision variables per axis.\npub const N: usize = {n};\n")
@@ -853,6 +878,12 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
             T = ty.upper()
             eps = st["eps_abs"] if ty == "f64" else F32_EPS
             s = ""
+            if ty == "f32":
+                s += ("// The f32 tables: the f64 ones rounded to nearest at compile time.\n"
+                      if not F32_LITERALS else "")
+                _arr = _f32_derived
+            else:
+                _arr = _arr_f64
             s += _arr(f"P_X_{T}", ty, ws.p_val)
             s += _arr(f"A_X_{T}", ty, ws.a_val)
             s += _arr(f"SCALE_D_{T}", ty, ws.d)
@@ -910,6 +941,12 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
         out.append(_arr("PERM", "usize", ws.perm))
         for ty in ("f64", "f32"):
             out.append(tables(ty))
+        if F32_LITERALS:
+            out.append("\n#[cfg(test)]\n#[test]\nfn derived_f32_tables_equal_the_literals() {\n")
+            for nm in _F32_PAIRS:
+                out.append(f"    assert!({nm}.iter().zip(&{nm}_LITERAL).all(|(a, b)| a.to_bits() == b.to_bits()));\n")
+            out.append("}\n")
+            _F32_PAIRS.clear()
         out.append("\n/// The OSQP data of precision `T` (shared by the three axes).\n")
         out.append("pub fn data<T: GenScalar>() -> &'static QpData<'static, T> {\n")
         out.append("    T::pick(&DATA_F32, &DATA_F64)\n}\n\n")

@@ -131,3 +131,15 @@ impl GenScalar for f64 {
         f64
     }
 }
+
+/// Each entry of `x` rounded to the nearest f32 (`as`, ties to even), at compile time:
+/// the generated f32 tables are derived from the f64 ones instead of emitted twice.
+pub const fn f32_table<const L: usize>(x: &[f64; L]) -> [f32; L] {
+    let mut out = [0.0; L];
+    let mut i = 0;
+    while i < L {
+        out[i] = x[i] as f32;
+        i += 1;
+    }
+    out
+}

@@ -37,7 +37,7 @@ mod iterate;
 #[cfg(test)]
 mod tests;
 
-pub use data::{Detect, GenScalar, QpData, Settings};
+pub use data::{f32_table, Detect, GenScalar, QpData, Settings};
 
 use linalg::Real;
 
