@@ -743,29 +743,18 @@ def _arr(name: str, ty: str, vals, hidden: bool = True) -> str:
     return f"{h}pub static {name}: [{ty}; {len(vals)}] = [\n{_wrap(items)}\n];\n"
 
 
-# Transitional: also emit the old f32 literals under cfg(test) with a test that the derived
-# tables equal them bit for bit.
-F32_LITERALS = True
-
-
 def _arr_f64(name: str, ty: str, vals, hidden: bool = True) -> str:
     return _arr(name, ty, vals, hidden)
 
 
 def _f32_derived(name: str, ty: str, vals, hidden: bool = True) -> str:
-    """An f32 table as the compile-time rounding of its f64 twin (`NAME_F64`)."""
+    """An f32 table as the compile-time rounding of its f64 twin (`NAME_F64`): one
+    precision is emitted. The rounding (`as`, to nearest) gave the same bits as the f32
+    literals the generator emitted before (checked when they were dropped)."""
     n = len(_flat(vals))
     twin = name[: -len("_F32")] + "_F64"
     h = "#[doc(hidden)]\n" if hidden else ""
-    s = f"{h}pub static {name}: [f32; {n}] = f32_table(&{twin});\n"
-    if F32_LITERALS:
-        s += "#[cfg(test)]\n" + _arr(name + "_LITERAL", "f32", vals, hidden=False).replace(
-            "pub static", "static")
-        _F32_PAIRS.append(name)
-    return s
-
-
-_F32_PAIRS: list = []
+    return f"{h}pub static {name}: [f32; {n}] = f32_table(&{twin});\n"
 
 
 def _mat(name: str, doc: str, m) -> str:
@@ -879,8 +868,7 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
             eps = st["eps_abs"] if ty == "f64" else F32_EPS
             s = ""
             if ty == "f32":
-                s += ("// The f32 tables: the f64 ones rounded to nearest at compile time.\n"
-                      if not F32_LITERALS else "")
+                s += "// The f32 tables: the f64 ones rounded to nearest at compile time.\n"
                 _arr = _f32_derived
             else:
                 _arr = _arr_f64
@@ -941,12 +929,6 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
         out.append(_arr("PERM", "usize", ws.perm))
         for ty in ("f64", "f32"):
             out.append(tables(ty))
-        if F32_LITERALS:
-            out.append("\n#[cfg(test)]\n#[test]\nfn derived_f32_tables_equal_the_literals() {\n")
-            for nm in _F32_PAIRS:
-                out.append(f"    assert!({nm}.iter().zip(&{nm}_LITERAL).all(|(a, b)| a.to_bits() == b.to_bits()));\n")
-            out.append("}\n")
-            _F32_PAIRS.clear()
         out.append("\n/// The OSQP data of precision `T` (shared by the three axes).\n")
         out.append("pub fn data<T: GenScalar>() -> &'static QpData<'static, T> {\n")
         out.append("    T::pick(&DATA_F32, &DATA_F64)\n}\n\n")
@@ -990,6 +972,18 @@ def fixture(name: str, qp: Qp, red: Reduced) -> str:
 PROBLEMS = [("course", course), ("slalom", slalom)]
 
 
+def _wrap_docs(text: str, width: int = 100) -> str:
+    """Every `//!` line longer than `width` characters broken at spaces."""
+    out = []
+    for line in text.split("\n"):
+        while line.startswith("//! ") and len(line) > width and " " in line[4:width]:
+            cut = line.rindex(" ", 4, width)
+            out.append(line[:cut])
+            line = "//! " + line[cut + 1:]
+        out.append(line)
+    return "\n".join(out)
+
+
 def generate() -> dict:
     """{path: text} of the solver data (byte-compared) and {path: Fixture} of the test
     fixtures (compared number by number)."""
@@ -998,6 +992,7 @@ def generate() -> dict:
     notes = []
     for name, make in PROBLEMS:
         text, fix, nt = emit(name, make(), make.__doc__)
+        text, fix = _wrap_docs(text), _wrap_docs(fix)
         files[f"{OUT_DIR}/qp_{name}.rs"] = text
         files[f"{FIXTURE_DIR}/qp_{name}.rs"] = Fixture(fix, FIXTURE_RTOL, FIXTURE_ITER_SLACK)
         notes += [f"qp_{name}: {x}" for x in nt]
