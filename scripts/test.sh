@@ -218,6 +218,14 @@ check_codegen() {
     (cd codegen && ../.venv/bin/python -m rfr_codegen --check --backends)
 }
 
+check_drift() {
+    # The drift checks the codegen step leaves to cargo: the firmware header, the
+    # figure-8 recording, the runner's golden file, the estimators' golden CSVs, orphan
+    # files. `bash scripts/check-drift.sh` alone runs all of them and codegen's;
+    # `RFR_BLESS=1 bash scripts/check-drift.sh` refreshes every artefact.
+    bash scripts/check-drift.sh header recording golden estimators orphans
+}
+
 check_no_std() {
     # The embedded crates (no_std, no alloc) must build for the Crazyflie's Cortex-M4F.
     cargo build --target "$EMBEDDED_TARGET" -p linalg -p control -p estimators -p planning -p firmware
@@ -298,7 +306,7 @@ check_fuzz() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt codegen clippy docs test nostd asm target-host qemu bench-target c-abi fw-real fuzz"
+STEP_IDS="fmt codegen clippy docs test drift nostd asm target-host qemu bench-target c-abi fw-real fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -320,6 +328,7 @@ step codegen "codegen --check (+ back-ends)" check_codegen
 step clippy "cargo clippy -D warnings" check_clippy
 step docs "cargo doc -D warnings" check_docs
 step test "cargo test --workspace --exclude benches" check_tests
+step drift "generated artefacts current (goldens, recording, header, orphans)" check_drift
 step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std
 step asm "target asm (vsqrt/vfma)" check_target_asm
 step target-host "on-target runner: host side" check_on_target_host_side

@@ -7,7 +7,7 @@
 //!
 //! The recording is reproducible: this test regenerates it and fails when the committed
 //! file differs (a change in `sim`, `control` or here). To accept a change on purpose:
-//! `RFR_RECORD=1 cargo test -p firmware --test record_figure8`, then re-bless the
+//! `RFR_BLESS=1 cargo test -p firmware --test record_figure8`, then re-bless the
 //! runner's golden file (`RFR_BLESS=1 cargo test --lib --target <host>` in
 //! firmware/stm32f405). The simulation is f64 with the host's libm: another platform's
 //! libm could change the last digits (this check would say so). The reference
@@ -49,7 +49,7 @@ fn committed_recording_is_reproduced() {
         .join("src")
         .join("cases")
         .join("firmware_figure8.rs");
-    if std::env::var_os("RFR_RECORD").is_some_and(|v| v == "1") {
+    if std::env::var_os("RFR_BLESS").is_some_and(|v| v == "1") {
         std::fs::write(&out, text).unwrap();
         return;
     }
@@ -64,7 +64,7 @@ fn committed_recording_is_reproduced() {
     assert!(
         have == text,
         "{} differs from a fresh recording (first difference at line {first_diff}): sim, \
-         control or the recorder changed. Review, then run `RFR_RECORD=1 cargo test -p \
+         control or the recorder changed. Review, then run `RFR_BLESS=1 cargo test -p \
          firmware --test record_figure8` and re-bless the runner's golden file",
         out.display()
     );
@@ -179,7 +179,7 @@ fn record() -> String {
          //! from sim::sensors with seeds 1 (IMU), 2 (flow), 3 (ToF), 4 (mocap).\n\
          //!\n\
          //! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`, which\n\
-         //! fails when this file is stale (`RFR_RECORD=1 cargo test -p firmware --test\n\
+         //! fails when this file is stale (`RFR_BLESS=1 cargo test -p firmware --test\n\
          //! record_figure8` rewrites it).\n\
          //! Units as the firmware's queue: gyro deg/s, acc G, flow raw counts in body\n\
          //! axes, ToF m, position m.\n\

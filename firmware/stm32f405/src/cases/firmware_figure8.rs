@@ -4,7 +4,7 @@
 //! from sim::sensors with seeds 1 (IMU), 2 (flow), 3 (ToF), 4 (mocap).
 //!
 //! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`, which
-//! fails when this file is stale (`RFR_RECORD=1 cargo test -p firmware --test
+//! fails when this file is stale (`RFR_BLESS=1 cargo test -p firmware --test
 //! record_figure8` rewrites it).
 //! Units as the firmware's queue: gyro deg/s, acc G, flow raw counts in body
 //! axes, ToF m, position m.
