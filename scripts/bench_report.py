@@ -420,13 +420,14 @@ def goals(res) -> list[tuple[str, str, str, str]]:
 
 
 def memory_note(nm_all, res) -> str:
-    rfr_tab = sum(sz for n, sz, t in nm_all if n.startswith("planning::generated::qp_slalom::") and t in "rR")
-    osqp_d = sum(sz for n, sz, t in nm_all if n.startswith("qp_") and t in "dD")
-    osqp_b = sum(sz for n, sz, t in nm_all if n.startswith("qp_") and t in "bB")
+    rfr_tab = sum(sz for n, sz, t in nm_all if n.startswith("qp_problems::qp_slalom::") and t in "rR")
+    osqp = [(n, sz, t) for n, sz, t in nm_all if n.startswith("qp_") and not n.startswith("qp_problems::")]
+    osqp_d = sum(sz for n, sz, t in osqp if t in "dD")
+    osqp_b = sum(sz for n, sz, t in osqp if t in "bB")
     st = res.get("planning/rfr/qp_slalom_solve", {}).get("state", 0)
     sa = res.get("planning/rfr/qp_slalom_admm", {}).get("state", 0)
     fw = sum(sz for n, sz, t in nm_all if n.startswith("firmware::app::") and t in "dDbB")
-    out = (f"rfr keeps its generated tables in flash (`planning::generated::qp_slalom::*`, "
+    out = (f"rfr keeps its generated tables in flash (`qp_problems::qp_slalom::*`, "
            f"{fmt_int(rfr_tab)} B read-only, shared by both rfr rows) and its iterates in the "
            f"solver object ({fmt_int(sa)} B for one `Admm`, {fmt_int(st)} B for the 3-axis "
            f"`ReducedSolver` and the `Problem`); ")

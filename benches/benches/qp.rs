@@ -22,10 +22,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 use criterion::{criterion_group, criterion_main, Criterion};
 use linalg::Vector3;
-use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::admm::GenScalar;
 use planning::minsnap::basis::NCOEF;
 use planning::minsnap::{KktSolver, Problem, ReducedSolver};
+use qp_problems::{qp_course, qp_slalom};
 use std::hint::black_box;
 
 type Slalom<'a, T> = ReducedSolver<

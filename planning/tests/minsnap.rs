@@ -7,11 +7,12 @@
 mod fixtures;
 mod minsnap_common;
 
+mod problems;
 use linalg::Vector3;
 use minsnap_common::{clarabel_axis, dense_a, tol};
-use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::admm::Status;
 use planning::minsnap::{KktSolver, PlanError, Problem, ReducedSolver, RowKind};
+use problems::{qp_course, qp_slalom};
 
 type SlalomSolver<'a, T> = ReducedSolver<
     'a,

@@ -15,13 +15,14 @@ mod minsnap_common;
 #[path = "common/openloop.rs"]
 mod openloop;
 
+mod problems;
 use control::Config;
 use harness::{fly_trajectory, nominal_plant, tuned_gains};
 use linalg::{Quaternion, Vector3};
 use minsnap_common::tol;
-use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, Problem, ReducedSolver};
 use planning::{flat_state, CfTrajectory, Trajectory, Vehicle};
+use problems::{qp_course, qp_slalom};
 
 /// Closed-loop gate requirements of the planner (docs/planning.md).
 const GATE_POS_M: f64 = 0.02;

@@ -11,9 +11,9 @@ use firmware::abi::*;
 use firmware::app;
 use linalg::decomp::Cholesky;
 use linalg::{Matrix9, Quaternion, Real, Vector3, Vector9};
-use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
 use planning::{flat_state, Vehicle};
+use qp_problems::{qp_course, qp_slalom};
 
 type N9 = nalgebra::SMatrix<f32, 9, 9>;
 

@@ -7,8 +7,8 @@
 //! Inputs: durations \[1.0, 1.0, 1.0\]; 24 variables per axis, 22 rows (22 equalities, of them 12
 //! prescribed values; 0 inequalities).
 
-use crate::minsnap::{PlanError, Problem};
 use linalg::{Real, Vector3};
+use planning::minsnap::{PlanError, Problem};
 
 /// Decision variables per axis.
 pub const N: usize = 24;

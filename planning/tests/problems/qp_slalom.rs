@@ -25,10 +25,10 @@
 //! termination check;
 //! bound update 768 (G·b), recovery 1856 (X·b + Z·ξ).
 
-use crate::minsnap::{PlanError, Problem};
 use linalg::{Real, Vector3};
-use crate::minsnap::admm::{f32_table, Detect, GenScalar, QpData, Settings};
-use crate::minsnap::reduced::Reduction;
+use planning::minsnap::{PlanError, Problem};
+use planning::minsnap::admm::{f32_table, Detect, GenScalar, QpData, Settings};
+use planning::minsnap::reduced::Reduction;
 
 /// Decision variables per axis.
 pub const N: usize = 64;
