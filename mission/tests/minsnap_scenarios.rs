@@ -17,9 +17,9 @@ use control::Config;
 use linalg::{Quaternion, Vector3};
 use mission::closed_loop::{self as harness, fly_trajectory, nominal_plant, tuned_gains};
 use mission::tolerances as tol;
-use planning::generated::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, Problem, ReducedSolver};
 use planning::{flat_state, CfTrajectory, Trajectory, Vehicle};
+use qp_problems::{qp_course, qp_slalom};
 
 /// Closed-loop gate requirements of the planner (docs/planning.md).
 const GATE_POS_M: f64 = 0.02;

@@ -4,7 +4,7 @@
 use crate::Bench;
 use core::hint::black_box;
 use linalg::Vector3;
-use planning::generated::{qp_course, qp_slalom};
+use qp_problems::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
 
 /// The generated QP solvers: the equality-only course (pre-factored KKT re-solve for
