@@ -16,7 +16,7 @@
 #   recording   firmware/stm32f405/src/cases/firmware_figure8.rs — firmware/tests/record_figure8.rs
 #   golden      firmware/stm32f405/src/golden.rs — firmware/stm32f405/src/bless.rs (host f32
 #               results of the on-target cases; after the recording, which is its input)
-#   estimators  estimators/tests/golden/*.csv — estimators/tests/real_data.rs (needs RFR_DATA;
+#   estimators  mission/tests/golden/*.csv — mission/tests/real_data.rs (the estimator replays; needs RFR_DATA;
 #               without it the test skips, or fails when CI is set: testkit's policy)
 #   orphans     committed files no generator writes: a golden CSV whose name no estimator
 #               test names, a file in stm32f405/src/cases/ that cases/mod.rs does not declare
@@ -65,13 +65,13 @@ if on golden; then
 fi
 if on estimators; then
     part estimators
-    cargo test -q -p estimators --test real_data
+    cargo test -q -p mission --test real_data
 fi
 if on orphans; then
     part orphans
-    for f in estimators/tests/golden/*; do
+    for f in mission/tests/golden/*; do
         stem="$(basename "$f" .csv)"
-        if ! grep -q "\"$stem\(\.csv\)\?\"" estimators/tests/*.rs; then
+        if ! grep -q "\"$stem\(\.csv\)\?\"" mission/tests/*.rs mission/tests/common/*.rs; then
             echo "check-drift: orphan $f (no estimator test names \"$stem\")" >&2
             fail=1
         fi
