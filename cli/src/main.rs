@@ -262,6 +262,30 @@ struct SweepArgs {
     out: PathBuf,
 }
 
+/// `--mocap`: what of the motion capture the MEKF fuses.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum MocapArg {
+    /// Position and quaternion.
+    Pose,
+    /// Position only.
+    Position,
+}
+
+fn parse_scale3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [a, b, c] if v.iter().all(|x| x.is_finite() && *x > 0.5 && *x < 2.0) => Ok([a, b, c]),
+        [_, _, _] => Err("each scale must be finite and within (0.5, 2)".into()),
+        _ => Err(format!(
+            "expected three comma-separated scales, got {}",
+            v.len()
+        )),
+    }
+}
+
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 enum Gains {
     /// `control::LeeGains::tuned()`.
@@ -272,12 +296,36 @@ enum Gains {
 
 #[derive(Args)]
 struct ReplayArgs {
-    /// The uSD log: a flow-deck log (estGyroscope, estAcceleration, estFlow, estTOF) or
-    /// a motion-capture flight (fixedFrequency, estPose).
+    /// The uSD log: a flow-deck log (estGyroscope, estAcceleration, estFlow, estTOF; with
+    /// fixedFrequency it is compared with the on-board estimate, with estPose alone with
+    /// motion capture, which is then never fused) or a motion-capture flight
+    /// (fixedFrequency, estPose).
     log: PathBuf,
-    /// Estimator to run (truth is not available on a real log).
+    /// Estimator to run (truth is not available on a real log). mekf: the full filter
+    /// (on a motion-capture flight it fuses the lab's poses, see --mocap); mahony,
+    /// madgwick: attitude only (the CSV then has no position or velocity columns).
     #[arg(long, value_enum, default_value_t = EstimatorKind::Mekf)]
     estimator: EstimatorKind,
+    /// What the MEKF fuses of each motion-capture pose: pose (position + quaternion as an
+    /// attitude-error measurement, as the on-board filter had) or position. Default: pose
+    /// when the log's estPose carries quaternions, else position.
+    #[arg(long, value_enum)]
+    mocap: Option<MocapArg>,
+    /// Standard deviation of a motion-capture position [mm] (the lab's
+    /// locSrv.extPosStdDev; the firmware's default is 10).
+    #[arg(long, default_value_t = mission::replay::LAB_MOCAP_STD_M * 1e3)]
+    mocap_std_mm: f64,
+    /// Standard deviation of a motion-capture attitude [rad] per axis of the attitude
+    /// error (the lab's locSrv.extQuatStdDev; the firmware's default).
+    #[arg(long, default_value_t = mission::replay::mekf::MOCAP_QUAT_STD_RAD)]
+    mocap_quat_std: f64,
+    /// Gyro calibration: per-axis scale "x,y,z" applied to the logged gyro (from `rfr
+    /// sysid`'s gyro calibration; default none).
+    #[arg(long, value_parser = parse_scale3)]
+    gyro_scale: Option<[f64; 3]>,
+    /// Refuse a damaged log instead of replaying it up to its first damage.
+    #[arg(long)]
+    strict: bool,
     /// Also write each plot as PNG.
     #[arg(long)]
     png: bool,
@@ -445,10 +493,35 @@ fn sweep(a: &SweepArgs) -> Result<()> {
 }
 
 fn replay(a: &ReplayArgs) -> Result<()> {
-    let r = mission::replay::run(&a.log, a.estimator)?;
-    if r.vs_onboard.is_empty() {
+    if !(a.mocap_std_mm.is_finite() && a.mocap_std_mm > 0.0) {
         anyhow::bail!(
-            "{}: nothing to compare (no on-board estimate rows)",
+            "--mocap-std-mm must be a positive number, got {}",
+            a.mocap_std_mm
+        );
+    }
+    if !(a.mocap_quat_std.is_finite() && a.mocap_quat_std > 0.0) {
+        anyhow::bail!(
+            "--mocap-quat-std must be a positive number, got {}",
+            a.mocap_quat_std
+        );
+    }
+    let opts = mission::replay::ReplayOptions {
+        mocap: a.mocap.map(|m| match m {
+            MocapArg::Pose => mission::replay::MocapFusion::Pose,
+            MocapArg::Position => mission::replay::MocapFusion::Position,
+        }),
+        position_std_m: a.mocap_std_mm * 1e-3,
+        quat_std_rad: a.mocap_quat_std,
+        gyro_scale: a.gyro_scale.unwrap_or([1.0; 3]),
+        strict: a.strict,
+    };
+    let r = mission::replay::run_with(&a.log, a.estimator, &opts)?;
+    if let Some(w) = &r.warning {
+        eprintln!("warning: {w}");
+    }
+    if r.vs_onboard.is_empty() && r.vs_mocap.is_empty() {
+        anyhow::bail!(
+            "{}: nothing to compare (no on-board estimate rows, no motion capture)",
             a.log.display()
         );
     }

@@ -203,9 +203,39 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
             match r.kind {
                 ReplayKind::FlowTof => "IMU + optical flow + ToF (no motion capture)".into(),
                 ReplayKind::Mocap => "IMU + motion capture".into(),
+                ReplayKind::FlowTofMocap => {
+                    "IMU + optical flow + ToF, judged by motion capture (no on-board estimate)"
+                        .into()
+                }
             },
         ),
         ("estimator".to_string(), format!("{estimator:?}")),
+        (
+            "motion capture fused".to_string(),
+            match (&r.mocap, r.kind) {
+                (Some(m), _) => {
+                    let g = if m.gyro_scale == [1.0; 3] {
+                        String::new()
+                    } else {
+                        format!("; gyro scale {:?}", m.gyro_scale)
+                    };
+                    match m.fusion {
+                        crate::replay::MocapFusion::Pose => format!(
+                            "pose: position (σ {} mm) + quaternion as attitude error (σ {:.1e} rad){g}",
+                            m.position_std_m * 1e3,
+                            m.quat_std_rad
+                        ),
+                        crate::replay::MocapFusion::Position => {
+                            format!("position only (σ {} mm){g}", m.position_std_m * 1e3)
+                        }
+                    }
+                }
+                (None, ReplayKind::FlowTofMocap) => {
+                    "none (flow + ToF only; motion capture is the reference)".into()
+                }
+                (None, _) => "none".into(),
+            },
+        ),
         (
             format!("RMS vs on-board ({} rows)", r.vs_onboard.len()),
             fmt(rms(&r.vs_onboard)),
@@ -221,6 +251,33 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
             format!("RMS vs motion capture ({} poses)", r.vs_mocap.len()),
             fmt(m).replace(", velocity NaN mm/s", ""),
         ));
+        if let Some(o) = rms(&r.onboard_vs_mocap) {
+            table.push((
+                "on-board filter vs the same poses".to_string(),
+                format!(
+                    "position {:.1} mm, attitude {:.2} deg",
+                    o.position_m * 1e3,
+                    o.attitude_deg
+                ),
+            ));
+        }
+        if r.kind == ReplayKind::FlowTofMocap {
+            // Drift over time: the error at the last pose, and its growth per 10 s.
+            if let (Some(first), Some(last)) = (r.vs_mocap.first(), r.vs_mocap.last()) {
+                let e = |x: &crate::replay::Row| (x.p - x.ref_p).norm();
+                let span = (last.t - first.t).max(1e-9);
+                table.push((
+                    "drift vs motion capture".to_string(),
+                    format!(
+                        "{:.1} mm after {:.1} s ({:.1} mm per 10 s on average); max {:.1} mm",
+                        e(last) * 1e3,
+                        last.t,
+                        (e(last) - e(first)) / span * 10.0 * 1e3,
+                        r.vs_mocap.iter().map(e).fold(0.0, f64::max) * 1e3
+                    ),
+                ));
+            }
+        }
     }
     // Tilt (body z axis direction) is what an IMU observes; yaw drifts without a heading
     // source, so the attitude RMS of the attitude-only filters is mostly yaw.

@@ -10,41 +10,33 @@ use std::path::Path;
 pub fn write_replay_csv(path: &Path, r: &mission::replay::Outcome) -> Result<()> {
     let mut w = csv::Writer::from_path(path)
         .with_context(|| format!("cannot create {}", path.display()))?;
-    w.write_record([
-        "t",
-        "x",
-        "y",
-        "z",
-        "vx",
-        "vy",
-        "vz",
-        "roll",
-        "pitch",
-        "yaw",
-        "x_onboard",
-        "y_onboard",
-        "z_onboard",
-        "vx_onboard",
-        "vy_onboard",
-        "vz_onboard",
-        "roll_onboard",
-        "pitch_onboard",
-        "yaw_onboard",
-    ])?;
-    for row in &r.vs_onboard {
+    // Rows against the on-board estimate; a log without one (flow + ToF judged by motion
+    // capture) gives its rows against motion capture. The attitude filters have no
+    // position or velocity: those columns are left out rather than filled with NaN.
+    let (rows, suffix) = if r.vs_onboard.is_empty() {
+        (&r.vs_mocap, "mocap")
+    } else {
+        (&r.vs_onboard, "onboard")
+    };
+    let pv = !r.attitude_only;
+    let mut head = vec!["t".to_string()];
+    if pv {
+        head.extend(["x", "y", "z", "vx", "vy", "vz"].map(String::from));
+    }
+    head.extend(["roll", "pitch", "yaw"].map(String::from));
+    for c in ["x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw"] {
+        head.push(format!("{c}_{suffix}"));
+    }
+    w.write_record(&head)?;
+    for row in rows {
         let (a, b, c) = row.q.to_euler();
         let (d, e, f) = row.ref_q.to_euler();
-        let mut v = vec![format!("{:.6}", row.t)];
-        for x in [
-            row.p[0],
-            row.p[1],
-            row.p[2],
-            row.v[0],
-            row.v[1],
-            row.v[2],
-            a,
-            b,
-            c,
+        let mut vals = Vec::with_capacity(19);
+        if pv {
+            vals.extend([row.p[0], row.p[1], row.p[2], row.v[0], row.v[1], row.v[2]]);
+        }
+        vals.extend([a, b, c]);
+        vals.extend([
             row.ref_p[0],
             row.ref_p[1],
             row.ref_p[2],
@@ -54,9 +46,9 @@ pub fn write_replay_csv(path: &Path, r: &mission::replay::Outcome) -> Result<()>
             d,
             e,
             f,
-        ] {
-            v.push(format!("{x:.6e}"));
-        }
+        ]);
+        let mut v = vec![format!("{:.6}", row.t)];
+        v.extend(vals.iter().map(|x| format!("{x:.6e}")));
         w.write_record(&v)?;
     }
     w.flush()?;

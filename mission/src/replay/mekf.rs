@@ -146,6 +146,10 @@ pub enum ReplayKind {
     FlowTof,
     /// `fixedFrequency` IMU and `estPose` motion capture: [`replay_mocap`].
     Mocap,
+    /// IMU, flow and ToF events and motion-capture poses but no `fixedFrequency` (no
+    /// on-board estimate): [`replay_flow_tof_vs_mocap`], the flow-only filter's drift
+    /// against motion capture.
+    FlowTofMocap,
 }
 
 /// The replay the log's events allow (flow + ToF preferred), `None` if neither.
@@ -164,6 +168,17 @@ pub fn detect(log: &Log) -> Option<ReplayKind> {
         Some(ReplayKind::FlowTof)
     } else if has("fixedFrequency") && has("estPose") {
         Some(ReplayKind::Mocap)
+    } else if [
+        "estGyroscope",
+        "estAcceleration",
+        "estFlow",
+        "estTOF",
+        "estPose",
+    ]
+    .iter()
+    .all(|n| has(n))
+    {
+        Some(ReplayKind::FlowTofMocap)
     } else {
         None
     }
@@ -220,6 +235,55 @@ pub enum MocapFusion {
     Position,
 }
 
+/// How a motion-capture replay fuses the lab's poses and calibrates the gyro
+/// ([`replay_mocap_settings`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MocapSettings {
+    /// What of each pose is fused.
+    pub fusion: MocapFusion,
+    /// Standard deviation of a mocap position \[m\] (the lab's `locSrv.extPosStdDev`).
+    pub position_std_m: f64,
+    /// Standard deviation of a mocap attitude \[rad\] (`locSrv.extQuatStdDev`).
+    pub quat_std_rad: f64,
+    /// Per-axis gyro scale applied to the logged gyro before it is fed (a calibration,
+    /// e.g. the one `rfr sysid` identifies from motion capture; 1 = none).
+    pub gyro_scale: [f64; 3],
+}
+
+impl MocapSettings {
+    /// The firmware's defaults (`extPosStdDev` 0.01 m, `extQuatStdDev` 4.5e-3 rad), no
+    /// gyro calibration: what [`replay_mocap_with`] uses.
+    pub fn firmware(fusion: MocapFusion) -> Self {
+        Self {
+            fusion,
+            position_std_m: MOCAP_STD_M,
+            quat_std_rad: MOCAP_QUAT_STD_RAD,
+            gyro_scale: [1.0; 3],
+        }
+    }
+
+    /// A motion-capture lab's setting: positions with [`LAB_MOCAP_STD_M`], the
+    /// firmware's quaternion std, no gyro calibration.
+    pub fn lab(fusion: MocapFusion) -> Self {
+        Self {
+            position_std_m: LAB_MOCAP_STD_M,
+            ..Self::firmware(fusion)
+        }
+    }
+}
+
+/// Standard deviation of a motion-capture position for a lab replay \[m\]: the shared
+/// logs quantise positions to 1 mm and the on-board filter of those flights tracked
+/// motion capture to 1–2 mm RMS, which the firmware's default of 10 mm cannot give (with
+/// it the replay's position error before each pose is 4–12 mm): the lab set a tighter
+/// `locSrv.extPosStdDev`. 1 mm is the quantisation step; 0.5 mm changes the error by
+/// < 0.1 mm on the shared flights.
+pub const LAB_MOCAP_STD_M: f64 = 1e-3;
+
+/// The flow deck's `motion.std` when a log does not carry it: the firmware's default
+/// `flowStdFixed` (`flowdeck_v1v2.c`), raw counts.
+pub const FLOW_STD_DEFAULT_DECK: f64 = 2.0;
+
 struct Onboard<'a> {
     cols: [&'a [f64]; 10],
 }
@@ -271,10 +335,22 @@ fn feed_imu(
     out: &mut Replay,
     last_imu: &mut Option<u64>,
     t: u64,
+    gai: (&[&[f64]; 3], &[&[f64]; 3], usize),
+) {
+    feed_imu_scaled(f, out, last_imu, t, gai, [1.0; 3]);
+}
+
+/// [`feed_imu`] with the gyro multiplied by `scale` per axis (×1 leaves it bit-equal).
+fn feed_imu_scaled(
+    f: &mut Mekf<f64>,
+    out: &mut Replay,
+    last_imu: &mut Option<u64>,
+    t: u64,
     (g, a, i): (&[&[f64]; 3], &[&[f64]; 3], usize),
+    scale: [f64; 3],
 ) {
     if let Some(tp) = *last_imu {
-        let w = gyro_from_deg_s([g[0][i], g[1][i], g[2][i]]);
+        let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]]);
         let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
         if f.add_imu(&w, &s, micros(t, tp)).is_err() {
             out.skipped = out.skipped.saturating_add(1);
@@ -357,6 +433,118 @@ pub fn replay_flow_tof(
     Ok(out)
 }
 
+/// Flow + ToF replay judged by motion capture, for logs without an on-board estimate
+/// (`fixedFrequency`): the logged IMU, flow and ToF in time order through an MEKF with
+/// `config`, started at the first motion-capture pose (position, attitude; velocity from
+/// the first two poses at least [`FLOW_MOCAP_V0_SPAN_S`] apart), and compared with every
+/// later pose, which is never fused ([`Replay::vs_mocap`]; its velocity reference is the
+/// mocap finite difference over the same span). Flow std from `motion.std` where logged,
+/// else [`FLOW_STD_DEFAULT_DECK`].
+///
+/// # Errors
+/// A missing event or column, gyro and accelerometer counts that differ, fewer than two
+/// poses, or a first pose the filter refuses.
+pub fn replay_flow_tof_vs_mocap(
+    log: &Log,
+    config: &MekfConfig<f64>,
+) -> Result<Replay, ReplayError> {
+    let gy = log.get_event("estGyroscope")?;
+    let ac = log.get_event("estAcceleration")?;
+    let fl = log.get_event("estFlow")?;
+    let tf = log.get_event("estTOF")?;
+    let pose = log.get_event("estPose")?;
+    if gy.len() != ac.len() {
+        return Err(ReplayError::Inconsistent(
+            "estGyroscope and estAcceleration have different sample counts",
+        ));
+    }
+    let g = cols3(gy, ["gyro.x", "gyro.y", "gyro.z"])?;
+    let a = cols3(ac, ["acc.x", "acc.y", "acc.z"])?;
+    let (fdx, fdy) = (fl.get("motion.deltaX")?, fl.get("motion.deltaY")?);
+    let fstd = fl.get("motion.std").ok();
+    let zr = tf.get("range.zrange")?;
+    let pos = cols3(pose, ["locSrv.x", "locSrv.y", "locSrv.z"])?;
+    let quat = [
+        pose.get("locSrv.qx")?,
+        pose.get("locSrv.qy")?,
+        pose.get("locSrv.qz")?,
+        pose.get("locSrv.qw")?,
+    ];
+    let mocap = |i: usize| {
+        (
+            Vector3::new(pos[0][i], pos[1][i], pos[2][i]),
+            quat_from_xyzw([quat[0][i], quat[1][i], quat[2][i], quat[3][i]]),
+        )
+    };
+    let ts = &pose.timestamps;
+    let Some(&t0) = ts.first() else {
+        return Err(ReplayError::Inconsistent("no estPose rows"));
+    };
+    // Mocap velocity at pose i: finite difference to the first pose a span later
+    // (earlier near the end of the log).
+    let span_us = (FLOW_MOCAP_V0_SPAN_S * 1e6) as u64;
+    let mocap_vel = |i: usize| -> Option<Vector3<f64>> {
+        let j = ts.partition_point(|&t| t < ts[i] + span_us);
+        let (a, b) = if j < ts.len() {
+            (i, j)
+        } else {
+            (ts[..i].iter().rposition(|&t| t + span_us <= ts[i])?, i)
+        };
+        let dt = micros(ts[b], ts[a]);
+        (dt > 0.0).then(|| (mocap(b).0 - mocap(a).0) * (1.0 / dt))
+    };
+    let (p0, q0) = mocap(0);
+    let v0 = mocap_vel(0).ok_or(ReplayError::Inconsistent(
+        "fewer than two motion-capture poses",
+    ))?;
+    let mut f = Mekf::new(*config, p0, q0)?;
+    f.set_velocity_body(&q0.inverse_rotate(&v0))?;
+    let mut items: Vec<(u64, u8, usize)> =
+        Vec::with_capacity(gy.len() + fl.len() + tf.len() + pose.len());
+    items.extend(gy.timestamps.iter().enumerate().map(|(i, &t)| (t, 0, i)));
+    items.extend(fl.timestamps.iter().enumerate().map(|(i, &t)| (t, 1, i)));
+    items.extend(tf.timestamps.iter().enumerate().map(|(i, &t)| (t, 2, i)));
+    items.extend(ts.iter().enumerate().map(|(i, &t)| (t, 3, i)));
+    items.sort_unstable();
+    let mut out = Replay::default();
+    let (mut last_imu, mut last_flow, mut last_pose) = (None::<u64>, None::<u64>, t0);
+    for (t, kind, i) in items {
+        if t < t0 {
+            continue;
+        }
+        match kind {
+            0 => feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i)),
+            1 => {
+                if let Some(tp) = last_flow {
+                    let (px, py) = flow_from_deck(fdx[i], fdy[i]);
+                    let sd = fstd.map_or(FLOW_STD_DEFAULT_DECK, |c| c[i]);
+                    f.update_flow(px, py, flow_std_from_deck(sd), micros(t, tp));
+                }
+                last_flow = Some(t);
+            }
+            2 => {
+                let d = range_from_mm(zr[i]);
+                f.update_tof(d, tof_std(d));
+            }
+            _ => {
+                if i > 0 && t != last_pose {
+                    let (p, q) = mocap(i);
+                    let v = mocap_vel(i).unwrap_or(Vector3::new(f64::NAN, f64::NAN, f64::NAN));
+                    out.vs_mocap.push(row(&f, micros(t, t0), (p, v, q)));
+                }
+                last_pose = t;
+            }
+        }
+    }
+    out.stats = *f.stats();
+    Ok(out)
+}
+
+/// Span of the motion-capture finite difference that gives a flow + ToF replay its start
+/// velocity and its velocity reference \[s\]: poses come every ≈ 10–20 ms with 1 mm
+/// quantisation, so 50 ms keeps the quantisation error of the velocity ≈ 0.03 m/s.
+pub const FLOW_MOCAP_V0_SPAN_S: f64 = 0.05;
+
 /// [`replay_mocap_with`] fusing positions only ([`MocapFusion::Position`]).
 ///
 /// # Errors
@@ -378,6 +566,20 @@ pub fn replay_mocap_with(
     config: &MekfConfig<f64>,
     fusion: MocapFusion,
 ) -> Result<Replay, ReplayError> {
+    replay_mocap_settings(log, config, &MocapSettings::firmware(fusion))
+}
+
+/// [`replay_mocap_with`] with the fusion, the mocap standard deviations and the gyro
+/// calibration of `settings`.
+///
+/// # Errors
+/// As [`replay_mocap_with`].
+pub fn replay_mocap_settings(
+    log: &Log,
+    config: &MekfConfig<f64>,
+    settings: &MocapSettings,
+) -> Result<Replay, ReplayError> {
+    let fusion = settings.fusion;
     let ff = log.get_event("fixedFrequency")?;
     let pose = log.get_event("estPose")?;
     let onboard = Onboard::new(ff)?;
@@ -434,12 +636,19 @@ pub fn replay_mocap_with(
                 });
             }
             last_pose_t = t;
-            f.update_position(&p, MOCAP_STD_M);
+            f.update_position(&p, settings.position_std_m);
             if fusion == MocapFusion::Pose {
-                f.update_attitude(&q, MOCAP_QUAT_STD_RAD);
+                f.update_attitude(&q, settings.quat_std_rad);
             }
         } else {
-            feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i));
+            feed_imu_scaled(
+                &mut f,
+                &mut out,
+                &mut last_imu,
+                t,
+                (&g, &a, i),
+                settings.gyro_scale,
+            );
             out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
         }
     }

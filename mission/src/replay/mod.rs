@@ -16,8 +16,9 @@ use estimators::{Madgwick, Mahony};
 use flightlog::{Event, Log};
 use linalg::{Quaternion, Vector3};
 pub use mekf::{
-    detect, flow_tof_config, replay_flow_tof, replay_mocap, replay_mocap_with, rms, FlowMapping,
-    MocapFusion, Replay, ReplayError, ReplayKind, Rms, Row,
+    detect, flow_tof_config, replay_flow_tof, replay_flow_tof_vs_mocap, replay_mocap,
+    replay_mocap_settings, replay_mocap_with, rms, FlowMapping, MocapFusion, MocapSettings, Replay,
+    ReplayError, ReplayKind, Rms, Row, FLOW_STD_DEFAULT_DECK, LAB_MOCAP_STD_M,
 };
 use std::path::Path;
 
@@ -30,12 +31,75 @@ pub struct Outcome {
     pub vs_onboard: Vec<Row>,
     /// Rows against motion capture (empty without it).
     pub vs_mocap: Vec<Row>,
+    /// The on-board estimate against the same motion-capture poses (MEKF motion-capture
+    /// replays; empty otherwise): the on-board filter's own error, for comparison.
+    pub onboard_vs_mocap: Vec<Row>,
     /// True for the attitude-only filters (position and velocity are NaN).
     pub attitude_only: bool,
     /// Samples the filter refused (bad time step, non-finite values).
     pub skipped: u32,
     /// Measurements the MEKF gated or rejected (0 for the attitude filters).
     pub rejected: u64,
+    /// What the MEKF fused of the motion capture (`None`: nothing — flow + ToF, or an
+    /// attitude filter).
+    pub mocap: Option<MocapSettings>,
+    /// Where a damaged log was cut (it was read up to its first damage), if it was.
+    pub warning: Option<String>,
+}
+
+/// How `rfr replay` runs: what of the motion capture the MEKF fuses and how.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayOptions {
+    /// Fusion of the poses; `None` chooses: the full pose when the log's `estPose` has
+    /// quaternions (as the on-board filter had), else positions.
+    pub mocap: Option<MocapFusion>,
+    /// Standard deviation of a mocap position \[m\].
+    pub position_std_m: f64,
+    /// Standard deviation of a mocap attitude \[rad\].
+    pub quat_std_rad: f64,
+    /// Per-axis gyro calibration (scale) applied before the filter.
+    pub gyro_scale: [f64; 3],
+    /// Refuse a damaged log instead of reading it up to its first damage.
+    pub strict: bool,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        Self {
+            mocap: None,
+            position_std_m: LAB_MOCAP_STD_M,
+            quat_std_rad: mekf::MOCAP_QUAT_STD_RAD,
+            gyro_scale: [1.0; 3],
+            strict: true,
+        }
+    }
+}
+
+/// Reads a uSD log up to its first damage ([`flightlog::Log::parse_partial`]), with the
+/// warning that says where, or strictly like [`read_log`].
+pub fn read_log_partial(path: &Path, strict: bool) -> Result<(Log, Option<String>)> {
+    if strict {
+        return Ok((read_log(path)?, None));
+    }
+    let p = Log::from_file_partial(path).map_err(|e| {
+        let named = e.to_string().contains(&path.display().to_string());
+        let e = anyhow::Error::new(e);
+        if named {
+            e
+        } else {
+            e.context(format!("cannot read log {}", path.display()))
+        }
+    })?;
+    let w = p.damage.map(|d| {
+        format!(
+            "{}: damaged at byte {} ({}); replaying the {} records before it",
+            path.display(),
+            d.offset,
+            d.error,
+            d.records_read
+        )
+    });
+    Ok((p.log, w))
 }
 
 /// Reads a uSD log; the error names the path once (the reader's I/O errors already do).
@@ -57,8 +121,27 @@ pub fn read_log(path: &Path) -> Result<Log> {
 /// # Errors
 /// An unreadable log, one with neither layout, or a refused initial state.
 pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
-    let log = read_log(path)?;
-    let kind = mekf::detect(&log).with_context(|| {
+    run_with(path, estimator, &ReplayOptions::default())
+}
+
+/// [`run`] with `options` (motion-capture fusion, gyro calibration, strictness).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with(path: &Path, estimator: EstimatorKind, options: &ReplayOptions) -> Result<Outcome> {
+    let (log, warning) = read_log_partial(path, options.strict)?;
+    let mut out = run_log(&log, path, estimator, options)?;
+    out.warning = warning;
+    Ok(out)
+}
+
+fn run_log(
+    log: &Log,
+    path: &Path,
+    estimator: EstimatorKind,
+    options: &ReplayOptions,
+) -> Result<Outcome> {
+    let kind = mekf::detect(log).with_context(|| {
         format!(
             "{} has neither IMU + flow + ToF events nor fixedFrequency + estPose (motion capture)",
             path.display()
@@ -69,13 +152,34 @@ pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
             bail!("a real log has no truth estimator: choose mekf, mahony or madgwick")
         }
         EstimatorKind::Mekf => {
+            let mut settings = None;
             let r = match kind {
-                ReplayKind::FlowTof => mekf::replay_flow_tof(
-                    &log,
-                    &mekf::flow_tof_config(),
-                    mekf::FlowMapping::Correct,
-                ),
-                ReplayKind::Mocap => mekf::replay_mocap(&log, &Default::default()),
+                ReplayKind::FlowTof => {
+                    mekf::replay_flow_tof(log, &mekf::flow_tof_config(), mekf::FlowMapping::Correct)
+                }
+                ReplayKind::FlowTofMocap => {
+                    mekf::replay_flow_tof_vs_mocap(log, &mekf::flow_tof_config())
+                }
+                ReplayKind::Mocap => {
+                    let has_quat = log.event("estPose").is_some_and(|e| {
+                        ["qx", "qy", "qz", "qw"]
+                            .iter()
+                            .all(|c| e.column(&format!("locSrv.{c}")).is_some())
+                    });
+                    let fusion = options.mocap.unwrap_or(if has_quat {
+                        MocapFusion::Pose
+                    } else {
+                        MocapFusion::Position
+                    });
+                    let s = MocapSettings {
+                        position_std_m: options.position_std_m,
+                        quat_std_rad: options.quat_std_rad,
+                        gyro_scale: options.gyro_scale,
+                        ..MocapSettings::lab(fusion)
+                    };
+                    settings = Some(s);
+                    mekf::replay_mocap_settings(log, &Default::default(), &s)
+                }
             }
             .map_err(|e| anyhow::anyhow!("replay of {} failed: {e}", path.display()))?;
             let s = r.stats;
@@ -83,15 +187,26 @@ pub fn run(path: &Path, estimator: EstimatorKind) -> Result<Outcome> {
                 kind,
                 vs_onboard: r.vs_onboard,
                 vs_mocap: r.vs_mocap,
+                onboard_vs_mocap: r.onboard_vs_mocap,
                 attitude_only: false,
                 skipped: r.skipped,
                 rejected: u64::from(s.gated)
                     + u64::from(s.rejected_non_finite)
                     + u64::from(s.rejected_out_of_range)
                     + u64::from(s.rejected_numeric),
+                mocap: settings,
+                warning: None,
             })
         }
-        EstimatorKind::Mahony | EstimatorKind::Madgwick => attitude_replay(&log, kind, estimator),
+        EstimatorKind::Mahony | EstimatorKind::Madgwick => {
+            if kind == ReplayKind::FlowTofMocap {
+                bail!(
+                    "{}: the attitude filters start from the on-board estimate (fixedFrequency), which this log lacks; replay it with --estimator mekf",
+                    path.display()
+                );
+            }
+            attitude_replay(log, kind, estimator)
+        }
     }
 }
 
@@ -185,9 +300,12 @@ fn attitude_replay(log: &Log, kind: ReplayKind, which: EstimatorKind) -> Result<
         kind,
         vs_onboard: Vec::new(),
         vs_mocap: Vec::new(),
+        onboard_vs_mocap: Vec::new(),
         attitude_only: true,
         skipped: 0,
         rejected: 0,
+        mocap: None,
+        warning: None,
     };
     let nan = Vector3::new(f64::NAN, f64::NAN, f64::NAN);
     for (t, _, it) in &items {
