@@ -4,8 +4,8 @@
 use crate::Bench;
 use core::hint::black_box;
 use linalg::Vector3;
-use qp_problems::{qp_course, qp_slalom};
 use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
+use qp_problems::{qp_course, qp_slalom};
 
 /// The generated QP solvers: the equality-only course (pre-factored KKT re-solve for
 /// a moved gate) and the slalom corridor problem (3 gates; ADMM per axis, cold start).
