@@ -38,3 +38,19 @@ pub const FLIGHT_VS_ONBOARD_ATTITUDE_DEG: f64 = 10.0;
 /// equilibrated KKT (κ ≈ 1e4 after scaling) leaves ≈ κ·ε ≈ 1e-12; bound 1e-8 (the same
 /// bound as planning's minimum-snap tests).
 pub const EQ_RESIDUAL_F64: f64 = 1e-8;
+/// Simulated flow log with motion capture: a pose every this many 1 kHz ticks (100 Hz,
+/// the rate motion-capture labs stream at).
+pub const SIM_MOCAP_PERIOD_TICKS: u64 = 10;
+/// ... the replay never fuses the poses, so its position error must exceed the mocap
+/// floor by far: flow-only drift over a figure-8 is centimetres; 5 mm is 5× the
+/// quantisation of real mocap logs.
+pub const FLOW_VS_MOCAP_MIN_DRIFT_M: f64 = 5e-3;
+/// ... and lie within this factor band of the in-flight filter's own error on the same
+/// flight (f64 replay of the logged, int16-quantised flow vs f32 on-board filter of the
+/// exact values: the same drift, not the same bits).
+pub const FLOW_REPLAY_VS_INFLIGHT: (f64, f64) = (0.33, 3.0);
+/// ... with the attitude (yaw unobserved without a heading source, tilt from the
+/// accelerometer) within this many degrees RMS of the mocap attitude.
+pub const FLOW_REPLAY_ATTITUDE_DEG: f64 = 5.0;
+/// A log whose flow axes are swapped must drift at least this many times more.
+pub const FLOW_WRONG_AXES_FACTOR: f64 = 2.0;
