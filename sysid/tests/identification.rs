@@ -9,7 +9,10 @@ use sysid::tolerances as tol;
 #[test]
 fn thrust_stand_kf_is_about_2_2e_minus_10() {
     let Some(id) = common::ident() else { return };
-    let k = &id.stand_kf;
+    let k = id
+        .stand_kf
+        .as_ref()
+        .expect("the shared data has the thrust stand");
     assert!(
         k.kf > tol::KF_BAND.0 && k.kf < tol::KF_BAND.1,
         "kf = {:e}",

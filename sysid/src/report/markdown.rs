@@ -15,41 +15,49 @@ pub fn identification_markdown(id: &Identification) -> String {
     );
     let _ = writeln!(s, "Produced by `cargo run -p sysid --release -- fit $RFR_DATA` (writes this file and `sysid/params/cf21-logging-identified.toml`).\n");
     let _ = writeln!(s, "## Thrust stand\n");
-    let k = &id.stand_kf;
-    let _ = writeln!(s, "`T − tare = kf Σ rpm_i²` on {} rows (all motors > {} rpm): **kf = {:.4e} N/rpm²**, tare (mean reading with motors stopped) {:.4} N, RMS residual {:.4} N (of up to 0.49 N), R² {:.5}.\n", k.n, stand::MIN_RPM, k.kf, k.tare, k.rms, k.r2);
-    let _ = writeln!(
-        s,
-        "PWM → thrust per motor (rows with pwm ≥ {}; CV = leave-one-PWM-level-out):\n",
-        stand::MIN_PWM
-    );
-    let _ = writeln!(
-        s,
-        "| model | coefficients | RMS [mN] | CV RMS [mN] |\n|---|---|---|---|"
-    );
-    for p in &id.pwm {
-        let c: Vec<String> = p.coef.iter().map(|c| format!("{c:.5e}")).collect();
+    match &id.stand_kf {
+        Some(k) => {
+            let _ = writeln!(s, "`T − tare = kf Σ rpm_i²` on {} rows (all motors > {} rpm): **kf = {:.4e} N/rpm²**, tare (mean reading with motors stopped) {:.4} N, RMS residual {:.4} N (of up to 0.49 N), R² {:.5}.\n", k.n, stand::MIN_RPM, k.kf, k.tare, k.rms, k.r2);
+        }
+        None => {
+            let _ = writeln!(s, "No thrust-stand CSV in this folder (`{}`): the naive model and the hover check use the parameter set's kf = {:.4e} N/rpm².\n", crate::STAND_CSV, naive_kf(id));
+        }
+    }
+    if !id.pwm.is_empty() {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {:.2} |",
-            p.model.formula(),
-            c.join(", "),
-            p.rms * 1e3,
-            p.cv_rms * 1e3
+            "PWM → thrust per motor (rows with pwm ≥ {}; CV = leave-one-PWM-level-out):\n",
+            stand::MIN_PWM
         );
+        let _ = writeln!(
+            s,
+            "| model | coefficients | RMS [mN] | CV RMS [mN] |\n|---|---|---|---|"
+        );
+        for p in &id.pwm {
+            let c: Vec<String> = p.coef.iter().map(|c| format!("{c:.5e}")).collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.2} | {:.2} |",
+                p.model.formula(),
+                c.join(", "),
+                p.rms * 1e3,
+                p.cv_rms * 1e3
+            );
+        }
+        let best = id.pwm.iter().min_by(|a, b| a.cv_rms.total_cmp(&b.cv_rms));
+        if let (Some(b), Some(q)) = (best, id.pwm.first()) {
+            let _ = writeln!(s, "\nBest by cross-validation on the stand: `{}` ({:.1} % lower CV RMS than PWM alone).\n", b.model.formula(), 100.0 * (1.0 - b.cv_rms / q.cv_rms));
+        }
+        let _ = writeln!(s, "The stand's battery sags with PWM (3.9 V → 3.0 V), so PWM and voltage are strongly correlated there. Checked on the flights (hover at ≈ 3.3–3.6 V, well above the stand's voltage at the same PWM), mean of Σ f(pwm_i, vbat) / (m a_z) over the airborne samples:\n");
+        let _ = writeln!(
+            s,
+            "| flight | model | predicted / actual thrust |\n|---|---|---|"
+        );
+        for (f, m, r) in &id.pwm_on_flights {
+            let _ = writeln!(s, "| {f} | {} | {r:.3} |", m.formula());
+        }
+        let _ = writeln!(s, "\nOnly the motor-voltage cubic (the firmware's form) gives the same ratio at both battery levels: the voltage dependence is real and it is the map to use; its ≈ +10 % bias is the stand-vs-vehicle difference (propellers, battery). The bilinear map wins on the stand but extrapolates badly to flight voltages.");
     }
-    let best = id.pwm.iter().min_by(|a, b| a.cv_rms.total_cmp(&b.cv_rms));
-    if let (Some(b), Some(q)) = (best, id.pwm.first()) {
-        let _ = writeln!(s, "\nBest by cross-validation on the stand: `{}` ({:.1} % lower CV RMS than PWM alone).\n", b.model.formula(), 100.0 * (1.0 - b.cv_rms / q.cv_rms));
-    }
-    let _ = writeln!(s, "The stand's battery sags with PWM (3.9 V → 3.0 V), so PWM and voltage are strongly correlated there. Checked on the flights (hover at ≈ 3.3–3.6 V, well above the stand's voltage at the same PWM), mean of Σ f(pwm_i, vbat) / (m a_z) over the airborne samples:\n");
-    let _ = writeln!(
-        s,
-        "| flight | model | predicted / actual thrust |\n|---|---|---|"
-    );
-    for (f, m, r) in &id.pwm_on_flights {
-        let _ = writeln!(s, "| {f} | {} | {r:.3} |", m.formula());
-    }
-    let _ = writeln!(s, "\nOnly the motor-voltage cubic (the firmware's form) gives the same ratio at both battery levels: the voltage dependence is real and it is the map to use; its ≈ +10 % bias is the stand-vs-vehicle difference (propellers, battery). The bilinear map wins on the stand but extrapolates badly to flight voltages.");
     let _ = writeln!(s, "\n## Hover consistency on the flights\n");
     let _ = writeln!(s, "| flight | airborne samples | kf from `m a_z = kf Σrpm²` | Σ kf_stand rpm² / (m g) |\n|---|---|---|---|");
     for h in &id.hover {
@@ -189,7 +197,7 @@ pub fn validation_markdown(id: &Identification, v: &[FlightValidation]) -> Strin
     let _ = writeln!(s, "# k-step prediction on the real flights\n");
     let _ = writeln!(s, "Produced by `cargo run -p sysid --release -- validate $RFR_DATA` (library: `sysid::report::validate`).\n");
     let _ = writeln!(s, "Start samples: fresh motion capture (arrived within the last log period), airborne, no log gap in the next {} steps. Start state: mocap pose, on-board velocity (repeated rows removed, interpolated), gyro ω, logged rpm; logged rpm applied with zero-order hold over the logged steps (≈ 1.97 ms), RK4. Truth: mocap pose interpolated across gaps ≤ {} ms, on-board velocity, gyro. RMS over all start samples.\n", tol::K_MAX, tol::MOCAP_MAX_GAP_S * 1e3);
-    let _ = writeln!(s, "Predictors: **const-vel** (position advances with the start velocity, attitude with the constant gyro); **naive** (`sim` 3D model, thrust-stand kf = {:.3e}, no aero terms, no offset); **identified (LOO)** (kf, τ₀, M, D fitted on the other two flights); **+ trim** (τ₀ replaced by the mean rotational residual of the preceding N samples of the same flight — causal, data before the start only; N chosen from {:?} on the other flights, per flight: {}); **swapped** = motors M{} and M{} exchanged.\n", id.stand_kf.kf, tol::TRIM_WINDOWS, v.iter().map(|f| format!("{} {}", f.flight, f.trim_window)).collect::<Vec<_>>().join(", "), tol::SWAP.0 + 1, tol::SWAP.1 + 1);
+    let _ = writeln!(s, "Predictors: **const-vel** (position advances with the start velocity, attitude with the constant gyro); **naive** (`sim` 3D model, stand kf = {:.3e}, no aero terms, no offset); **identified (LOO)** (kf, τ₀, M, D fitted on the other two flights); **+ trim** (τ₀ replaced by the mean rotational residual of the preceding N samples of the same flight — causal, data before the start only; N chosen from {:?} on the other flights, per flight: {}); **swapped** = motors M{} and M{} exchanged.\n", naive_kf(id), tol::TRIM_WINDOWS, v.iter().map(|f| format!("{} {}", f.flight, f.trim_window)).collect::<Vec<_>>().join(", "), tol::SWAP.0 + 1, tol::SWAP.1 + 1);
     let all = pooled(v);
     goals_markdown(&mut s, v, &all);
     let _ = writeln!(s, "![k-step errors](validation-kstep.svg)\n");

@@ -22,7 +22,7 @@ pub use svg::validation_svg;
 #[derive(Debug, Clone)]
 pub struct Identification {
     /// Thrust-stand kf fit.
-    pub stand_kf: KfFit,
+    pub stand_kf: Option<KfFit>,
     /// Thrust-stand PWM maps.
     pub pwm: Vec<PwmFit>,
     /// Hover consistency per flight.
@@ -61,12 +61,19 @@ pub fn identify(data: &Path) -> Result<Identification, SysidError> {
 /// Runs the whole identification on every flight below `data` ([`discover_flights_with`];
 /// without `strict`, a damaged log is used up to its first damage and noted).
 pub fn identify_with(data: &Path, strict: bool) -> Result<Identification, SysidError> {
-    let rows = stand::read_stand(&data.join(STAND_CSV))?;
-    let stand_kf = stand::fit_kf(&rows)?;
-    let pwm = PwmModel::ALL
-        .iter()
-        .map(|&m| stand::fit_pwm(&rows, m))
-        .collect::<Result<Vec<_>, _>>()?;
+    // The thrust stand where the folder has it (the shared layout); any other folder is
+    // identified from its flights alone, the naive model then taking the parameter set's kf.
+    let stand_path = data.join(STAND_CSV);
+    let (stand_kf, pwm) = if stand_path.is_file() {
+        let rows = stand::read_stand(&stand_path)?;
+        let pwm = PwmModel::ALL
+            .iter()
+            .map(|&m| stand::fit_pwm(&rows, m))
+            .collect::<Result<Vec<_>, _>>()?;
+        (Some(stand::fit_kf(&rows)?), pwm)
+    } else {
+        (None, Vec::new())
+    };
     let found = discover_flights_with(data, strict)?;
     if found.flights.len() < 2 {
         return Err(SysidError::Data(format!(
@@ -83,7 +90,7 @@ pub fn identify_with(data: &Path, strict: bool) -> Result<Identification, SysidE
     let base = QuadrotorParams::crazyflie21_logging();
     let hover = flights
         .iter()
-        .map(|f| fit::hover_check(f, &base, stand_kf.kf))
+        .map(|f| fit::hover_check(f, &base, kf_naive(&stand_kf, &base)))
         .collect();
     let repairs = flights
         .iter()
@@ -160,7 +167,10 @@ pub fn params_toml(id: &Identification) -> Result<String, SysidError> {
         "# from the shared flights {} (do not edit by hand).",
         id.all.trained_on.join(", ")
     );
-    let _ = writeln!(s, "# thrust_coefficient: hover balance m a_z = kf Σrpm² on the flights (thrust stand: {:.4e}).", id.stand_kf.kf);
+    let _ = match &id.stand_kf {
+        Some(k) => writeln!(s, "# thrust_coefficient: hover balance m a_z = kf Σrpm² on the flights (thrust stand: {:.4e}).", k.kf),
+        None => writeln!(s, "# thrust_coefficient: hover balance m a_z = kf Σrpm² on the flights (no thrust stand in the folder)."),
+    };
     let _ = writeln!(
         s,
         "# torque_offset, velocity_moment: least squares on J ω̇ + ω×Jω − τ_rpm."
@@ -226,7 +236,7 @@ pub mod names {
 /// Runs the k-step validation on every flight with the LOO parameters of `id`.
 pub fn validate(id: &Identification) -> Result<Vec<FlightValidation>, SysidError> {
     let mut naive = QuadrotorParams::crazyflie21_logging();
-    naive.airframe.thrust_coefficient = id.stand_kf.kf;
+    naive.airframe.thrust_coefficient = kf_naive(&id.stand_kf, &naive);
     let base = QuadrotorParams::crazyflie21_logging();
     let mut out = Vec::new();
     for (k, (f, (loo, _))) in id.flights.iter().zip(&id.loo).enumerate() {
@@ -314,4 +324,17 @@ pub fn write_file(path: &Path, text: &str) -> Result<(), SysidError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The naive model's kf: the thrust stand's where the folder has one, else the parameter
+/// set's (itself a stand value, `sim::params`).
+fn kf_naive(stand: &Option<KfFit>, base: &QuadrotorParams) -> f64 {
+    stand
+        .as_ref()
+        .map_or(base.airframe.thrust_coefficient, |k| k.kf)
+}
+
+/// [`kf_naive`] of an identification.
+pub fn naive_kf(id: &Identification) -> f64 {
+    kf_naive(&id.stand_kf, &QuadrotorParams::crazyflie21_logging())
 }
