@@ -755,7 +755,27 @@ fn one_line(e: &anyhow::Error) -> String {
     parts.join(": ")
 }
 
+/// A reader that stops early (`rfr replay … | head`) closes the pipe; Rust then fails the
+/// next print with a panic. Exit quietly instead, with the status a C tool killed by
+/// SIGPIPE has (128 + 13).
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let p = info.payload();
+        let msg = p
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| p.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
