@@ -372,36 +372,12 @@ pub fn replay_flow_tof(
     config: &MekfConfig<f64>,
     mapping: FlowMapping,
 ) -> Result<Replay, ReplayError> {
-    let gy = log.get_event("estGyroscope")?;
-    let ac = log.get_event("estAcceleration")?;
-    let fl = log.get_event("estFlow")?;
-    let tf = log.get_event("estTOF")?;
+    let ev = FlowTof::new(log)?;
     let st = log.get_event("fixedFrequency")?;
-    if gy.len() != ac.len() {
-        return Err(ReplayError::Inconsistent(
-            "estGyroscope and estAcceleration have different sample counts",
-        ));
-    }
     let onboard = Onboard::new(st)?;
-    let g = cols3(gy, ["gyro.x", "gyro.y", "gyro.z"])?;
-    let a = cols3(ac, ["acc.x", "acc.y", "acc.z"])?;
-    let (fdx, fdy, fstd) = (
-        fl.get("motion.deltaX")?,
-        fl.get("motion.deltaY")?,
-        fl.get("motion.std")?,
-    );
-    let zr = tf.get("range.zrange")?;
     let Some(&t0) = st.timestamps.first() else {
         return Err(ReplayError::Inconsistent("no fixedFrequency rows"));
     };
-    // Merge by timestamp; kinds: 0 IMU pair (gyro time), 1 flow, 2 ToF, 3 compare.
-    let mut items: Vec<(u64, u8, usize)> =
-        Vec::with_capacity(gy.len() + fl.len() + tf.len() + st.len());
-    items.extend(gy.timestamps.iter().enumerate().map(|(i, &t)| (t, 0, i)));
-    items.extend(fl.timestamps.iter().enumerate().map(|(i, &t)| (t, 1, i)));
-    items.extend(tf.timestamps.iter().enumerate().map(|(i, &t)| (t, 2, i)));
-    items.extend(st.timestamps.iter().enumerate().map(|(i, &t)| (t, 3, i)));
-    items.sort_unstable();
     let (p0, v0, q0) = onboard.at(0);
     let mut f = Mekf::new(*config, p0, q0)?;
     f.set_velocity_body(&q0.inverse_rotate(&v0))?;
@@ -409,28 +385,98 @@ pub fn replay_flow_tof(
         vs_onboard: Vec::with_capacity(st.len()),
         ..Replay::default()
     };
-    let (mut last_imu, mut last_flow) = (None::<u64>, None::<u64>);
-    for (t, kind, i) in items {
-        match kind {
-            0 => {
-                feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i));
-            }
-            1 => {
-                if let Some(tp) = last_flow {
-                    let (px, py) = map_flow(mapping, fdx[i], fdy[i]);
-                    f.update_flow(px, py, flow_std_from_deck(fstd[i]), micros(t, tp));
-                }
-                last_flow = Some(t);
-            }
-            2 => {
-                let d = range_from_mm(zr[i]);
-                f.update_tof(d, tof_std(d));
-            }
-            _ => out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i))),
+    let mut clocks = (None::<u64>, None::<u64>);
+    for (t, kind, i) in ev.items(&st.timestamps) {
+        if !ev.feed(&mut f, &mut out, &mut clocks, mapping, (t, kind, i)) {
+            out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
         }
     }
     out.stats = *f.stats();
     Ok(out)
+}
+
+/// The flow deck's events of a log: IMU, flow, ToF (log units; converted at the feed).
+struct FlowTof<'a> {
+    g: [&'a [f64]; 3],
+    a: [&'a [f64]; 3],
+    imu_t: &'a [u64],
+    flow_t: &'a [u64],
+    tof_t: &'a [u64],
+    fdx: &'a [f64],
+    fdy: &'a [f64],
+    /// `motion.std` where logged (else [`FLOW_STD_DEFAULT_DECK`]).
+    fstd: Option<&'a [f64]>,
+    zr: &'a [f64],
+}
+
+impl<'a> FlowTof<'a> {
+    fn new(log: &'a Log) -> Result<Self, ReplayError> {
+        let gy = log.get_event("estGyroscope")?;
+        let ac = log.get_event("estAcceleration")?;
+        let fl = log.get_event("estFlow")?;
+        let tf = log.get_event("estTOF")?;
+        if gy.len() != ac.len() {
+            return Err(ReplayError::Inconsistent(
+                "estGyroscope and estAcceleration have different sample counts",
+            ));
+        }
+        Ok(Self {
+            g: cols3(gy, ["gyro.x", "gyro.y", "gyro.z"])?,
+            a: cols3(ac, ["acc.x", "acc.y", "acc.z"])?,
+            imu_t: &gy.timestamps,
+            flow_t: &fl.timestamps,
+            tof_t: &tf.timestamps,
+            fdx: fl.get("motion.deltaX")?,
+            fdy: fl.get("motion.deltaY")?,
+            fstd: fl.get("motion.std").ok(),
+            zr: tf.get("range.zrange")?,
+        })
+    }
+
+    /// Every sample in time order: kinds 0 IMU pair (gyro time), 1 flow, 2 ToF, 3 the
+    /// reference rows at `reference` (compared, not fed).
+    fn items(&self, reference: &[u64]) -> Vec<(u64, u8, usize)> {
+        let mut items: Vec<(u64, u8, usize)> = Vec::with_capacity(
+            self.imu_t.len() + self.flow_t.len() + self.tof_t.len() + reference.len(),
+        );
+        for (k, ts) in [self.imu_t, self.flow_t, self.tof_t, reference]
+            .iter()
+            .enumerate()
+        {
+            items.extend(ts.iter().enumerate().map(|(i, &t)| (t, k as u8, i)));
+        }
+        items.sort_unstable();
+        items
+    }
+
+    /// Feeds a sample of kind 0–2 (`clocks`: the last IMU and flow times); false for a
+    /// reference row, which the caller compares.
+    fn feed(
+        &self,
+        f: &mut Mekf<f64>,
+        out: &mut Replay,
+        (last_imu, last_flow): &mut (Option<u64>, Option<u64>),
+        mapping: FlowMapping,
+        (t, kind, i): (u64, u8, usize),
+    ) -> bool {
+        match kind {
+            0 => feed_imu(f, out, last_imu, t, (&self.g, &self.a, i)),
+            1 => {
+                if let Some(tp) = *last_flow {
+                    let (px, py) = map_flow(mapping, self.fdx[i], self.fdy[i]);
+                    let sd = self.fstd.map_or(FLOW_STD_DEFAULT_DECK, |c| c[i]);
+                    f.update_flow(px, py, flow_std_from_deck(sd), micros(t, tp));
+                }
+                *last_flow = Some(t);
+            }
+            2 => {
+                let d = range_from_mm(self.zr[i]);
+                f.update_tof(d, tof_std(d));
+            }
+            _ => return false,
+        }
+        true
+    }
 }
 
 /// Flow + ToF replay judged by motion capture, for logs without an on-board estimate
@@ -448,21 +494,8 @@ pub fn replay_flow_tof_vs_mocap(
     log: &Log,
     config: &MekfConfig<f64>,
 ) -> Result<Replay, ReplayError> {
-    let gy = log.get_event("estGyroscope")?;
-    let ac = log.get_event("estAcceleration")?;
-    let fl = log.get_event("estFlow")?;
-    let tf = log.get_event("estTOF")?;
+    let ev = FlowTof::new(log)?;
     let pose = log.get_event("estPose")?;
-    if gy.len() != ac.len() {
-        return Err(ReplayError::Inconsistent(
-            "estGyroscope and estAcceleration have different sample counts",
-        ));
-    }
-    let g = cols3(gy, ["gyro.x", "gyro.y", "gyro.z"])?;
-    let a = cols3(ac, ["acc.x", "acc.y", "acc.z"])?;
-    let (fdx, fdy) = (fl.get("motion.deltaX")?, fl.get("motion.deltaY")?);
-    let fstd = fl.get("motion.std").ok();
-    let zr = tf.get("range.zrange")?;
     let pos = cols3(pose, ["locSrv.x", "locSrv.y", "locSrv.z"])?;
     let quat = [
         pose.get("locSrv.qx")?,
@@ -499,42 +532,26 @@ pub fn replay_flow_tof_vs_mocap(
     ))?;
     let mut f = Mekf::new(*config, p0, q0)?;
     f.set_velocity_body(&q0.inverse_rotate(&v0))?;
-    let mut items: Vec<(u64, u8, usize)> =
-        Vec::with_capacity(gy.len() + fl.len() + tf.len() + pose.len());
-    items.extend(gy.timestamps.iter().enumerate().map(|(i, &t)| (t, 0, i)));
-    items.extend(fl.timestamps.iter().enumerate().map(|(i, &t)| (t, 1, i)));
-    items.extend(tf.timestamps.iter().enumerate().map(|(i, &t)| (t, 2, i)));
-    items.extend(ts.iter().enumerate().map(|(i, &t)| (t, 3, i)));
-    items.sort_unstable();
     let mut out = Replay::default();
-    let (mut last_imu, mut last_flow, mut last_pose) = (None::<u64>, None::<u64>, t0);
-    for (t, kind, i) in items {
-        if t < t0 {
+    let (mut clocks, mut last_pose) = ((None::<u64>, None::<u64>), t0);
+    for (t, kind, i) in ev.items(ts) {
+        if t < t0
+            || ev.feed(
+                &mut f,
+                &mut out,
+                &mut clocks,
+                FlowMapping::Correct,
+                (t, kind, i),
+            )
+        {
             continue;
         }
-        match kind {
-            0 => feed_imu(&mut f, &mut out, &mut last_imu, t, (&g, &a, i)),
-            1 => {
-                if let Some(tp) = last_flow {
-                    let (px, py) = flow_from_deck(fdx[i], fdy[i]);
-                    let sd = fstd.map_or(FLOW_STD_DEFAULT_DECK, |c| c[i]);
-                    f.update_flow(px, py, flow_std_from_deck(sd), micros(t, tp));
-                }
-                last_flow = Some(t);
-            }
-            2 => {
-                let d = range_from_mm(zr[i]);
-                f.update_tof(d, tof_std(d));
-            }
-            _ => {
-                if i > 0 && t != last_pose {
-                    let (p, q) = mocap(i);
-                    let v = mocap_vel(i).unwrap_or(Vector3::new(f64::NAN, f64::NAN, f64::NAN));
-                    out.vs_mocap.push(row(&f, micros(t, t0), (p, v, q)));
-                }
-                last_pose = t;
-            }
+        if i > 0 && t != last_pose {
+            let (p, q) = mocap(i);
+            let v = mocap_vel(i).unwrap_or(Vector3::new(f64::NAN, f64::NAN, f64::NAN));
+            out.vs_mocap.push(row(&f, micros(t, t0), (p, v, q)));
         }
+        last_pose = t;
     }
     out.stats = *f.stats();
     Ok(out)
