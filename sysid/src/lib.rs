@@ -7,6 +7,7 @@
 //! * [`fit`] — hover consistency, torque offset, velocity moment and drag by least
 //!   squares, leave-one-flight-out residuals.
 //! * [`validate`] — k-step prediction against constant-velocity and naive baselines.
+//! * [`discover`] — every flight log below a folder.
 //! * [`report`] — the `fit` / `validate` commands: parameter file and markdown reports.
 //!
 //! What it cannot do: identify inertia, arm length, κ or the motor time constant (they
@@ -15,6 +16,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod discover;
 pub mod fit;
 pub mod flight;
 pub mod lsq;
@@ -59,11 +61,14 @@ pub enum SysidError {
     },
 }
 
-/// Shared flight logs, relative to the data folder.
-pub const FLIGHTS: [&str; 3] = [
+/// The shared flight logs, relative to the data folder: what the real-data tests require.
+/// The commands themselves take every log they find ([`report::discover_flights`]).
+pub const FLIGHTS: [&str; 5] = [
     "crazyflie/flights/jana00",
+    "crazyflie/flights/jana01",
     "crazyflie/flights/jana10",
     "crazyflie/flights/jana20",
+    "crazyflie/flights/jana23",
 ];
 /// Thrust-stand CSV, relative to the data folder.
 pub const STAND_CSV: &str = "crazyflie/thrust-stand/cf2.1-stock-prop.csv";
