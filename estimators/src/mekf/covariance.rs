@@ -1,5 +1,6 @@
 //! Bounds on the covariance: the diagonal range, flushed tiny entries, scaled rows.
 
+use super::joseph::{each_diag9, each_upper9};
 use super::*;
 
 impl<T: Real> Mekf<T> {
@@ -23,6 +24,45 @@ impl<T: Real> Mekf<T> {
     /// `|P_ij| ≤ √(P_ii P_jj)` (a correlation of at most 1). Both are no-ops on the
     /// covariance of a normal flight.
     pub(super) fn bound_covariance(&mut self) {
+        if !self.bound_covariance_in_range() {
+            self.bound_covariance_full();
+        }
+    }
+
+    /// The common case of [`Self::bound_covariance`], straight-line: when every
+    /// variance is within `[cov_min, cov_max]`, no row is scaled and the pass only
+    /// flushes tiny off-diagonal entries and mirrors the upper triangle; an entry that
+    /// would be clamped (beyond `±cov_max`, NaN, or a correlation above 1) is left as it
+    /// is and `false` is returned, and the full pass then gives the result it gives on
+    /// the unmodified matrix (flushed entries stay flushed, the upper triangle is its
+    /// input). Reads the upper triangle and the diagonal only.
+    #[inline(always)]
+    pub(super) fn bound_covariance_in_range(&mut self) -> bool {
+        let (lo, hi, tiny) = self.bounds();
+        let mut diag_ok = true;
+        each_diag9!(|i| {
+            let d = self.p.data[i][i];
+            diag_ok &= d >= lo && d <= hi;
+        });
+        if !diag_ok {
+            return false;
+        }
+        let p = &mut self.p.data;
+        let mut ok = true;
+        each_upper9!(|i, j| {
+            let v = p[i][j];
+            let a = v.abs();
+            // False for NaN too.
+            ok &= (a <= hi) & (a * a <= p[i][i] * p[j][j]);
+            let v = if a < tiny { T::ZERO } else { v };
+            p[i][j] = v;
+            p[j][i] = v;
+        });
+        ok
+    }
+
+    /// [`Self::bound_covariance`] entry by entry (any matrix).
+    pub(super) fn bound_covariance_full(&mut self) {
         let (lo, hi, tiny) = self.bounds();
         let mut scale = [T::ONE; 9];
         let mut scaled = false;

@@ -313,7 +313,8 @@ impl<T: Real> Mekf<T> {
         // Covariance first: F is evaluated at the prior (R, v).
         mekf_predict::predict_covariance(&self.r, &v, omega, &a, dt, &qn, &mut self.p);
         self.bound_covariance();
-        let (p, vn, mut q) = propagate(&self.position(), &v, &self.q, omega, &a, dt);
+        // `self.r` is the rotation matrix of `self.q` (kept so wherever q changes).
+        let (p, vn, mut q) = propagate_with(&self.r, &self.position(), &v, &self.q, omega, &a, dt);
         if !self.flying && self.config.attitude_reversion > T::ZERO {
             let k = self.config.attitude_reversion;
             let qi = if q.dot(&self.q_init) < T::ZERO {
@@ -353,7 +354,21 @@ pub fn propagate<T: Real>(
     acc: &Vector3<T>,
     dt: T,
 ) -> (Vector3<T>, Vector3<T>, Quaternion<T>) {
-    let r = q.to_rotation_matrix();
+    propagate_with(&q.to_rotation_matrix(), p, v, q, omega, acc, dt)
+}
+
+/// [`propagate`] with the rotation matrix `r` of `q` given.
+#[inline(always)]
+fn propagate_with<T: Real>(
+    r: &Matrix3<T>,
+    p: &Vector3<T>,
+    v: &Vector3<T>,
+    q: &Quaternion<T>,
+    omega: &Vector3<T>,
+    acc: &Vector3<T>,
+    dt: T,
+) -> (Vector3<T>, Vector3<T>, Quaternion<T>) {
+    let r = *r;
     let g = T::from_f64(GRAVITY);
     let dt2 = dt * dt;
     let s = *v * dt + *acc * (dt2 * T::HALF);

@@ -27,9 +27,40 @@ pub(super) fn joseph_full_rows<T: Real>(
     in_bounds
 }
 
+/// Runs `$body` once for each `($i, $j)` of the strict upper triangle of a 9×9 matrix,
+/// with `$i`, `$j` constants: straight-line code with fixed offsets (LLVM does not
+/// unroll the nested triangular loop by itself; the loop's index arithmetic cost about
+/// a third of each entry's instructions on the Cortex-M4).
+macro_rules! each_upper9 {
+    (|$i:ident, $j:ident| $body:block) => {
+        each_upper9!(@ $i $j $body; (0 1) (0 2) (0 3) (0 4) (0 5) (0 6) (0 7) (0 8) (1 2) (1 3) (1 4) (1 5) (1 6) (1 7) (1 8) (2 3) (2 4) (2 5) (2 6) (2 7) (2 8) (3 4) (3 5) (3 6) (3 7) (3 8) (4 5) (4 6) (4 7) (4 8) (5 6) (5 7) (5 8) (6 7) (6 8) (7 8))
+    };
+    (@ $i:ident $j:ident $body:block; $(($a:literal $b:literal))*) => {
+        $({
+            let $i: usize = $a;
+            let $j: usize = $b;
+            $body
+        })*
+    };
+}
+
+/// Runs `$body` once for each diagonal index `$i` of a 9×9 matrix (a constant).
+macro_rules! each_diag9 {
+    (|$i:ident| $body:block) => {
+        each_diag9!(@ $i $body; (0) (1) (2) (3) (4) (5) (6) (7) (8))
+    };
+    (@ $i:ident $body:block; $(($a:literal))*) => {
+        $({
+            let $i: usize = $a;
+            $body
+        })*
+    };
+}
+pub(super) use {each_diag9, each_upper9};
+
 /// [`joseph_full_rows`] on the upper triangle, mirrored: the same value in every entry
 /// (each entry's expression is symmetric under the swap of i and j, and IEEE addition
-/// and multiplication commute).
+/// and multiplication commute). Fully unrolled.
 #[inline(always)]
 pub(super) fn joseph_upper_mirror<T: Real>(
     p: &mut Matrix9<T>,
@@ -39,19 +70,37 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     (lo, hi, tiny): (T, T, T),
 ) -> bool {
     let mut in_bounds = true;
-    for i in 0..9 {
+    each_diag9!(|i| {
         let (ki, phi) = (k[i], ph[i]);
         let d = p.data[i][i] - (ki * ph[i] + phi * k[i]) + (ki * k[i]) * s;
         in_bounds &= d.abs() <= hi;
         p.data[i][i] = bound_diag(if d.abs() < tiny { T::ZERO } else { d }, lo, hi);
+    });
+    // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
+    // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
+    // fail it); only when the sum exceeds hi are the entries checked one by one.
+    let mut sum = T::ZERO;
+    each_upper9!(|i, j| {
+        let v = p.data[i][j] - (k[i] * ph[j] + ph[i] * k[j]) + (k[i] * k[j]) * s;
+        let a = v.abs();
+        sum += a;
+        let v = if a < tiny { T::ZERO } else { v };
+        p.data[i][j] = v;
+        p.data[j][i] = v;
+    });
+    in_bounds && (sum <= hi || upper_within(p, hi))
+}
+
+/// Whether every strict-upper-triangle entry of `p` is within `±hi` (false for NaN).
+/// Entries flushed to zero were below `hi` before: the same answer as on the unflushed
+/// values.
+#[inline(never)]
+pub(super) fn upper_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
+    let mut ok = true;
+    for i in 0..9 {
         for j in (i + 1)..9 {
-            let v = p.data[i][j] - (ki * ph[j] + phi * k[j]) + (ki * k[j]) * s;
-            let a = v.abs();
-            in_bounds &= a <= hi;
-            let v = if a < tiny { T::ZERO } else { v };
-            p.data[i][j] = v;
-            p.data[j][i] = v;
+            ok &= p.data[i][j].abs() <= hi;
         }
     }
-    in_bounds
+    ok
 }

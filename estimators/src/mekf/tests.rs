@@ -172,6 +172,19 @@ fn joseph_paths_are_bit_identical() {
             a.data[5][2] = 1e3;
             b = a;
         }
+        if case % 7 == 3 {
+            // In range one by one, but their sum is not: the entry-by-entry check decides.
+            for (i, j) in [(0, 1), (3, 7)] {
+                a.data[i][j] = 60.0;
+                a.data[j][i] = 60.0;
+            }
+            b = a;
+        }
+        if case % 7 == 5 {
+            a.data[1][8] = f64::NAN;
+            a.data[8][1] = f64::NAN;
+            b = a;
+        }
         let ra = joseph_full_rows(&mut a, &k, &ph, s, bounds);
         let rb = joseph_upper_mirror(&mut b, &k, &ph, s, bounds);
         assert_eq!(ra, rb, "case {case}: in-bounds flags differ");
@@ -184,6 +197,56 @@ fn joseph_paths_are_bit_identical() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn bound_fast_path_equals_the_full_pass() {
+    let mut f = Mekf::new(
+        MekfConfig::<f64>::default(),
+        Vector3::zeros(),
+        Quaternion::identity(),
+    )
+    .unwrap();
+    let base = correlated_covariance();
+    let cases: [fn(&mut Matrix9<f64>); 7] = [
+        |_| {},
+        |p| p.data[0][3] = 1e-40, // flushed
+        |p| p.data[2][6] = 0.9 * (p.data[2][2] * p.data[6][6]).sqrt(), // correlation < 1
+        |p| p.data[2][6] = 1.5 * (p.data[2][2] * p.data[6][6]).sqrt(), // clamped
+        |p| p.data[4][5] = f64::NAN,
+        |p| p.data[1][1] = 1e3,  // a variance above cov_max scales its row
+        |p| p.data[7][7] = 1e-9, // below cov_min
+    ];
+    for (n, c) in cases.iter().enumerate() {
+        // Upper triangle as the generated prediction writes it; the lower one stale.
+        let mut p = base;
+        c(&mut p);
+        for i in 0..9 {
+            for j in 0..i {
+                p.data[i][j] = -7.0;
+            }
+        }
+        f.p = p;
+        f.bound_covariance_full();
+        let full = f.p;
+        f.p = p;
+        f.bound_covariance();
+        for i in 0..9 {
+            for j in 0..9 {
+                assert_eq!(
+                    full.data[i][j].to_bits(),
+                    f.p.data[i][j].to_bits(),
+                    "case {n} ({i},{j})"
+                );
+            }
+        }
+        f.p = p;
+        assert_eq!(
+            f.bound_covariance_in_range(),
+            n < 3,
+            "case {n}: fast path taken"
+        );
     }
 }
 

@@ -377,13 +377,15 @@ impl<T: Real> Mekf<T> {
         let inv = T::ONE / s;
         let mut k = [T::ZERO; 9];
         let mut dx = [T::ZERO; 9];
-        let mut finite = true;
+        // `x · 0` is ±0 for every finite x and NaN for ±∞ and NaN, so the sum is zero
+        // exactly when every gain and increment is finite: one test instead of 18.
+        let mut nan_if_not_finite = T::ZERO;
         for i in 0..9 {
             k[i] = ph[i] * inv;
             dx[i] = k[i] * y;
-            finite &= k[i].is_finite() && dx[i].is_finite();
+            nan_if_not_finite += k[i] * T::ZERO + dx[i] * T::ZERO;
         }
-        if !finite {
+        if nan_if_not_finite != T::ZERO {
             bump(&mut self.stats.rejected_numeric);
             return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
@@ -425,24 +427,38 @@ impl<T: Real> Mekf<T> {
         mekf_reset::reset_covariance(&d, &mut self.p);
         // Only the attitude columns (upper triangle, j ≥ 6) changed: mirror those and
         // bound them as in `fuse`.
+        // The `±hi` check as one sum, as in `joseph_upper_mirror`.
         let (lo, hi, tiny) = self.bounds();
-        let mut in_bounds = true;
+        let mut sum = T::ZERO;
         for j in 6..9 {
             for i in 0..j {
                 let v = self.p.data[i][j];
                 let a = v.abs();
-                in_bounds &= a <= hi;
+                sum += a;
                 let v = if a < tiny { T::ZERO } else { v };
                 self.p.data[i][j] = v;
                 self.p.data[j][i] = v;
             }
             self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
         }
-        if !in_bounds {
+        if !(sum <= hi || attitude_columns_within(&self.p, hi)) {
             self.bound_covariance();
         }
         self.x.set_fixed_rows::<3, 6>(&Vector3::zeros());
     }
+}
+
+/// Whether every entry above the diagonal in the attitude columns (j ≥ 6) is within
+/// `±hi` (false for NaN; flushed entries were below `hi` before).
+#[inline(never)]
+fn attitude_columns_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
+    let mut ok = true;
+    for j in 6..9 {
+        for i in 0..j {
+            ok &= p.data[i][j].abs() <= hi;
+        }
+    }
+    ok
 }
 
 /// The firmware's ToF standard deviation (m) for a range `d` (m):
