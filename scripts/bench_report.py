@@ -103,6 +103,8 @@ GATED = [
     "Lee step (firmware-compatible) + power ≤ firmware C",
     "Mahony ≤ its firmware-C peer",
     "Madgwick ≤ its firmware-C peer",
+    "full 1 kHz tick ≤ 3,000 instructions on average",
+    "rfr MEKF ≥ 5× fewer instructions than the dense reference",
 ]
 
 DESCRIPTION = {
