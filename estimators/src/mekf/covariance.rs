@@ -30,38 +30,36 @@ impl<T: Real> Mekf<T> {
     }
 
     /// The common case of [`Self::bound_covariance`], straight-line: when every
-    /// variance is within `[cov_min, cov_max]`, no row is scaled and the pass only
-    /// flushes tiny off-diagonal entries and mirrors the upper triangle; an entry that
-    /// would be clamped (beyond `±cov_max`, NaN, or a correlation above 1) is left as it
-    /// is and `false` is returned, and the full pass then gives the result it gives on
-    /// the unmodified matrix (flushed entries stay flushed, the upper triangle is its
-    /// input). Reads the upper triangle and the diagonal only.
+    /// variance is within `[cov_min, cov_max]` and no off-diagonal entry would be clamped
+    /// (beyond `±cov_max`, NaN, or a correlation above 1), no row is scaled and the pass
+    /// only flushes tiny off-diagonal entries and mirrors the upper triangle. Otherwise
+    /// returns `false` with nothing written. Reads the upper triangle and the diagonal.
+    /// Checks first, writes after in a separate function: interleaved, or with the writes
+    /// inlined, the optimiser kept every value in a register for the other pass and
+    /// spilled them (a 184–328 B frame on the stabilizer task's deepest path).
     #[inline(always)]
     pub(super) fn bound_covariance_in_range(&mut self) -> bool {
         let (lo, hi, tiny) = self.bounds();
-        let mut diag_ok = true;
-        each_diag9!(|i| {
-            let d = self.p.data[i][i];
-            diag_ok &= d >= lo && d <= hi;
-        });
-        if !diag_ok {
-            return false;
-        }
-        let p = &mut self.p.data;
+        let p = &self.p.data;
         let mut ok = true;
+        each_diag9!(|i| {
+            ok &= p[i][i] >= lo && p[i][i] <= hi;
+        });
         each_upper9!(|i, j| {
-            let v = p[i][j];
-            let a = v.abs();
+            let a = p[i][j].abs();
             // False for NaN too.
             ok &= (a <= hi) & (a * a <= p[i][i] * p[j][j]);
-            let v = if a < tiny { T::ZERO } else { v };
-            p[i][j] = v;
-            p[j][i] = v;
         });
+        if ok {
+            flush_and_mirror(&mut self.p, tiny);
+        }
         ok
     }
 
-    /// [`Self::bound_covariance`] entry by entry (any matrix).
+    /// [`Self::bound_covariance`] entry by entry (any matrix). Out of line: its frame
+    /// stays off the common path.
+    #[cold]
+    #[inline(never)]
     pub(super) fn bound_covariance_full(&mut self) {
         let (lo, hi, tiny) = self.bounds();
         let mut scale = [T::ONE; 9];
@@ -95,6 +93,18 @@ impl<T: Real> Mekf<T> {
             }
         }
     }
+}
+
+/// Off-diagonal entries below `tiny` in magnitude set to zero, the upper triangle
+/// mirrored into the lower one.
+#[inline(never)]
+fn flush_and_mirror<T: Real>(p: &mut Matrix9<T>, tiny: T) {
+    each_upper9!(|i, j| {
+        let v = p.data[i][j];
+        let v = if v.abs() < tiny { T::ZERO } else { v };
+        p.data[i][j] = v;
+        p.data[j][i] = v;
+    });
 }
 
 /// A diagonal entry bounded to `[lo, hi]`; NaN becomes `hi` (the firmware's rule).

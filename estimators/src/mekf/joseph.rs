@@ -88,19 +88,14 @@ pub(super) fn joseph_upper_mirror<T: Real>(
         p.data[i][j] = v;
         p.data[j][i] = v;
     });
-    in_bounds && (sum <= hi || upper_within(p, hi))
+    in_bounds && (sum <= hi || all_within(p, hi))
 }
 
-/// Whether every strict-upper-triangle entry of `p` is within `±hi` (false for NaN).
-/// Entries flushed to zero were below `hi` before: the same answer as on the unflushed
-/// values.
+/// Whether every entry of `p` is within `±hi` (false for NaN): after the Joseph pass the
+/// same answer as for its strict upper triangle (the diagonal is bounded, the lower
+/// triangle its mirror; flushed entries were below `hi` before). Cold and compact.
+#[cold]
 #[inline(never)]
-pub(super) fn upper_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
-    let mut ok = true;
-    for i in 0..9 {
-        for j in (i + 1)..9 {
-            ok &= p.data[i][j].abs() <= hi;
-        }
-    }
-    ok
+pub(super) fn all_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
+    p.data.iter().flatten().all(|v| v.abs() <= hi)
 }

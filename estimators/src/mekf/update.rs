@@ -450,15 +450,13 @@ impl<T: Real> Mekf<T> {
 
 /// Whether every entry above the diagonal in the attitude columns (j ≥ 6) is within
 /// `±hi` (false for NaN; flushed entries were below `hi` before).
+#[cold]
 #[inline(never)]
 fn attitude_columns_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
-    let mut ok = true;
-    for j in 6..9 {
-        for i in 0..j {
-            ok &= p.data[i][j].abs() <= hi;
-        }
-    }
-    ok
+    p.data[..8]
+        .iter()
+        .enumerate()
+        .all(|(i, row)| row[6.max(i + 1)..].iter().all(|v| v.abs() <= hi))
 }
 
 /// The firmware's ToF standard deviation (m) for a range `d` (m):
