@@ -69,8 +69,8 @@ pub struct MekfConfig<T> {
     pub supervisor_max_velocity: T,
     /// State supervisor: re-initialise at the measured position when the balance of
     /// [`Mekf::update_position`](super::Mekf::update_position) calls (+1 with a gated
-    /// scalar, −1 without, never below 0) reaches this (20, i.e. ≥ 0.2 s of 100 Hz motion capture mostly gated; 0
-    /// disables; not in the firmware). Cannot tell a lost estimate from a motion-capture
+    /// scalar, −1 without, never below 0) reaches this (20, i.e. ≥ 0.2 s of 100 Hz
+    /// motion capture mostly gated; 0 disables; not in the firmware). Cannot tell a lost estimate from a motion-capture
     /// system that is persistently wrong: the mocap wins.
     pub supervisor_gated_positions: u32,
     /// State supervisor: re-initialise after this many ToF height re-acquisitions in a
