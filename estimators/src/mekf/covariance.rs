@@ -1,5 +1,6 @@
 //! Bounds on the covariance: the diagonal range, flushed tiny entries, scaled rows.
 
+use super::joseph::{each_diag9, each_upper9};
 use super::*;
 
 impl<T: Real> Mekf<T> {
@@ -23,6 +24,43 @@ impl<T: Real> Mekf<T> {
     /// `|P_ij| ≤ √(P_ii P_jj)` (a correlation of at most 1). Both are no-ops on the
     /// covariance of a normal flight.
     pub(super) fn bound_covariance(&mut self) {
+        if !self.bound_covariance_in_range() {
+            self.bound_covariance_full();
+        }
+    }
+
+    /// The common case of [`Self::bound_covariance`], straight-line: when every
+    /// variance is within `[cov_min, cov_max]` and no off-diagonal entry would be clamped
+    /// (beyond `±cov_max`, NaN, or a correlation above 1), no row is scaled and the pass
+    /// only flushes tiny off-diagonal entries and mirrors the upper triangle. Otherwise
+    /// returns `false` with nothing written. Reads the upper triangle and the diagonal.
+    /// Checks first, writes after in a separate function: interleaved, or with the writes
+    /// inlined, the optimiser kept every value in a register for the other pass and
+    /// spilled them (a 184–328 B frame on the stabilizer task's deepest path).
+    #[inline(always)]
+    pub(super) fn bound_covariance_in_range(&mut self) -> bool {
+        let (lo, hi, tiny) = self.bounds();
+        let p = &self.p.data;
+        let mut ok = true;
+        each_diag9!(|i| {
+            ok &= p[i][i] >= lo && p[i][i] <= hi;
+        });
+        each_upper9!(|i, j| {
+            let a = p[i][j].abs();
+            // False for NaN too.
+            ok &= (a <= hi) & (a * a <= p[i][i] * p[j][j]);
+        });
+        if ok {
+            flush_and_mirror(&mut self.p, tiny);
+        }
+        ok
+    }
+
+    /// [`Self::bound_covariance`] entry by entry (any matrix). Out of line: its frame
+    /// stays off the common path.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn bound_covariance_full(&mut self) {
         let (lo, hi, tiny) = self.bounds();
         let mut scale = [T::ONE; 9];
         let mut scaled = false;
@@ -55,6 +93,18 @@ impl<T: Real> Mekf<T> {
             }
         }
     }
+}
+
+/// Off-diagonal entries below `tiny` in magnitude set to zero, the upper triangle
+/// mirrored into the lower one.
+#[inline(never)]
+fn flush_and_mirror<T: Real>(p: &mut Matrix9<T>, tiny: T) {
+    each_upper9!(|i, j| {
+        let v = p.data[i][j];
+        let v = if v.abs() < tiny { T::ZERO } else { v };
+        p.data[i][j] = v;
+        p.data[j][i] = v;
+    });
 }
 
 /// A diagonal entry bounded to `[lo, hi]`; NaN becomes `hi` (the firmware's rule).
