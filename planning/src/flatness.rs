@@ -30,8 +30,9 @@
 //! `f4 = T/4 + r − p + y` (X layout: M1 front-right (+x, −y), M2 back-right, M3
 //! back-left, M4 front-left; lever `l = arm/√2`, κ the torque-to-thrust ratio). These are
 //! the exact inverse of the rigid-body wrench, unclamped; [`FlatFlags::motor_limit`]
-//! tells the caller when they leave `[0, f_max]`. The constants, the unit-vector
-//! derivatives and the inverse mixer come from the `vehicle` crate, which `control`
+//! tells the caller when they leave `[0, f_max]`. The constants, the regular
+//! construction (`vehicle::flat`: unit-vector derivatives, `x_b`, `y_b` from `z_b` and the
+//! heading, ω) and the inverse mixer come from the `vehicle` crate, which `control`
 //! shares, so `planning` stays independent of the controller crate.
 //!
 //! ## Singular cases (documented fallbacks, never NaN)
@@ -53,7 +54,7 @@
 
 use crate::poly4d::FlatOutput;
 use linalg::{Matrix3, Quaternion, Real, Vector3};
-use vehicle::flat::{unit_derivs, UnitDerivs};
+use vehicle::flat::{body_rates, heading_axes, unit_derivs, UnitDerivs};
 use vehicle::{Airframe, InverseX};
 
 /// Vehicle constants the flatness map needs. Build with [`Vehicle::new`] (validated)
@@ -325,35 +326,31 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
 
     let (s, c) = out.yaw.sin_cos();
     let (w1, w2) = (out.yaw_rate, out.yaw_acc);
-    let xc = Vector3::new(c, s, T::ZERO);
-    let yc = Vector3::new(-s, c, T::ZERO);
-    // ẋ_c = ψ̇ y_c, ẍ_c = ψ̈ y_c − ψ̇² x_c; ẏ_c = −ψ̇ x_c, ÿ_c = −ψ̈ x_c − ψ̇² y_c.
-    let dxc = yc * w1;
-    let ddxc = yc * w2 - xc * (w1 * w1);
-    let dyc = xc * (-w1);
-    let ddyc = xc * (-w2) - yc * (w1 * w1);
 
     let zero = Vector3::zeros();
-    let (thrust_acc, zb, dzb, ddzb) =
-        match unit_derivs(&t, &out.jerk, &out.snap, vehicle.min_thrust_acc) {
-            Some(u) => (u.n, u.e, u.de, u.dde),
-            None => {
-                flags.free_fall = true;
-                (t.norm(), Vector3::new(T::ZERO, T::ZERO, T::ONE), zero, zero)
-            }
-        };
+    let z = unit_derivs(&t, &out.jerk, &out.snap, vehicle.min_thrust_acc).unwrap_or_else(|| {
+        flags.free_fall = true;
+        UnitDerivs {
+            n: t.norm(),
+            e: Vector3::new(T::ZERO, T::ZERO, T::ONE),
+            de: zero,
+            dde: zero,
+        }
+    });
+    let (zb, dzb, ddzb) = (z.e, z.de, z.dde);
 
-    // Regular construction: y_b = unit(z_b × x_c).
-    let u = zb.cross(&xc);
-    let du = dzb.cross(&xc) + zb.cross(&dxc);
-    let ddu = ddzb.cross(&xc) + dzb.cross(&dxc) * T::TWO + zb.cross(&ddxc);
     // Only x_b, y_b, ẏ_b, ÿ_b and z_b with its derivatives are needed (see below).
-    let (xb, y) = match unit_derivs(&u, &du, &ddu, vehicle.min_heading_sin) {
-        Some(yb) => (yb.e.cross(&zb), [yb.e, yb.de, yb.dde]),
+    let (xb, y) = match heading_axes(&z, (s, c), w1, w2, vehicle.min_heading_sin) {
+        Some(h) => (h.x, [h.y, h.dy, h.ddy]),
         None => {
             // Fallback: x_b = unit(y_c × z_b), y_b = z_b × x_b. ‖y_c × z_b‖ ≥ 0.99 here
             // because z_b is within the threshold of ±x_c ⊥ y_c.
+            // ẏ_c = −ψ̇ x_c, ÿ_c = −ψ̈ x_c − ψ̇² y_c.
             flags.yaw_singular = true;
+            let xc = Vector3::new(c, s, T::ZERO);
+            let yc = Vector3::new(-s, c, T::ZERO);
+            let dyc = xc * (-w1);
+            let ddyc = xc * (-w2) - yc * (w1 * w1);
             let u = yc.cross(&zb);
             let du = dyc.cross(&zb) + yc.cross(&dzb);
             let ddu = ddyc.cross(&zb) + dyc.cross(&dzb) * T::TWO + yc.cross(&ddzb);
@@ -372,8 +369,8 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
         }
     };
     let yb = y[0];
-    // RᵀṘ = ω̂: ω_x = −y_b·ż_b, ω_y = x_b·ż_b, ω_z = −x_b·ẏ_b.
-    let omega = Vector3::new(-yb.dot(&dzb), xb.dot(&dzb), -xb.dot(&y[1]));
+    let thrust_acc = z.n;
+    let omega = body_rates(&xb, &yb, &y[1], &dzb);
     // RᵀR̈ = ω̂² + (ω̇)^ and (ω̂²)ᵢⱼ = ωᵢωⱼ off the diagonal: entries (1,2), (0,2), (0,1).
     let (wx, wy, wz) = (omega[0], omega[1], omega[2]);
     let omega_dot = Vector3::new(

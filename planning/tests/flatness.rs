@@ -252,9 +252,10 @@ fn vehicle_validation_rejects_bad_constants() {
     assert_eq!(cf, Vehicle::crazyflie21_logging());
 }
 
-/// The second flatness map, the flight controller's (`vehicle::flat`, which
-/// `control::flat` re-exports), as an oracle: on every regular sample of the test pieces
-/// both give the same attitude, thrust acceleration, ω and ω̇.
+/// The flight controller's map (`vehicle::flat`, which `control::flat` re-exports): the
+/// same construction with ω̇ differentiated from ω instead of taken from `RᵀR̈`; on every
+/// regular sample of the test pieces both give the same attitude, thrust acceleration, ω
+/// and ω̇ (the independent oracle is in `flat_oracle.rs`).
 #[test]
 fn agrees_with_the_flight_controllers_map() {
     let v = vehicle();

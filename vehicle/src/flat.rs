@@ -9,9 +9,10 @@
 //! `ω_x = −y_b·ż_b`, `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`, and once more for `ω̇`, with
 //! `ż_b = (j − (z_b·j) z_b)/‖t‖` (jerk j) and `z̈_b` from the snap.
 //!
-//! [`unit_derivs`] (a unit vector and its first two derivatives) is the building block
-//! of this map and of the fuller one in `planning::flatness`, which adds the fallbacks
-//! for the singular cases, thrust, torques and motor forces.
+//! [`unit_derivs`] (a unit vector and its first two derivatives), [`heading_axes`] (the
+//! regular construction of `x_b`, `y_b` from `z_b` and the heading) and [`body_rates`]
+//! are the one construction of this map and of the fuller one in `planning::flatness`,
+//! which adds the fallbacks for the singular cases, thrust, torques and motor forces.
 //!
 //! Cannot do: free fall (`‖t‖ ≈ 0`) or `z_b ∥ x_c` (heading undefined): returns `None`;
 //! so do non-finite inputs and finite ones whose products overflow.
@@ -66,6 +67,62 @@ pub fn unit_derivs<T: Real>(
     Some(UnitDerivs { n, e, de, dde })
 }
 
+/// The heading axes of the Lee construction: `y_b = (z_b × x_c)/‖z_b × x_c‖` with its
+/// first two derivatives, and `x_b = y_b × z_b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadingAxes<T> {
+    /// `x_b`.
+    pub x: Vector3<T>,
+    /// `y_b`.
+    pub y: Vector3<T>,
+    /// `ẏ_b`.
+    pub dy: Vector3<T>,
+    /// `ÿ_b`.
+    pub ddy: Vector3<T>,
+}
+
+/// The regular construction shared by every flatness map of the Lee attitude: from the
+/// thrust axis `z` (`z_b` and its derivatives, from [`unit_derivs`] of `a + g e₃`) and
+/// the heading `x_c = (cos ψ, sin ψ, 0)` given as `(sin ψ, cos ψ)`, ψ̇, ψ̈, the axes
+/// `x_b`, `y_b` and `y_b`'s derivatives. `None` if `‖z_b × x_c‖` is NaN or
+/// `≤ min_sin` (`z_b` along the heading).
+#[inline(always)]
+pub fn heading_axes<T: Real>(
+    z: &UnitDerivs<T>,
+    (sy, cy): (T, T),
+    yaw_rate: T,
+    yaw_acc: T,
+    min_sin: T,
+) -> Option<HeadingAxes<T>> {
+    let xc = Vector3::new(cy, sy, T::ZERO);
+    let perp = Vector3::new(-sy, cy, T::ZERO);
+    let dxc = perp * yaw_rate;
+    let ddxc = perp * yaw_acc - xc * (yaw_rate * yaw_rate);
+
+    let yv = z.e.cross(&xc);
+    let dyv = z.de.cross(&xc) + z.e.cross(&dxc);
+    let ddyv = z.dde.cross(&xc) + z.de.cross(&dxc) * T::TWO + z.e.cross(&ddxc);
+    let y = unit_derivs(&yv, &dyv, &ddyv, min_sin)?;
+    Some(HeadingAxes {
+        x: y.e.cross(&z.e),
+        y: y.e,
+        dy: y.de,
+        ddy: y.dde,
+    })
+}
+
+/// Body angular velocity from `RᵀṘ = ω̂` with `R = [x_b y_b z_b]`: `ω_x = −y_b·ż_b`,
+/// `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`.
+#[inline(always)]
+pub fn body_rates<T: Real>(
+    x: &Vector3<T>,
+    y: &Vector3<T>,
+    dy: &Vector3<T>,
+    dz: &Vector3<T>,
+) -> Vector3<T> {
+    Vector3::new(-y.dot(dz), x.dot(dz), -x.dot(dy))
+}
+
 /// ‖a + g e₃‖ \[m/s²\] and ‖z_b × x_c‖ at or below which [`flat_attitude`] returns
 /// `None` (`planning::flatness` has its own, larger thresholds and fallbacks there).
 const MIN_NORM: f64 = 1e-6;
@@ -93,7 +150,7 @@ pub fn flat_attitude_sc<T: Real>(
     acc: &Vector3<T>,
     jerk: &Vector3<T>,
     snap: Option<&Vector3<T>>,
-    (sy, cy): (T, T),
+    sin_cos_yaw: (T, T),
     yaw_rate: T,
     yaw_acc: T,
     gravity: T,
@@ -102,30 +159,14 @@ pub fn flat_attitude_sc<T: Real>(
     let zero = Vector3::zeros();
     let s = snap.copied().unwrap_or(zero);
     let min = T::from_f64(MIN_NORM);
-    let UnitDerivs {
-        n: f,
-        e: z,
-        de: dz,
-        dde: ddz,
-    } = unit_derivs(&t, jerk, &s, min)?;
-    let xc = Vector3::new(cy, sy, T::ZERO);
-    let perp = Vector3::new(-sy, cy, T::ZERO);
-    let dxc = perp * yaw_rate;
-    let ddxc = perp * yaw_acc - xc * (yaw_rate * yaw_rate);
-
-    let yv = z.cross(&xc);
-    let dyv = dz.cross(&xc) + z.cross(&dxc);
-    let ddyv = ddz.cross(&xc) + dz.cross(&dxc) * T::TWO + z.cross(&ddxc);
-    let UnitDerivs {
-        e: y,
-        de: dy,
-        dde: ddy,
-        ..
-    } = unit_derivs(&yv, &dyv, &ddyv, min)?;
-    let x = y.cross(&z);
+    let zb = unit_derivs(&t, jerk, &s, min)?;
+    let HeadingAxes { x, y, dy, ddy } = heading_axes(&zb, sin_cos_yaw, yaw_rate, yaw_acc, min)?;
+    let (z, dz, ddz) = (zb.e, zb.de, zb.dde);
     let dx = dy.cross(&z) + y.cross(&dz);
 
-    let w = Vector3::new(-y.dot(&dz), x.dot(&dz), -x.dot(&dy));
+    let w = body_rates(&x, &y, &dy, &dz);
+    // ω̇ from differentiating the three entries of ω (`planning::flatness` takes the
+    // same quantity from RᵀR̈ = ω̂² + (ω̇)^ instead; the two round differently).
     let dw = if snap.is_some() {
         Vector3::new(
             -(dy.dot(&dz) + y.dot(&ddz)),
@@ -146,7 +187,7 @@ pub fn flat_attitude_sc<T: Real>(
     r.set_col(2, &z);
     Some(FlatAttitude {
         rotation: r,
-        thrust_acc: f,
+        thrust_acc: zb.n,
         angular_velocity: w,
         angular_acceleration: dw,
     })

@@ -49,6 +49,13 @@ pub const FLAT_IDENTITY_F64: f64 = 1e-12;
 /// (1 + |value|): rounding of ≈200 flops on O(10) quantities.
 pub const FLAT_VS_VEHICLE_F64: f64 = 1e-9;
 
+/// The library's flatness maps (`planning::flat_state`, `vehicle::flat_attitude`) and the
+/// torque against the test's textbook oracle (projection-matrix derivatives, skew parts
+/// of `RᵀṘ` and `RᵀR̈`), f64, relative to (1 + |value|): the same quantities through a
+/// different ≈300-flop sequence on O(10) values. Observed ≤ 8.8e-16 on the test pieces
+/// (the controller's ω̇); bound ≈1000× that.
+pub const FLAT_VS_ORACLE_F64: f64 = 1e-12;
+
 /// f32 vs. f64 flatness on the same trajectory (f32-rounded coefficients), relative to
 /// (1 + |value|): the map divides by ‖a + g e₃‖ ≈ g and by ‖z_b × x_c‖, ≈50 flops deep,
 /// ω̇ through two such divisions of snap-level terms. Observed on the aggressive test
