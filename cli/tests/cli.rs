@@ -357,10 +357,11 @@ fn replay_compares_with_onboard_and_mocap_on_the_real_logs() {
         let (out, csv, _) = run("crazyflie/flights/jana00", est);
         let tilt = numbers_on(&out, "tilt RMS");
         assert!(tilt[0] < 5.0 && tilt[1] < 5.0, "{est}: {out}");
-        assert!(
-            csv.contains("NaN"),
-            "{est}: position must be NaN, not invented"
-        );
+        // No position or velocity is invented, and no all-NaN column is written: the
+        // attitude filters' CSV has attitude columns (and the references) only.
+        let head = csv.lines().next().unwrap();
+        assert!(head.starts_with("t,roll,pitch,yaw,"), "{est}: {head}");
+        assert!(!csv.contains("NaN"), "{est}: NaN in replay.csv");
     }
 }
 
@@ -379,21 +380,41 @@ fn validate_takes_a_single_log() {
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let md = std::fs::read_to_string(out.join("validation.md")).unwrap();
-    // Errors grow with the horizon: k = 50 worse than k = 1 for every predictor.
-    let row = |k: &str| -> Vec<f64> {
-        let l = md
-            .lines()
-            .find(|l| l.starts_with(&format!("| {k} |")))
-            .unwrap();
-        l.split('|')
-            .skip(2)
-            .filter_map(|c| c.split('/').next()?.trim().parse().ok())
-            .collect()
-    };
-    let (k1, k50) = (row("1"), row("50"));
-    assert_eq!(k1.len(), 3, "{md}");
-    for (a, b) in k1.iter().zip(&k50) {
-        assert!(a < b && *a > 0.0, "{md}");
+    // Everything the folder mode reports per flight: the four goals, and position,
+    // velocity, rotation and angular velocity for the constant-velocity baseline, the
+    // model, the model with its trim and the swap check.
+    for g in [
+        "velocity < const-vel",
+        "ω at k = 10",
+        "rotation at k = 50",
+        "swap M2↔M3",
+    ] {
+        assert!(md.contains(g), "goal {g} missing: {md}");
+    }
+    // In each table the errors grow with the horizon: k = 50 worse than k = 1 for every
+    // predictor.
+    for title in [
+        "position error",
+        "velocity error",
+        "rotation error",
+        "angular-velocity error",
+    ] {
+        let table = md.split(&format!("## {title}")).nth(1).expect(title);
+        let row = |k: &str| -> Vec<f64> {
+            let l = table
+                .lines()
+                .find(|l| l.starts_with(&format!("| {k} |")))
+                .unwrap();
+            l.split('|')
+                .skip(2)
+                .filter_map(|c| c.trim().parse().ok())
+                .collect()
+        };
+        let (k1, k50) = (row("1"), row("50"));
+        assert_eq!(k1.len(), 4, "{title}: {md}");
+        for (a, b) in k1.iter().zip(&k50) {
+            assert!(a < b && *a > 0.0, "{title}: {md}");
+        }
     }
     assert!(std::fs::read_to_string(out.join("report.html"))
         .unwrap()
