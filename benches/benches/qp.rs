@@ -147,15 +147,15 @@ fn reduced_qp(
     let (nr, mi, nf) = (qp_slalom::NR, qp_slalom::MI, qp_slalom::NF);
     let mut pm = vec![vec![0.0; nr]; nr];
     for j in 0..nr {
-        for q in d.p_colptr[j]..d.p_colptr[j + 1] {
-            let i = d.p_rowind[q];
+        for q in usize::from(d.p_colptr[j])..usize::from(d.p_colptr[j + 1]) {
+            let i = usize::from(d.p_rowind[q]);
             pm[i][j] = d.cinv * d.scale_dinv[i] * d.p_val[q] * d.scale_dinv[j];
         }
     }
     let mut am = vec![vec![0.0; nr]; mi];
     for j in 0..nr {
-        for q in d.a_colptr[j]..d.a_colptr[j + 1] {
-            let i = d.a_rowind[q];
+        for q in usize::from(d.a_colptr[j])..usize::from(d.a_colptr[j + 1]) {
+            let i = usize::from(d.a_rowind[q]);
             am[i][j] = d.scale_einv[i] * d.a_val[q] * d.scale_dinv[j];
         }
     }
@@ -163,11 +163,16 @@ fn reduced_qp(
     let rows = p.rows();
     let bounds = (0..3)
         .map(|axis| {
-            let b: Vec<f64> = red.fix_rows.iter().map(|&r| rows[r].lower[axis]).collect();
+            let b: Vec<f64> = red
+                .fix_rows
+                .iter()
+                .map(|&r| rows[usize::from(r)].lower[axis])
+                .collect();
             let mut l = vec![0.0; mi];
             let mut u = vec![0.0; mi];
             for (i, &r) in red.ineq_rows.iter().enumerate() {
                 let gb: f64 = (0..nf).map(|j| red.gmap[i * nf + j] * b[j]).sum();
+                let r = usize::from(r);
                 let (lo, hi) = (rows[r].lower[axis], rows[r].upper[axis]);
                 l[i] = if lo <= -inf { -inf } else { lo - gb };
                 u[i] = if hi >= inf { inf } else { hi - gb };

@@ -735,9 +735,19 @@ def _flat(vals) -> list:
     return out
 
 
+# The element type of the index tables (column pointers, row indices, permutations, row
+# lists): `planning::minsnap::admm::Index`, 16 bits. Every table is checked here, and each
+# generated file asserts its dimensions and nonzero counts fit at compile time.
+INDEX_MAX = 0xFFFF
+
+
 def _arr(name: str, ty: str, vals, hidden: bool = True) -> str:
     vals = _flat(vals)
-    if ty in ("usize", "u32"):
+    if ty == "Index":
+        if any(not 0 <= int(v) <= INDEX_MAX for v in vals):
+            raise ValueError(f"{name}: an index exceeds {INDEX_MAX} (planning's Index is u16)")
+        items = [str(int(v)) for v in vals]
+    elif ty in ("usize", "u32"):
         items = [str(int(v)) for v in vals]
     else:
         items = [fmt(v) for v in vals]
@@ -851,8 +861,10 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
     out.append("\n")
     out.append("use linalg::{Real, Vector3};\nuse planning::minsnap::{PlanError, Problem};\n")
     if mi:
-        out.append("use planning::minsnap::admm::{f32_table, Detect, GenScalar, QpData, Settings};\n")
+        out.append("use planning::minsnap::admm::{\n    f32_table, Detect, GenScalar, Index, QpData, Settings,\n};\n")
         out.append("use planning::minsnap::reduced::Reduction;\n")
+    else:
+        out.append("use planning::minsnap::admm::Index;\n")
     out.append("\n")
     out.append(f"/// Decision variables per axis.\npub const N: usize = {n};\n")
     out.append(f"/// Constraint rows.\npub const M: usize = {m};\n")
@@ -862,10 +874,15 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
     out.append(f"/// KKT dimension of the reduced QP, NR + MI.\npub const K: usize = {nr + mi};\n")
     out.append(f"/// Pieces.\npub const PIECES: usize = {len(qp.durations)};\n\n")
     out.append(build_fn(qp))
+    out.append("// The dimensions fit the index type (the nonzero counts do: they are column-pointer\n"
+               "// entries, whose literals the compiler checks).\n")
+    for x in ("N", "M", "K"):
+        out.append(f"const _: () = assert!({x} <= Index::MAX as usize);\n")
+    out.append("\n")
     out.append("/// Problem rows holding prescribed values, in the order of `b`.\n")
-    out.append(_arr("FIX_ROWS", "usize", red.fixed, hidden=False))
+    out.append(_arr("FIX_ROWS", "Index", red.fixed, hidden=False))
     out.append("/// Problem rows that are inequalities, in reduced-QP row order.\n")
-    out.append(_arr("INEQ_ROWS", "usize", red.ine, hidden=False))
+    out.append(_arr("INEQ_ROWS", "Index", red.ine, hidden=False))
     if mi:
         def tables(ty: str) -> str:
             T = ty.upper()
@@ -924,13 +941,13 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
             return s
 
         out.append("// Sparsity (shared by both precisions).\n")
-        out.append(_arr("P_P", "usize", ws.p_colptr))
-        out.append(_arr("P_I", "usize", ws.p_rowind))
-        out.append(_arr("A_P", "usize", ws.a_colptr))
-        out.append(_arr("A_I", "usize", ws.a_rowind))
-        out.append(_arr("L_P", "usize", ws.l_colptr))
-        out.append(_arr("L_I", "usize", ws.l_rowind))
-        out.append(_arr("PERM", "usize", ws.perm))
+        out.append(_arr("P_P", "Index", ws.p_colptr))
+        out.append(_arr("P_I", "Index", ws.p_rowind))
+        out.append(_arr("A_P", "Index", ws.a_colptr))
+        out.append(_arr("A_I", "Index", ws.a_rowind))
+        out.append(_arr("L_P", "Index", ws.l_colptr))
+        out.append(_arr("L_I", "Index", ws.l_rowind))
+        out.append(_arr("PERM", "Index", ws.perm))
         for ty in ("f64", "f32"):
             out.append(tables(ty))
         out.append("\n/// The OSQP data of precision `T` (shared by the three axes).\n")

@@ -132,7 +132,11 @@ fn generated_reduction_agrees_with_the_rust_builder() {
         }
         for j in 0..nf {
             let v: f64 = (0..n).map(|i| a[r][i] * red.xmap[i * nf + j]).sum();
-            let want = if red.fix_rows[j] == r { 1.0 } else { 0.0 };
+            let want = if usize::from(red.fix_rows[j]) == r {
+                1.0
+            } else {
+                0.0
+            };
             assert!((v - want).abs() < 1e-8, "row {r} · X[:, {j}] = {v}");
         }
     }
@@ -140,12 +144,13 @@ fn generated_reduction_agrees_with_the_rust_builder() {
     let d = qp_slalom::data::<f64>();
     let mut ar = vec![vec![0.0; nr]; qp_slalom::MI];
     for j in 0..nr {
-        for q in d.a_colptr[j]..d.a_colptr[j + 1] {
-            let i = d.a_rowind[q];
+        for q in usize::from(d.a_colptr[j])..usize::from(d.a_colptr[j + 1]) {
+            let i = usize::from(d.a_rowind[q]);
             ar[i][j] = d.scale_einv[i] * d.a_val[q] * d.scale_dinv[j];
         }
     }
     for (i, &r) in red.ineq_rows.iter().enumerate() {
+        let r = usize::from(r);
         for k in 0..nr {
             let v: f64 = (0..n).map(|c| a[r][c] * red.zmap[c * nr + k]).sum();
             assert!(

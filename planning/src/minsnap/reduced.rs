@@ -14,7 +14,7 @@
 //!
 //! Limits: the generated structure (durations, rows) is fixed; only values may change.
 
-use super::admm::{infty, Admm, DataError, QpData, Status};
+use super::admm::{infty, Admm, DataError, Index, QpData, Status};
 use super::basis::NCOEF;
 use super::problem::{PlanError, Problem};
 use super::Solution;
@@ -24,9 +24,9 @@ use linalg::Real;
 #[derive(Clone, Copy, Debug)]
 pub struct Reduction<'a, T> {
     /// Problem rows whose values form b (in order).
-    pub fix_rows: &'a [usize],
+    pub fix_rows: &'a [Index],
     /// Problem rows that are inequalities (reduced-QP row order).
-    pub ineq_rows: &'a [usize],
+    pub ineq_rows: &'a [Index],
     /// X, NV × NF.
     pub xmap: &'a [T],
     /// Z, NV × NR.
@@ -104,13 +104,13 @@ impl<
             return Err(PlanError::StructureMismatch);
         }
         for &r in self.red.fix_rows {
-            match rows.get(r) {
+            match rows.get(usize::from(r)) {
                 Some(row) if matches!(row.kind, super::RowKind::Fixed { .. }) => {}
                 _ => return Err(PlanError::StructureMismatch),
             }
         }
         for &r in self.red.ineq_rows {
-            match rows.get(r) {
+            match rows.get(usize::from(r)) {
                 Some(row) if !row.kind.is_equality() => {}
                 _ => return Err(PlanError::StructureMismatch),
             }
@@ -119,7 +119,7 @@ impl<
         let mut sol = Solution::new(problem);
         for axis in 0..3 {
             for (j, &r) in self.red.fix_rows.iter().enumerate() {
-                let row = &rows[r];
+                let row = &rows[usize::from(r)];
                 let v = row.lower[axis];
                 if !v.is_finite() {
                     return Err(PlanError::NonFinite { row: row.kind });
@@ -129,7 +129,7 @@ impl<
             let mut l = [T::ZERO; MI];
             let mut u = [T::ZERO; MI];
             for (i, &r) in self.red.ineq_rows.iter().enumerate() {
-                let row = &rows[r];
+                let row = &rows[usize::from(r)];
                 let mut gb = T::ZERO;
                 for j in 0..NF {
                     gb += self.red.gmap[i * NF + j] * self.b[axis][j];

@@ -9,6 +9,7 @@
 
 use linalg::{Real, Vector3};
 use planning::minsnap::{PlanError, Problem};
+use planning::minsnap::admm::Index;
 
 /// Decision variables per axis.
 pub const N: usize = 24;
@@ -37,9 +38,15 @@ pub fn build<T: Real>() -> Result<Problem<T, N, M>, PlanError> {
     Ok(p)
 }
 
+// The dimensions fit the index type (the nonzero counts do: they are column-pointer
+// entries, whose literals the compiler checks).
+const _: () = assert!(N <= Index::MAX as usize);
+const _: () = assert!(M <= Index::MAX as usize);
+const _: () = assert!(K <= Index::MAX as usize);
+
 /// Problem rows holding prescribed values, in the order of `b`.
-pub static FIX_ROWS: [usize; 12] = [
+pub static FIX_ROWS: [Index; 12] = [
     10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
 ];
 /// Problem rows that are inequalities, in reduced-QP row order.
-pub static INEQ_ROWS: [usize; 0] = [];
+pub static INEQ_ROWS: [Index; 0] = [];

@@ -27,7 +27,9 @@
 
 use linalg::{Real, Vector3};
 use planning::minsnap::{PlanError, Problem};
-use planning::minsnap::admm::{f32_table, Detect, GenScalar, QpData, Settings};
+use planning::minsnap::admm::{
+    f32_table, Detect, GenScalar, Index, QpData, Settings,
+};
 use planning::minsnap::reduced::Reduction;
 
 /// Decision variables per axis.
@@ -104,32 +106,38 @@ pub fn build<T: Real>() -> Result<Problem<T, N, M>, PlanError> {
     Ok(p)
 }
 
+// The dimensions fit the index type (the nonzero counts do: they are column-pointer
+// entries, whose literals the compiler checks).
+const _: () = assert!(N <= Index::MAX as usize);
+const _: () = assert!(M <= Index::MAX as usize);
+const _: () = assert!(K <= Index::MAX as usize);
+
 /// Problem rows holding prescribed values, in the order of `b`.
-pub static FIX_ROWS: [usize; 16] = [
+pub static FIX_ROWS: [Index; 16] = [
     35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
 ];
 /// Problem rows that are inequalities, in reduced-QP row order.
-pub static INEQ_ROWS: [usize; 48] = [
+pub static INEQ_ROWS: [Index; 48] = [
     51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74,
     75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98,
 ];
 // Sparsity (shared by both precisions).
 #[doc(hidden)]
-pub static P_P: [usize; 14] = [
+pub static P_P: [Index; 14] = [
     0, 1, 3, 6, 10, 15, 21, 28, 36, 45, 55, 66, 78, 91,
 ];
 #[doc(hidden)]
-pub static P_I: [usize; 91] = [
+pub static P_I: [Index; 91] = [
     0, 0, 1, 0, 1, 2, 0, 1, 2, 3, 0, 1, 2, 3, 4, 0, 1, 2, 3, 4, 5, 0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 3,
     4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 8, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 0, 1, 2, 3, 4, 5, 6, 7, 8,
     9, 10, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12,
 ];
 #[doc(hidden)]
-pub static A_P: [usize; 14] = [
+pub static A_P: [Index; 14] = [
     0, 12, 30, 54, 78, 102, 132, 168, 204, 240, 282, 330, 378, 426,
 ];
 #[doc(hidden)]
-pub static A_I: [usize; 426] = [
+pub static A_I: [Index; 426] = [
     0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
     17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 0, 1,
     2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 0, 1, 2, 3, 4,
@@ -149,13 +157,13 @@ pub static A_I: [usize; 426] = [
     34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47,
 ];
 #[doc(hidden)]
-pub static L_P: [usize; 62] = [
+pub static L_P: [Index; 62] = [
     0, 3, 6, 9, 12, 15, 18, 22, 26, 30, 34, 38, 42, 49, 56, 63, 70, 77, 84, 92, 100, 108, 116, 124,
     132, 143, 154, 165, 176, 187, 198, 210, 222, 234, 246, 258, 270, 294, 317, 339, 360, 380, 399,
     417, 434, 450, 465, 479, 492, 504, 515, 525, 534, 542, 549, 555, 560, 564, 567, 569, 570, 570,
 ];
 #[doc(hidden)]
-pub static L_I: [usize; 570] = [
+pub static L_I: [Index; 570] = [
     46, 47, 60, 46, 47, 60, 46, 47, 60, 46, 47, 60, 46, 47, 60, 46, 47, 60, 45, 46, 47, 60, 45, 46,
     47, 60, 45, 46, 47, 60, 45, 46, 47, 60, 45, 46, 47, 60, 45, 46, 47, 60, 42, 43, 44, 45, 46, 47,
     60, 42, 43, 44, 45, 46, 47, 60, 42, 43, 44, 45, 46, 47, 60, 42, 43, 44, 45, 46, 47, 60, 42, 43,
@@ -182,7 +190,7 @@ pub static L_I: [usize; 570] = [
     58, 59, 60, 56, 57, 58, 59, 60, 57, 58, 59, 60, 58, 59, 60, 59, 60, 60,
 ];
 #[doc(hidden)]
-pub static PERM: [usize; 61] = [
+pub static PERM: [Index; 61] = [
     60, 59, 58, 57, 56, 55, 54, 53, 52, 51, 50, 49, 48, 47, 46, 45, 44, 43, 42, 41, 40, 39, 38, 37,
     36, 35, 34, 33, 32, 31, 30, 29, 28, 27, 26, 25, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14,
     15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 12,

@@ -95,10 +95,11 @@ fn slalom_admm_only(
     for axis in 0..3 {
         let mut bv = [0.0f32; NF];
         for (j, &r) in red.fix_rows.iter().enumerate() {
-            bv[j] = rows[r].lower[axis];
+            bv[j] = rows[usize::from(r)].lower[axis];
         }
         for (i, &r) in red.ineq_rows.iter().enumerate() {
             let gb: f32 = (0..NF).map(|j| red.gmap[i * NF + j] * bv[j]).sum();
+            let r = usize::from(r);
             let (lo, hi) = (rows[r].lower[axis], rows[r].upper[axis]);
             l[axis][i] = if lo <= -inf { -inf } else { lo - gb };
             u[axis][i] = if hi >= inf { inf } else { hi - gb };

@@ -44,6 +44,11 @@ pub struct Detect<'a, T> {
     pub max_iter: u32,
 }
 
+/// The element type of the generated index tables (column pointers, row indices,
+/// permutations): 16 bits hold every dimension and nonzero count the generator emits
+/// (each generated file asserts it at compile time), at half or a quarter of `usize`'s flash.
+pub type Index = u16;
+
 /// Scaled problem data and the KKT factor, as produced by OSQP's setup (see
 /// `codegen/rfr_codegen/qp.py`). All matrices are CSC with 0-based indices.
 #[derive(Clone, Copy, Debug)]
@@ -53,27 +58,27 @@ pub struct QpData<'a, T> {
     /// Constraints.
     pub m: usize,
     /// Column pointers of P̄ = c·D P D (upper triangle).
-    pub p_colptr: &'a [usize],
+    pub p_colptr: &'a [Index],
     /// Row indices of P̄.
-    pub p_rowind: &'a [usize],
+    pub p_rowind: &'a [Index],
     /// Values of P̄.
     pub p_val: &'a [T],
     /// Column pointers of Ā = E A D.
-    pub a_colptr: &'a [usize],
+    pub a_colptr: &'a [Index],
     /// Row indices of Ā.
-    pub a_rowind: &'a [usize],
+    pub a_rowind: &'a [Index],
     /// Values of Ā.
     pub a_val: &'a [T],
     /// Column pointers of L (strictly lower, permuted KKT).
-    pub l_colptr: &'a [usize],
+    pub l_colptr: &'a [Index],
     /// Row indices of L.
-    pub l_rowind: &'a [usize],
+    pub l_rowind: &'a [Index],
     /// Values of L.
     pub l_val: &'a [T],
     /// 1 / D of the LDLᵀ factor.
     pub l_dinv: &'a [T],
     /// Fill-reducing permutation (AMD): permuted entry j is original entry `perm[j]`.
-    pub perm: &'a [usize],
+    pub perm: &'a [Index],
     /// Variable scaling D.
     pub scale_d: &'a [T],
     /// Constraint scaling E.

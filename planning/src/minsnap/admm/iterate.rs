@@ -9,10 +9,10 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     pub(super) fn a_mul(d: &QpData<'_, T>, x: &[T; N], y: &mut [T; M]) {
         *y = [T::ZERO; M];
         for j in 0..N {
-            let (s, e) = (d.a_colptr[j], d.a_colptr[j + 1]);
+            let (s, e) = (usize::from(d.a_colptr[j]), usize::from(d.a_colptr[j + 1]));
             let xj = x[j];
             for (&i, &v) in d.a_rowind[s..e].iter().zip(&d.a_val[s..e]) {
-                y[i] += v * xj;
+                y[usize::from(i)] += v * xj;
             }
         }
     }
@@ -20,10 +20,10 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     /// x = Āᵀ y.
     pub(super) fn at_mul(d: &QpData<'_, T>, y: &[T; M], x: &mut [T; N]) {
         for j in 0..N {
-            let (s, e) = (d.a_colptr[j], d.a_colptr[j + 1]);
+            let (s, e) = (usize::from(d.a_colptr[j]), usize::from(d.a_colptr[j + 1]));
             let mut acc = T::ZERO;
             for (&i, &v) in d.a_rowind[s..e].iter().zip(&d.a_val[s..e]) {
-                acc += v * y[i];
+                acc += v * y[usize::from(i)];
             }
             x[j] = acc;
         }
@@ -33,10 +33,11 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     pub(super) fn p_mul(d: &QpData<'_, T>, x: &[T; N], y: &mut [T; N]) {
         *y = [T::ZERO; N];
         for j in 0..N {
-            let (s, e) = (d.p_colptr[j], d.p_colptr[j + 1]);
+            let (s, e) = (usize::from(d.p_colptr[j]), usize::from(d.p_colptr[j + 1]));
             let xj = x[j];
             let mut acc = T::ZERO;
             for (&i, &v) in d.p_rowind[s..e].iter().zip(&d.p_val[s..e]) {
+                let i = usize::from(i);
                 y[i] += v * xj;
                 if i != j {
                     acc += v * x[i];
@@ -62,28 +63,28 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         let (l_val, l_dinv, _, _) = self.factor();
         let bp = &mut self.bp;
         for (b, &p) in bp.iter_mut().zip(d.perm) {
-            *b = self.sol[p];
+            *b = self.sol[usize::from(p)];
         }
         for j in 0..K {
-            let (s, e) = (d.l_colptr[j], d.l_colptr[j + 1]);
+            let (s, e) = (usize::from(d.l_colptr[j]), usize::from(d.l_colptr[j + 1]));
             let bj = bp[j];
             for (&i, &v) in d.l_rowind[s..e].iter().zip(&l_val[s..e]) {
-                bp[i] -= v * bj;
+                bp[usize::from(i)] -= v * bj;
             }
         }
         for (b, &di) in bp.iter_mut().zip(l_dinv) {
             *b *= di;
         }
         for j in (0..K).rev() {
-            let (s, e) = (d.l_colptr[j], d.l_colptr[j + 1]);
+            let (s, e) = (usize::from(d.l_colptr[j]), usize::from(d.l_colptr[j + 1]));
             let mut acc = bp[j];
             for (&i, &v) in d.l_rowind[s..e].iter().zip(&l_val[s..e]) {
-                acc -= v * bp[i];
+                acc -= v * bp[usize::from(i)];
             }
             bp[j] = acc;
         }
         for (b, &p) in bp.iter().zip(d.perm) {
-            self.sol[p] = *b;
+            self.sol[usize::from(p)] = *b;
         }
     }
 

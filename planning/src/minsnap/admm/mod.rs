@@ -37,7 +37,7 @@ mod iterate;
 #[cfg(test)]
 mod tests;
 
-pub use data::{f32_table, Detect, GenScalar, QpData, Settings};
+pub use data::{f32_table, Detect, GenScalar, Index, QpData, Settings};
 
 use linalg::Real;
 
@@ -126,14 +126,14 @@ pub struct Admm<'a, T, const N: usize, const M: usize, const K: usize> {
     detecting: bool,
 }
 
-fn csc_ok(colptr: &[usize], rowind: &[usize], nval: usize, cols: usize, rows: usize) -> bool {
+fn csc_ok(colptr: &[Index], rowind: &[Index], nval: usize, cols: usize, rows: usize) -> bool {
     if colptr.len() != cols + 1 || rowind.len() != nval {
         return false;
     }
-    if colptr.first() != Some(&0) || colptr.last() != Some(&nval) {
+    if colptr.first() != Some(&0) || colptr.last().map(|&e| usize::from(e)) != Some(nval) {
         return false;
     }
-    colptr.windows(2).all(|w| w[0] <= w[1]) && rowind.iter().all(|&i| i < rows)
+    colptr.windows(2).all(|w| w[0] <= w[1]) && rowind.iter().all(|&i| usize::from(i) < rows)
 }
 
 fn scaled_norm_inf<T: Real>(s: &[T], v: &[T]) -> T {
@@ -154,7 +154,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             && csc_ok(data.l_colptr, data.l_rowind, data.l_val.len(), K, K)
             && data.l_dinv.len() == K
             && data.perm.len() == K
-            && data.perm.iter().all(|&p| p < K)
+            && data.perm.iter().all(|&p| usize::from(p) < K)
             && data.scale_d.len() == N
             && data.scale_dinv.len() == N
             && data.scale_e.len() == M

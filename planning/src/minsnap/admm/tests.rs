@@ -4,7 +4,7 @@
 use super::*;
 
 /// LDLᵀ (no permutation) of a small dense symmetric matrix: (L strictly lower CSC, 1/D).
-fn ldl(k: &[[f64; 3]; 3], n: usize) -> ([usize; 4], [usize; 3], [f64; 3], [f64; 3]) {
+fn ldl(k: &[[f64; 3]; 3], n: usize) -> ([Index; 4], [Index; 3], [f64; 3], [f64; 3]) {
     let mut l = [[0.0; 3]; 3];
     let mut d = [0.0; 3];
     for j in 0..n {
@@ -21,17 +21,17 @@ fn ldl(k: &[[f64; 3]; 3], n: usize) -> ([usize; 4], [usize; 3], [f64; 3], [f64; 
             l[i][j] = s / d[j];
         }
     }
-    let mut colptr = [0usize; 4];
-    let mut rowind = [0usize; 3];
+    let mut colptr: [Index; 4] = [0; 4];
+    let mut rowind: [Index; 3] = [0; 3];
     let mut val = [0.0; 3];
     let mut nz = 0;
     for j in 0..n {
         for i in (j + 1)..n {
-            rowind[nz] = i;
+            rowind[nz] = Index::try_from(i).unwrap();
             val[nz] = l[i][j];
             nz += 1;
         }
-        colptr[j + 1] = nz;
+        colptr[j + 1] = Index::try_from(nz).unwrap();
     }
     let mut dinv = [0.0; 3];
     for j in 0..n {
