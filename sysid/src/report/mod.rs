@@ -334,7 +334,8 @@ fn kf_naive(stand: &Option<KfFit>, base: &QuadrotorParams) -> f64 {
         .map_or(base.airframe.thrust_coefficient, |k| k.kf)
 }
 
-/// [`kf_naive`] of an identification.
+/// The naive model's kf of an identification: the thrust stand's where the folder has
+/// one, else the parameter set's.
 pub fn naive_kf(id: &Identification) -> f64 {
     kf_naive(&id.stand_kf, &QuadrotorParams::crazyflie21_logging())
 }
