@@ -132,16 +132,16 @@ const TRIM_WINDOW_MAX: usize = {
     m
 };
 
+/// Prefix sums of a flight's rotational residual (minus the velocity moment), from which
+/// the causal trim of any window is read ([`Trim::offset`]).
 struct Trim {
     /// Prefix sums of the rotational residual minus the velocity moment, and counts.
     sum: Vec<Vector3<f64>>,
     cnt: Vec<usize>,
-    /// Samples averaged.
-    window: usize,
 }
 
 impl Trim {
-    fn new(f: &Flight, p: &QuadrotorParams, window: usize) -> Self {
+    fn new(f: &Flight, p: &QuadrotorParams) -> Self {
         let res = residuals(f, p, p.airframe.thrust_coefficient);
         let mut sum = vec![Vector3::zeros(); f.len() + 1];
         let mut cnt = vec![0usize; f.len() + 1];
@@ -159,14 +159,14 @@ impl Trim {
             sum[i + 1] = sum[i] + by_i[i].unwrap_or_else(Vector3::zeros);
             cnt[i + 1] = cnt[i] + usize::from(by_i[i].is_some());
         }
-        Self { sum, cnt, window }
+        Self { sum, cnt }
     }
-    /// Mean residual over samples whose ω̇ window ends before `i` (causal).
-    fn offset(&self, i: usize) -> Option<[f64; 3]> {
+    /// Mean residual over the `window` samples whose ω̇ window ends before `i` (causal).
+    fn offset(&self, i: usize, window: usize) -> Option<[f64; 3]> {
         let end = i.checked_sub(tol::DIFF_HALF_WINDOW)?;
-        let start = end.saturating_sub(self.window);
+        let start = end.saturating_sub(window);
         let n = self.cnt[end] - self.cnt[start];
-        (n * 2 >= self.window).then(|| {
+        (n * 2 >= window).then(|| {
             let s = (self.sum[end] - self.sum[start]) * (1.0 / n as f64);
             [s.x(), s.y(), s.z()]
         })
@@ -176,12 +176,35 @@ impl Trim {
 /// Runs a predictor from every `(sample, mocap record)` start of `starts` (from
 /// [`start_samples`]); with the trim, starts without enough history are skipped.
 pub fn run(f: &Flight, pred: &Predictor, starts: &[(usize, usize)]) -> Result<Curve, SysidError> {
+    let trim = match pred {
+        Predictor::Model {
+            params,
+            trim: Some(_),
+            ..
+        } => Some(Trim::new(f, params)),
+        _ => None,
+    };
+    run_trimmed(f, pred, starts, trim.as_ref())
+}
+
+/// [`run`] with the flight's residual prefix sums `trim` already built (for the params
+/// of `pred`; used when `pred` has a trim window).
+fn run_trimmed(
+    f: &Flight,
+    pred: &Predictor,
+    starts: &[(usize, usize)],
+    trim: Option<&Trim>,
+) -> Result<Curve, SysidError> {
     let mut curve = vec![KErr::default(); tol::K_MAX];
     let (model, trim, swap) = match pred {
         Predictor::ConstantVelocity => (None, None, None),
-        Predictor::Model { params, swap, trim } => (
+        Predictor::Model {
+            params,
+            swap,
+            trim: w,
+        } => (
             Some(Quadrotor::<f64>::new(params).map_err(|e| SysidError::Data(e.to_string()))?),
-            trim.map(|w| Trim::new(f, params, w)),
+            w.and_then(|w| Some((trim?, w))),
             *swap,
         ),
     };
@@ -197,8 +220,10 @@ pub fn run(f: &Flight, pred: &Predictor, starts: &[(usize, usize)]) -> Result<Cu
             motor_rpm: f.rpm[i],
         };
         let quad = match (&model, &trim, pred) {
-            (Some(_), Some(tr), Predictor::Model { params, .. }) => {
-                let Some(off) = tr.offset(i) else { continue };
+            (Some(_), Some((tr, w)), Predictor::Model { params, .. }) => {
+                let Some(off) = tr.offset(i, *w) else {
+                    continue;
+                };
                 let p = QuadrotorParams {
                     torque_offset: off,
                     ..(**params).clone()
@@ -267,6 +292,11 @@ pub fn select_trim_window(
     train: &[&Flight],
     params: &QuadrotorParams,
 ) -> Result<usize, SysidError> {
+    // The residuals and start samples do not depend on the window: one of each per flight.
+    let prepared: Vec<(Trim, Vec<(usize, usize)>)> = train
+        .iter()
+        .map(|f| (Trim::new(f, params), start_samples(f)))
+        .collect();
     let mut best: Option<(f64, usize)> = None;
     for &w in &tol::TRIM_WINDOWS {
         let pred = Predictor::Model {
@@ -275,8 +305,8 @@ pub fn select_trim_window(
             trim: Some(w),
         };
         let mut curves = Vec::new();
-        for f in train {
-            curves.push(run(f, &pred, &start_samples(f))?);
+        for (f, (trim, starts)) in train.iter().zip(&prepared) {
+            curves.push(run_trimmed(f, &pred, starts, Some(trim))?);
         }
         let pooled = pool(&curves.iter().collect::<Vec<_>>());
         let e = pooled[9].omega_rms();
