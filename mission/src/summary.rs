@@ -281,17 +281,7 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
     }
     // Tilt (body z axis direction) is what an IMU observes; yaw drifts without a heading
     // source, so the attitude RMS of the attitude-only filters is mostly yaw.
-    let tilt = |rows: &[crate::replay::Row]| {
-        let ez = linalg::Vector3::new(0.0, 0.0, 1.0);
-        let sq: f64 = rows
-            .iter()
-            .map(|x| {
-                let c = x.q.rotate(&ez).dot(&x.ref_q.rotate(&ez)).clamp(-1.0, 1.0);
-                c.acos().powi(2)
-            })
-            .sum();
-        (sq / rows.len().max(1) as f64).sqrt().to_degrees()
-    };
+    let tilt = crate::replay::tilt_rms_deg;
     let mut t = format!("vs on-board {:.2} deg", tilt(&r.vs_onboard));
     if !r.vs_mocap.is_empty() {
         t += &format!(", vs motion capture {:.2} deg", tilt(&r.vs_mocap));

@@ -6,8 +6,9 @@
 
 mod common;
 use estimators::MekfConfig;
-use linalg::Vector3;
-use mission::replay::{replay_mocap_settings, rms, MocapFusion, MocapSettings, Replay, Row};
+use mission::replay::{
+    replay_mocap_settings, rms, tilt_rms_deg, MocapFusion, MocapSettings, Replay,
+};
 use mission::tolerances as tol;
 
 const FLIGHTS: [&str; 5] = ["jana00", "jana01", "jana10", "jana20", "jana23"];
@@ -30,19 +31,6 @@ fn replays(fusion: MocapFusion) -> Option<Vec<(&'static str, Replay)>> {
             })
             .collect(),
     )
-}
-
-/// RMS angle between the body z axes (the tilt part of the attitude error) [deg].
-fn tilt_deg(rows: &[Row]) -> f64 {
-    let ez = Vector3::new(0.0, 0.0, 1.0);
-    let sq: f64 = rows
-        .iter()
-        .map(|x| {
-            let c = x.q.rotate(&ez).dot(&x.ref_q.rotate(&ez)).clamp(-1.0, 1.0);
-            c.acos().powi(2)
-        })
-        .sum();
-    (sq / rows.len().max(1) as f64).sqrt().to_degrees()
 }
 
 #[test]
@@ -92,7 +80,7 @@ fn position_only_tilt_no_worse_than_on_board_and_yaw_drift_reported() {
     };
     let mut worse = Vec::new();
     for (n, r) in &rs {
-        let (ours, onb) = (tilt_deg(&r.vs_mocap), tilt_deg(&r.onboard_vs_mocap));
+        let (ours, onb) = (tilt_rms_deg(&r.vs_mocap), tilt_rms_deg(&r.onboard_vs_mocap));
         let att = rms(&r.vs_mocap).unwrap().attitude_deg;
         println!("{n}: position-only tilt {ours:.3} deg (on-board {onb:.3}), attitude incl. yaw {att:.2} deg");
         if ours > onb {

@@ -78,6 +78,21 @@ pub fn rms(rows: &[Row]) -> Option<Rms> {
     })
 }
 
+/// RMS angle between the body z axes of estimate and reference over `rows`, degrees:
+/// the tilt (roll/pitch) part of the attitude error, which an IMU observes; yaw is left
+/// out. 0 without rows.
+pub fn tilt_rms_deg(rows: &[Row]) -> f64 {
+    let ez = Vector3::new(0.0, 0.0, 1.0);
+    let sq: f64 = rows
+        .iter()
+        .map(|x| {
+            let c = x.q.rotate(&ez).dot(&x.ref_q.rotate(&ez)).clamp(-1.0, 1.0);
+            c.acos().powi(2)
+        })
+        .sum();
+    (sq / rows.len().max(1) as f64).sqrt().to_degrees()
+}
+
 /// The result of a replay.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Replay {

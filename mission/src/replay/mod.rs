@@ -17,8 +17,9 @@ use flightlog::{Event, Log};
 use linalg::{Quaternion, Vector3};
 pub use mekf::{
     detect, flow_tof_config, replay_flow_tof, replay_flow_tof_vs_mocap, replay_mocap,
-    replay_mocap_settings, replay_mocap_with, rms, FlowMapping, MocapFusion, MocapSettings, Replay,
-    ReplayError, ReplayKind, Rms, Row, FLOW_STD_DEFAULT_DECK, LAB_MOCAP_STD_M,
+    replay_mocap_settings, replay_mocap_with, rms, tilt_rms_deg, FlowMapping, MocapFusion,
+    MocapSettings, Replay, ReplayError, ReplayKind, Rms, Row, FLOW_STD_DEFAULT_DECK,
+    LAB_MOCAP_STD_M,
 };
 use std::path::Path;
 
