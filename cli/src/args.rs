@@ -281,6 +281,23 @@ pub(crate) fn parse_scale3(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
+/// Parses "x,y,z" accelerometer biases [m/s²] (finite, each below 1 m/s² ≈ 0.1 g: a
+/// larger zero-g offset is a broken sensor or a wrong unit, not a calibration).
+pub(crate) fn parse_bias3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [a, b, c] if v.iter().all(|x| x.is_finite() && x.abs() < 1.0) => Ok([a, b, c]),
+        [_, _, _] => Err("each bias must be finite and below 1 m/s² in magnitude".into()),
+        _ => Err(format!(
+            "expected three comma-separated biases, got {}",
+            v.len()
+        )),
+    }
+}
+
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub(crate) enum Gains {
     /// `control::LeeGains::tuned()`.
@@ -318,6 +335,12 @@ pub(crate) struct ReplayArgs {
     /// sysid`'s gyro calibration; default none).
     #[arg(long, value_parser = parse_scale3)]
     pub(crate) gyro_scale: Option<[f64; 3]>,
+    /// Accelerometer calibration: per-axis bias "x,y,z" [m/s²] subtracted from the logged
+    /// accelerometer (from `rfr sysid`'s accelerometer bias). With it the MEKF uses the
+    /// whole calibrated specific force while flying (its horizontal part is the rotor
+    /// drag); without it only the body-z part, as the firmware does.
+    #[arg(long, value_parser = parse_bias3, allow_hyphen_values = true)]
+    pub(crate) acc_bias: Option<[f64; 3]>,
     /// Refuse a damaged log instead of replaying it up to its first damage.
     #[arg(long)]
     pub(crate) strict: bool,

@@ -184,6 +184,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
         position_std_m: a.mocap_std_mm * 1e-3,
         quat_std_rad: a.mocap_quat_std,
         gyro_scale: a.gyro_scale.unwrap_or([1.0; 3]),
+        acc_bias: a.acc_bias,
         strict: a.strict,
     };
     let r = mission::replay::run_with(&a.log, a.estimator, &opts)?;

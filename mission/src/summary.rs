@@ -214,11 +214,14 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
             "motion capture fused".to_string(),
             match (&r.mocap, r.kind) {
                 (Some(m), _) => {
-                    let g = if m.gyro_scale == [1.0; 3] {
+                    let mut g = if m.gyro_scale == [1.0; 3] {
                         String::new()
                     } else {
                         format!("; gyro scale {:?}", m.gyro_scale)
                     };
+                    if let Some(b) = m.acc_bias {
+                        g += &format!("; accelerometer bias {b:?} m/s², whole specific force used");
+                    }
                     match m.fusion {
                         crate::replay::MocapFusion::Pose => format!(
                             "pose: position (σ {} mm) + quaternion as attitude error (σ {:.1e} rad){g}",

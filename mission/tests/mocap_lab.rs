@@ -1,90 +1,146 @@
 //! `rfr replay` on the shared motion-capture flights as a lab runs it (the CLI's
 //! defaults: the full pose when the log has quaternions, positions with the lab's 1 mm
 //! std), compared at each pose before it is fused, against the on-board filter of the
-//! same flight at the same instants.
+//! same flight at the same instants. "Calibrated" replays subtract the accelerometer bias
+//! `rfr sysid` identifies from motion capture, fitted on the OTHER flights
+//! (leave-one-flight-out), and use the whole specific force (`rfr replay --acc-bias`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 use estimators::MekfConfig;
 use mission::replay::{
-    replay_mocap_settings, rms, tilt_rms_deg, MocapFusion, MocapSettings, Replay,
+    replay_mocap_settings, rms, tilt_rms_deg, MocapFusion, MocapSettings, Replay, Row,
 };
-use mission::tolerances as tol;
 
 const FLIGHTS: [&str; 5] = ["jana00", "jana01", "jana10", "jana20", "jana23"];
 
-fn replays(fusion: MocapFusion) -> Option<Vec<(&'static str, Replay)>> {
-    let dir = common::data_dir("motion-capture lab replay")?;
+/// Per flight, the accelerometer bias fitted on the other flights.
+fn loo_acc_bias(dir: &std::path::Path) -> Vec<[f64; 3]> {
+    let fl: Vec<sysid::flight::Flight> = FLIGHTS
+        .iter()
+        .map(|n| sysid::flight::Flight::load(&dir.join(n)).expect("flight"))
+        .collect();
+    (0..fl.len())
+        .map(|k| {
+            let train: Vec<&sysid::flight::Flight> = (fl.iter().enumerate())
+                .filter(|&(j, _)| j != k)
+                .map(|(_, f)| f)
+                .collect();
+            sysid::fit::accel_bias(&train).expect("bias").bias
+        })
+        .collect()
+}
+
+fn replays(fusion: MocapFusion, calibrated: bool) -> Option<Vec<(&'static str, Replay)>> {
+    let dir = common::data_dir("motion-capture lab replay")?.join("crazyflie/flights");
+    let bias = calibrated.then(|| loo_acc_bias(&dir));
     Some(
         FLIGHTS
             .iter()
-            .map(|n| {
-                let log =
-                    flightlog::Log::from_file(dir.join("crazyflie/flights").join(n)).expect("log");
-                let r = replay_mocap_settings(
-                    &log,
-                    &MekfConfig::default(),
-                    &MocapSettings::lab(fusion),
-                )
-                .expect("replay");
+            .enumerate()
+            .map(|(k, n)| {
+                let log = flightlog::Log::from_file(dir.join(n)).expect("log");
+                let s = MocapSettings {
+                    acc_bias: bias.as_ref().map(|b| b[k]),
+                    ..MocapSettings::lab(fusion)
+                };
+                let r = replay_mocap_settings(&log, &MekfConfig::default(), &s).expect("replay");
                 (*n, r)
             })
             .collect(),
     )
 }
 
+/// Rows of all flights together (pooled RMS).
+fn pooled(rs: &[(&str, Replay)], f: impl Fn(&Replay) -> &Vec<Row>) -> Vec<Row> {
+    rs.iter().flat_map(|(_, r)| f(r).iter().copied()).collect()
+}
+
 #[test]
 fn pose_fusion_attitude_within_a_degree_and_no_worse_than_on_board() {
-    let Some(rs) = replays(MocapFusion::Pose) else {
-        return;
-    };
-    for (n, r) in &rs {
-        let ours = rms(&r.vs_mocap).unwrap();
-        let onb = rms(&r.onboard_vs_mocap).unwrap();
-        println!(
-            "{n}: pose fusion attitude {:.3} deg, position {:.2} mm; on-board {:.3} deg, {:.2} mm",
-            ours.attitude_deg,
-            ours.position_m * 1e3,
-            onb.attitude_deg,
-            onb.position_m * 1e3
-        );
-        assert!(
-            ours.attitude_deg <= tol::POSE_REPLAY_ATTITUDE_DEG,
-            "{n}: {ours:?}"
-        );
-        assert!(
-            ours.attitude_deg <= onb.attitude_deg,
-            "{n}: {ours:?} vs {onb:?}"
-        );
+    for calibrated in [false, true] {
+        let Some(rs) = replays(MocapFusion::Pose, calibrated) else {
+            return;
+        };
+        for (n, r) in &rs {
+            let ours = rms(&r.vs_mocap).unwrap();
+            let onb = rms(&r.onboard_vs_mocap).unwrap();
+            println!(
+                "{n} (calibrated {calibrated}): pose fusion attitude {:.3} deg, position {:.3} mm; on-board {:.3} deg, {:.3} mm",
+                ours.attitude_deg,
+                ours.position_m * 1e3,
+                onb.attitude_deg,
+                onb.position_m * 1e3
+            );
+            assert!(
+                ours.attitude_deg <= mission::tolerances::POSE_REPLAY_ATTITUDE_DEG,
+                "{n}: {ours:?}"
+            );
+            assert!(
+                ours.attitude_deg <= onb.attitude_deg,
+                "{n}: {ours:?} vs {onb:?}"
+            );
+        }
     }
 }
 
 #[test]
-#[ignore = "goal not met: with pose fusion the position error before each pose is 1.1–2.6 mm vs the on-board filter's 1.0–1.9 mm (jana00 2.6 vs 1.9); position-only fusion meets it on jana01; see docs/estimation.md"]
+fn calibrated_pose_fusion_position_pooled_no_worse_than_on_board() {
+    // Over all poses of the five flights: the leave-one-flight-out accelerometer
+    // calibration brings the replay's position error below the on-board filter's, where
+    // the uncalibrated replay is above it (see the ignored per-flight goal below).
+    let Some(rs) = replays(MocapFusion::Pose, true) else {
+        return;
+    };
+    let ours = rms(&pooled(&rs, |r| &r.vs_mocap)).unwrap().position_m;
+    let onb = rms(&pooled(&rs, |r| &r.onboard_vs_mocap))
+        .unwrap()
+        .position_m;
+    println!(
+        "pooled: calibrated {:.3} mm, on-board {:.3} mm",
+        ours * 1e3,
+        onb * 1e3
+    );
+    assert!(ours <= onb, "pooled {ours} vs on-board {onb}");
+}
+
+#[test]
+#[ignore = "goal not met on jana10 (calibrated 1.140 mm vs on-board 1.034 mm; its own accelerometer bias is a fifth of the other flights', so the leave-one-out one overcorrects it); met on the other four; see docs/estimation.md"]
 fn pose_fusion_position_no_worse_than_on_board() {
-    let Some(rs) = replays(MocapFusion::Pose) else {
-        return;
-    };
-    for (n, r) in &rs {
-        let ours = rms(&r.vs_mocap).unwrap().position_m;
-        let onb = rms(&r.onboard_vs_mocap).unwrap().position_m;
-        assert!(ours <= onb, "{n}: {ours} vs on-board {onb}");
-    }
-}
-
-#[test]
-#[ignore = "goal not met on jana00 (tilt 1.925° vs on-board 1.874°) and jana01 (1.106° vs 0.845°; the on-board filter had the quaternion); met on jana10/20/23; yaw drift with positions only 1.4–10.5° RMS"]
-fn position_only_tilt_no_worse_than_on_board_and_yaw_drift_reported() {
-    let Some(rs) = replays(MocapFusion::Position) else {
+    let Some(rs) = replays(MocapFusion::Pose, true) else {
         return;
     };
     let mut worse = Vec::new();
     for (n, r) in &rs {
-        let (ours, onb) = (tilt_rms_deg(&r.vs_mocap), tilt_rms_deg(&r.onboard_vs_mocap));
-        let att = rms(&r.vs_mocap).unwrap().attitude_deg;
-        println!("{n}: position-only tilt {ours:.3} deg (on-board {onb:.3}), attitude incl. yaw {att:.2} deg");
+        let ours = rms(&r.vs_mocap).unwrap().position_m;
+        let onb = rms(&r.onboard_vs_mocap).unwrap().position_m;
+        println!(
+            "{n}: calibrated pose fusion position {:.3} mm, on-board {:.3} mm",
+            ours * 1e3,
+            onb * 1e3
+        );
         if ours > onb {
-            worse.push(format!("{n}: tilt {ours:.3} vs on-board {onb:.3}"));
+            worse.push(format!("{n}: {ours} vs on-board {onb}"));
+        }
+    }
+    assert!(worse.is_empty(), "{worse:?}");
+}
+
+#[test]
+#[ignore = "goal not met: calibrated, on jana01 (tilt 1.230° vs on-board 0.845°; the on-board filter had the quaternion, yaw drifts 10° without it) and jana10 (0.981° vs 0.729°, the leave-one-out bias overcorrects it); uncalibrated on jana00 (1.925° vs 1.874°) and jana01 (1.106°); yaw drift with positions only 1.3–10.5° RMS"]
+fn position_only_tilt_no_worse_than_on_board_and_yaw_drift_reported() {
+    let mut worse = Vec::new();
+    for calibrated in [false, true] {
+        let Some(rs) = replays(MocapFusion::Position, calibrated) else {
+            return;
+        };
+        for (n, r) in &rs {
+            let (ours, onb) = (tilt_rms_deg(&r.vs_mocap), tilt_rms_deg(&r.onboard_vs_mocap));
+            let att = rms(&r.vs_mocap).unwrap().attitude_deg;
+            println!("{n} (calibrated {calibrated}): position-only tilt {ours:.3} deg (on-board {onb:.3}), attitude incl. yaw {att:.2} deg");
+            if calibrated && ours > onb {
+                worse.push(format!("{n}: tilt {ours:.3} vs on-board {onb:.3}"));
+            }
         }
     }
     assert!(worse.is_empty(), "{worse:?}");

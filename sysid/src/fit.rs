@@ -362,3 +362,69 @@ pub fn gyro_calibration(flights: &[&Flight]) -> Result<GyroCalibration, SysidErr
         rms,
     })
 }
+
+/// Accelerometer bias from motion capture: the mean of `f_imu − q_mocap⁻¹ (p̈_mocap + g e_z)`
+/// per body axis over the airborne samples of all flights (`p̈` a central second
+/// difference of the interpolated mocap positions over ± [`tol::ACC_BIAS_DIFF_S`]).
+///
+/// A MEMS accelerometer has a zero-g offset of tens of mg (the BMI088's datasheet: ± 20
+/// mg typical) that the firmware does not calibrate (it measures the gyro bias and the
+/// accelerometer's scale at rest, not the offset). A filter that uses the horizontal
+/// specific force (the rotor drag it carries) needs it removed. What it cannot separate:
+/// while the thrust is along the body z axis, which on a quadrotor it almost always is,
+/// a horizontal offset looks the same as a tilt of the accelerometer against the marker
+/// frame (1° ≈ 0.17 m/s²), so the bias holds for the marker frame it was fitted in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccelBias {
+    /// Bias per body axis \[m/s²\] (subtract it from the accelerometer).
+    pub bias: [f64; 3],
+    /// Samples used.
+    pub n: usize,
+    /// RMS of the difference per axis before → after removing the bias \[m/s²\].
+    pub rms: [(f64, f64); 3],
+}
+
+/// Specific force implied by motion capture and measured by the accelerometer, body
+/// frames, at every airborne sample with mocap on both sides of the difference.
+fn specific_forces(f: &Flight) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    let h = tol::ACC_BIAS_DIFF_S;
+    (0..f.len())
+        .filter(|&i| f.airborne[i])
+        .filter_map(|i| {
+            let t = f.t[i];
+            let (pm, _) = f.mocap_at(t - h)?;
+            let (p0, q) = f.mocap_at(t)?;
+            let (pp, _) = f.mocap_at(t + h)?;
+            let acc = (pp - p0 * 2.0 + pm) * (1.0 / (h * h));
+            let fm = q.inverse_rotate(&(acc + Vector3::new(0.0, 0.0, crate::flight::G_FW)));
+            Some((fm, f.acc[i]))
+        })
+        .collect()
+}
+
+/// Fits the accelerometer bias on the flights' motion capture ([`AccelBias`]).
+pub fn accel_bias(flights: &[&Flight]) -> Result<AccelBias, SysidError> {
+    let s: Vec<_> = flights.iter().flat_map(|f| specific_forces(f)).collect();
+    if s.is_empty() {
+        return Err(SysidError::Data(
+            "no airborne sample with motion capture for the accelerometer bias".into(),
+        ));
+    }
+    let n = s.len() as f64;
+    let mut bias = [0.0; 3];
+    let mut rms = [(0.0, 0.0); 3];
+    for ax in 0..3 {
+        bias[ax] = s.iter().map(|(fm, fa)| fa[ax] - fm[ax]).sum::<f64>() / n;
+        let sq = |b: f64| {
+            s.iter()
+                .map(|(fm, fa)| (fa[ax] - b - fm[ax]).powi(2))
+                .sum::<f64>()
+        };
+        rms[ax] = ((sq(0.0) / n).sqrt(), (sq(bias[ax]) / n).sqrt());
+    }
+    Ok(AccelBias {
+        bias,
+        n: s.len(),
+        rms,
+    })
+}

@@ -81,3 +81,14 @@ pub const PWM_MAP_SPREAD_MAX: f64 = 0.05;
 /// The motor-voltage map must predict in-flight thrust within ±15 %: the stand's
 /// propellers and battery differ from the flight vehicle's (measured bias ≈ +9 %).
 pub const PWM_MAP_FLIGHT_TOL: f64 = 0.15;
+/// Half-span of the mocap second difference that gives the specific force for the
+/// accelerometer bias \[s\]: with 1 mm position quantisation, ± 50 ms keeps the per-sample noise
+/// ≈ 0.5 m/s², which averages out over the ≈ 10⁴ samples of a flight, while manoeuvres
+/// (≈ 1 s) are still resolved.
+pub const ACC_BIAS_DIFF_S: f64 = 0.05;
+/// The horizontal accelerometer bias identified from motion capture must lie in this band
+/// \[m/s²\]: above 0.05 it is far beyond the statistical error of the mean (≈ 0.5 m/s²
+/// per sample over ≈ 3·10⁴ samples: < 0.01), a real offset; the BMI088's zero-g offset is
+/// ± 20 mg typical (0.2 m/s² per axis, 0.28 horizontally), so beyond 0.3 a unit or frame
+/// error would be at work.
+pub const ACC_BIAS_HORIZONTAL_BAND: (f64, f64) = (0.05, 0.3);

@@ -186,3 +186,25 @@ fn gyro_z_scale_is_identified_from_motion_capture() {
         );
     }
 }
+
+#[test]
+fn accelerometer_bias_is_identified_from_motion_capture() {
+    // Every leave-one-out fit finds a horizontal offset within the sensor's zero-g band
+    // that lowers the horizontal specific-force mismatch on its training flights.
+    let Some(id) = common::ident() else { return };
+    assert_eq!(id.accel_loo.len(), id.flights.len());
+    for (name, b) in std::iter::once(&("all".to_string(), id.accel.clone())).chain(&id.accel_loo) {
+        let h = b.bias[0].hypot(b.bias[1]);
+        assert!(
+            h > tol::ACC_BIAS_HORIZONTAL_BAND.0 && h < tol::ACC_BIAS_HORIZONTAL_BAND.1,
+            "{name}: horizontal bias {h} m/s²"
+        );
+        for ax in 0..2 {
+            assert!(
+                b.rms[ax].1 < b.rms[ax].0,
+                "{name} axis {ax}: {:?}",
+                b.rms[ax]
+            );
+        }
+    }
+}

@@ -263,6 +263,12 @@ pub struct MocapSettings {
     /// Per-axis gyro scale applied to the logged gyro before it is fed (a calibration,
     /// e.g. the one `rfr sysid` identifies from motion capture; 1 = none).
     pub gyro_scale: [f64; 3],
+    /// Accelerometer calibration: the bias per body axis \[m/s²\] (the zero-g offset
+    /// `rfr sysid` identifies from motion capture), subtracted from the logged
+    /// accelerometer. With it the filter uses the whole calibrated specific force while
+    /// flying (its horizontal part is the rotor drag); without it (`None`) only the body
+    /// z part, as the firmware does ([`MekfConfig::thrust_only_when_flying`]).
+    pub acc_bias: Option<[f64; 3]>,
 }
 
 impl MocapSettings {
@@ -274,6 +280,7 @@ impl MocapSettings {
             position_std_m: MOCAP_STD_M,
             quat_std_rad: MOCAP_QUAT_STD_RAD,
             gyro_scale: [1.0; 3],
+            acc_bias: None,
         }
     }
 
@@ -352,21 +359,25 @@ fn feed_imu(
     t: u64,
     gai: (&[&[f64]; 3], &[&[f64]; 3], usize),
 ) {
-    feed_imu_scaled(f, out, last_imu, t, gai, [1.0; 3]);
+    feed_imu_scaled(f, out, last_imu, t, gai, ([1.0; 3], None));
 }
 
-/// [`feed_imu`] with the gyro multiplied by `scale` per axis (×1 leaves it bit-equal).
+/// [`feed_imu`] with the gyro multiplied by `scale` per axis (×1 leaves it bit-equal)
+/// and `bias` \[m/s²\] subtracted from the accelerometer (`None` leaves it untouched).
 fn feed_imu_scaled(
     f: &mut Mekf<f64>,
     out: &mut Replay,
     last_imu: &mut Option<u64>,
     t: u64,
     (g, a, i): (&[&[f64]; 3], &[&[f64]; 3], usize),
-    scale: [f64; 3],
+    (scale, bias): ([f64; 3], Option<Vector3<f64>>),
 ) {
     if let Some(tp) = *last_imu {
         let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]]);
-        let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
+        let mut s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
+        if let Some(b) = bias {
+            s -= b;
+        }
         if f.add_imu(&w, &s, micros(t, tp)).is_err() {
             out.skipped = out.skipped.saturating_add(1);
         }
@@ -644,7 +655,12 @@ pub fn replay_mocap_settings(
     let before = |t: u64| ff.timestamps.partition_point(|&s| s <= t).saturating_sub(1);
     let (p0, q0) = mocap(0);
     let (_, v0, _) = onboard.at(before(t0));
-    let mut f = Mekf::new(*config, p0, q0)?;
+    let bias = settings.acc_bias.map(|b| Vector3::new(b[0], b[1], b[2]));
+    let config = MekfConfig {
+        thrust_only_when_flying: config.thrust_only_when_flying && bias.is_none(),
+        ..*config
+    };
+    let mut f = Mekf::new(config, p0, q0)?;
     f.set_velocity_body(&q0.inverse_rotate(&v0))?;
     let mut out = Replay::default();
     let (mut last_imu, mut last_pose_t) = (None::<u64>, 0u64);
@@ -679,7 +695,7 @@ pub fn replay_mocap_settings(
                 &mut last_imu,
                 t,
                 (&g, &a, i),
-                settings.gyro_scale,
+                (settings.gyro_scale, bias),
             );
             out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
         }

@@ -60,6 +60,9 @@ pub struct ReplayOptions {
     pub quat_std_rad: f64,
     /// Per-axis gyro calibration (scale) applied before the filter.
     pub gyro_scale: [f64; 3],
+    /// Accelerometer calibration (bias per axis, m/s²); with it the MEKF uses the whole
+    /// calibrated specific force ([`MocapSettings::acc_bias`]).
+    pub acc_bias: Option<[f64; 3]>,
     /// Refuse a damaged log instead of reading it up to its first damage.
     pub strict: bool,
 }
@@ -71,6 +74,7 @@ impl Default for ReplayOptions {
             position_std_m: LAB_MOCAP_STD_M,
             quat_std_rad: mekf::MOCAP_QUAT_STD_RAD,
             gyro_scale: [1.0; 3],
+            acc_bias: None,
             strict: true,
         }
     }
@@ -176,6 +180,7 @@ fn run_log(
                         position_std_m: options.position_std_m,
                         quat_std_rad: options.quat_std_rad,
                         gyro_scale: options.gyro_scale,
+                        acc_bias: options.acc_bias,
                         ..MocapSettings::lab(fusion)
                     };
                     settings = Some(s);

@@ -89,6 +89,26 @@ pub fn identification_markdown(id: &Identification) -> String {
         );
     }
     let _ = writeln!(s, "\nThe z scale comes almost entirely from the continuously yawing flight (jana01, ≈ 110°/s for most of the flight): its gyro z integrates to less yaw than motion capture sees. x and y turn only back and forth by a few degrees, so their sums of |rotation| are mostly small swings and their scales are weakly determined. `rfr replay` applies `s` as a calibration.");
+    let a = &id.accel;
+    let _ = writeln!(s, "\n## Accelerometer bias from motion capture\n");
+    let _ = writeln!(s, "`b = mean(f_imu − q_mocap⁻¹ (p̈_mocap + g e_z))` per body axis over {} airborne samples (p̈ a central second difference of the mocap positions over ± {:.0} ms). A horizontal zero-g offset and a tilt of the accelerometer against the marker frame look the same while the thrust is along body z (1° ≈ 0.17 m/s²); the firmware calibrates neither. `rfr replay --acc-bias` subtracts it and then lets the MEKF use the whole specific force (its horizontal part is the rotor drag) instead of the body-z part only.\n", a.n, tol::ACC_BIAS_DIFF_S * 1e3);
+    let _ = writeln!(s, "| fitted on | b_x [m/s²] | b_y [m/s²] | b_z [m/s²] | RMS x, y raw → calibrated [m/s²] |\n|---|---|---|---|---|");
+    let line = |s: &mut String, name: &str, a: &crate::fit::AccelBias| {
+        let _ = writeln!(
+            s,
+            "| {name} | {:.3} | {:.3} | {:.3} | {:.3}, {:.3} → {:.3}, {:.3} |",
+            a.bias[0], a.bias[1], a.bias[2], a.rms[0].0, a.rms[1].0, a.rms[0].1, a.rms[1].1
+        );
+    };
+    line(&mut s, "all flights", a);
+    for (f, b) in &id.accel_loo {
+        line(&mut s, &format!("all but {f}"), b);
+    }
+    for f in &id.flights {
+        if let Ok(b) = crate::fit::accel_bias(&[f]) {
+            line(&mut s, &format!("{} alone", f.name), &b);
+        }
+    }
     let _ = writeln!(s, "\n## Aerodynamic terms (all flights)\n");
     let a = &id.all;
     let _ = writeln!(

@@ -44,6 +44,11 @@ pub struct Identification {
     pub flights: Vec<Flight>,
     /// Gyro scale and bias from motion capture (all flights).
     pub gyro: fit::GyroCalibration,
+    /// Accelerometer bias from motion capture (all flights).
+    pub accel: fit::AccelBias,
+    /// Accelerometer bias from motion capture per flight, fitted on the other flights
+    /// (leave-one-flight-out; (flight, bias)).
+    pub accel_loo: Vec<(String, fit::AccelBias)>,
     /// One line per log that was skipped or read only up to its damage.
     pub notes: Vec<String>,
 }
@@ -130,6 +135,17 @@ pub fn identify_with(data: &Path, strict: bool) -> Result<Identification, SysidE
         .map(|f| (f.name.clone(), fit::torque_gain(f, &base, all.kf)))
         .collect();
     let gyro = fit::gyro_calibration(&refs)?;
+    let accel = fit::accel_bias(&refs)?;
+    let mut accel_loo = Vec::new();
+    if flights.len() > 1 {
+        for (k, test) in flights.iter().enumerate() {
+            let train: Vec<&Flight> = (flights.iter().enumerate())
+                .filter(|&(j, _)| j != k)
+                .map(|(_, f)| f)
+                .collect();
+            accel_loo.push((test.name.clone(), fit::accel_bias(&train)?));
+        }
+    }
     let params = all.params(&base);
     params
         .validate()
@@ -137,6 +153,8 @@ pub fn identify_with(data: &Path, strict: bool) -> Result<Identification, SysidE
     Ok(Identification {
         notes,
         gyro,
+        accel,
+        accel_loo,
         stand_kf,
         pwm,
         hover,
