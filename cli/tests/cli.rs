@@ -366,6 +366,46 @@ fn replay_compares_with_onboard_and_mocap_on_the_real_logs() {
 }
 
 #[test]
+fn replay_applies_an_accelerometer_calibration_and_says_so() {
+    let Some(data) = data_dir("replay_applies_an_accelerometer_calibration_and_says_so") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let log = data.join("crazyflie/flights/jana00").display().to_string();
+    let out = dir.path().display().to_string();
+    // The bias `rfr sysid` fits on the other four flights (docs/sysid.md).
+    let r = rfr(&[
+        "replay",
+        &log,
+        "--acc-bias",
+        "0.146,-0.079,-0.002",
+        "--out",
+        &out,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        text.contains("accelerometer bias [0.146, -0.079, -0.002] m/s², whole specific force used"),
+        "{text}"
+    );
+    let calibrated = numbers_on(&text, "RMS vs motion capture")[1];
+    let r = rfr(&["replay", &log, "--out", &out]);
+    let plain = numbers_on(&String::from_utf8_lossy(&r.stdout), "RMS vs motion capture")[1];
+    assert!(
+        calibrated < plain,
+        "position {calibrated} mm vs uncalibrated {plain} mm"
+    );
+    // A bias beyond any accelerometer's zero-g offset is refused in one line.
+    let r = rfr(&["replay", &log, "--acc-bias", "2,0,0", "--out", &out]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("below 1 m/s²") && err.lines().count() == 1,
+        "{err}"
+    );
+}
+
+#[test]
 fn validate_takes_a_single_log() {
     let Some(data) = data_dir("validate_takes_a_single_log") else {
         return;
