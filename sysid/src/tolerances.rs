@@ -31,8 +31,7 @@ pub const SWAP: (usize, usize) = (1, 2);
 /// unswapped one for the identified model (validation goal) and below it for the naive model.
 pub const SWAP_RATIO: f64 = 1.5;
 /// Trim window of a one-log validation \[samples\]: with no other flights to choose it
-/// on, the value leave-one-flight-out chose for most of the shared flights (25 for four,
-/// 50 for the continuously yawing one; 50 is the more conservative).
+/// on, the value leave-one-flight-out chooses for every one of the five shared flights.
 pub const TRIM_WINDOW_ONE_LOG: usize = 50;
 /// Candidate time constants of the PWM → rpm lag used to reconstruct a broken rpm
 /// channel \[s\]: 0 (static map) to 150 ms in 10 ms steps; the healthy motors of the

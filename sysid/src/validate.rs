@@ -277,9 +277,25 @@ fn run_trimmed(
     Ok(curve)
 }
 
+/// The largest ratio, model over constant velocity, of the validation goals on one
+/// flight: angular velocity at k = 10, rotation at k = [`tol::K_MAX`], velocity at every
+/// k ≥ 2 (below 1 meets them all). NaN where a curve has no samples.
+pub fn goal_ratio(model: &Curve, constant_velocity: &Curve) -> f64 {
+    let (m, c) = (model, constant_velocity);
+    let k = tol::K_MAX - 1;
+    let mut r = (m[9].omega_rms() / c[9].omega_rms()).max(m[k].rot_rms() / c[k].rot_rms());
+    for k in 1..tol::K_MAX {
+        r = r.max(m[k].vel_rms() / c[k].vel_rms());
+    }
+    r
+}
+
 /// Chooses the causal trim window on training flights only: the candidate of
-/// [`tol::TRIM_WINDOWS`] with the smallest pooled angular-velocity error at k = 10 over
-/// `train` with `params`. The flight being validated is never among `train`.
+/// [`tol::TRIM_WINDOWS`] that meets the validation goals on every flight of `train` with
+/// the largest margin — the smallest [`goal_ratio`], worst training flight first, with
+/// `params`. The flight being validated is never among `train`. Each flight counts once,
+/// whatever its length: pooling the samples instead lets the longest flight (the
+/// continuously yawing one, half of all samples) choose for the others.
 ///
 /// Why a short running window works: the torque the model misses (the offset of the
 /// centre of mass from the thrust centre, and the part of the rotor-drag moment that the
@@ -292,11 +308,14 @@ pub fn select_trim_window(
     train: &[&Flight],
     params: &QuadrotorParams,
 ) -> Result<usize, SysidError> {
-    // The residuals and start samples do not depend on the window: one of each per flight.
-    let prepared: Vec<(Trim, Vec<(usize, usize)>)> = train
-        .iter()
-        .map(|f| (Trim::new(f, params), start_samples(f)))
-        .collect();
+    // The residuals, start samples and constant-velocity curves do not depend on the
+    // window: one of each per flight.
+    let mut prepared = Vec::with_capacity(train.len());
+    for f in train {
+        let starts = start_samples(f);
+        let cv = run(f, &Predictor::ConstantVelocity, &starts)?;
+        prepared.push((Trim::new(f, params), starts, cv));
+    }
     let mut best: Option<(f64, usize)> = None;
     for &w in &tol::TRIM_WINDOWS {
         let pred = Predictor::Model {
@@ -304,14 +323,15 @@ pub fn select_trim_window(
             swap: None,
             trim: Some(w),
         };
-        let mut curves = Vec::new();
-        for (f, (trim, starts)) in train.iter().zip(&prepared) {
-            curves.push(run_trimmed(f, &pred, starts, Some(trim))?);
+        let mut worst = f64::NEG_INFINITY;
+        for (f, (trim, starts, cv)) in train.iter().zip(&prepared) {
+            let r = goal_ratio(&run_trimmed(f, &pred, starts, Some(trim))?, cv);
+            if r.is_finite() {
+                worst = worst.max(r);
+            }
         }
-        let pooled = pool(&curves.iter().collect::<Vec<_>>());
-        let e = pooled[9].omega_rms();
-        if e.is_finite() && best.is_none_or(|(b, _)| e < b) {
-            best = Some((e, w));
+        if worst.is_finite() && best.is_none_or(|(b, _)| worst < b) {
+            best = Some((worst, w));
         }
     }
     best.map(|(_, w)| w)

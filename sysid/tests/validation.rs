@@ -64,7 +64,6 @@ fn angular_velocity_error_at_k10_no_worse_than_constant_velocity() {
 }
 
 #[test]
-#[ignore = "goal not met on jana20 (0.584° vs const-vel 0.578°) and jana23 (0.647° vs 0.634°), the two flights whose rpm.m1 is reconstructed from PWM; met on the other three and pooled; see docs/validation.md"]
 fn rotation_error_at_k50_no_worse_than_constant_velocity() {
     let Some(all) = all_curves() else { return };
     for (flight, cs) in &all {
