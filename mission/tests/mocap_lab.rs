@@ -127,7 +127,7 @@ fn pose_fusion_position_no_worse_than_on_board() {
 }
 
 #[test]
-#[ignore = "goal not met: calibrated, on jana01 (tilt 1.230° vs on-board 0.845°; the on-board filter had the quaternion, yaw drifts 10° without it) and jana10 (0.981° vs 0.729°, the leave-one-out bias overcorrects it); uncalibrated on jana00 (1.925° vs 1.874°) and jana01 (1.106°); yaw drift with positions only 1.3–10.5° RMS"]
+#[ignore = "goal not met: calibrated, on jana01 (tilt 1.230° vs on-board 0.845°; the on-board filter had the quaternion, yaw drifts 10° without it) and jana10 (0.981° vs 0.729°, the leave-one-out bias overcorrects it); uncalibrated on jana00 (1.925° vs 1.874°) and jana01 (1.106°); yaw drift with positions only 1.0–10.5° RMS"]
 fn position_only_tilt_no_worse_than_on_board_and_yaw_drift_reported() {
     let mut worse = Vec::new();
     for calibrated in [false, true] {
