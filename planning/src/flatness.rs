@@ -14,11 +14,10 @@
 //!
 //! Derivatives: every unit vector `e = u/‖u‖` is differentiated exactly twice,
 //! `ė = (u̇ − (e·u̇) e)/‖u‖`, `ë = (ü − n̈ e − 2ṅ ė)/‖u‖` with `ṅ = e·u̇`,
-//! `n̈ = ė·u̇ + e·ü` (for `z_b`: `u = t`, `u̇ = jerk`, `ü = snap`). This gives `Ṙ` and `R̈`;
-//! then `RᵀṘ = ω̂` and `RᵀR̈ = ω̂² + (ω̇)^` give `ω` and `ω̇` from three entries each
-//! (`ω_x = −y_b·ż_b`, `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`; `ω̇_x = ω_yω_z − y_b·z̈_b`,
-//! `ω̇_y = x_b·z̈_b − ω_xω_z`, `ω̇_z = ω_xω_y − x_b·ÿ_b`), so `ẋ_b`, `ẍ_b` are never
-//! formed. Same result as the closed forms of Faessler, Franchi & Scaramuzza 2018
+//! `n̈ = ė·u̇ + e·ü` (for `z_b`: `u = t`, `u̇ = jerk`, `ü = snap`). `RᵀṘ = ω̂` gives `ω`
+//! from three entries (`ω_x = −y_b·ż_b`, `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`), and `ω̇` is
+//! their derivative (`vehicle::flat::body_acceleration`, the controller's formula too:
+//! `ẋ_b = ẏ_b × z_b + y_b × ż_b` is formed, `ẍ_b` never). Same result as the closed forms of Faessler, Franchi & Scaramuzza 2018
 //! (RA-L, "Differential flatness of quadrotor dynamics subject to rotor drag", Sec. IV,
 //! without drag), but also exact for ω_z — Mellinger & Kumar's `ω_z = ψ̇ z_W·z_B`
 //! belongs to their Z-X-Y Euler construction, not to the `x_c` one used here.
@@ -54,7 +53,7 @@
 
 use crate::poly4d::FlatOutput;
 use linalg::{Matrix3, Quaternion, Real, Vector3};
-use vehicle::flat::{body_rates, heading_axes, unit_derivs, UnitDerivs};
+use vehicle::flat::{body_acceleration, body_rates, heading_axes, unit_derivs, UnitDerivs};
 use vehicle::{Airframe, InverseX};
 
 /// Vehicle constants the flatness map needs. Build with [`Vehicle::new`] (validated)
@@ -371,13 +370,7 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
     let yb = y[0];
     let thrust_acc = z.n;
     let omega = body_rates(&xb, &yb, &y[1], &dzb);
-    // RᵀR̈ = ω̂² + (ω̇)^ and (ω̂²)ᵢⱼ = ωᵢωⱼ off the diagonal: entries (1,2), (0,2), (0,1).
-    let (wx, wy, wz) = (omega[0], omega[1], omega[2]);
-    let omega_dot = Vector3::new(
-        wy * wz - yb.dot(&ddzb),
-        xb.dot(&ddzb) - wx * wz,
-        wx * wy - xb.dot(&y[2]),
-    );
+    let omega_dot = body_acceleration(&xb, &yb, &y[1], &y[2], &zb, &dzb, &ddzb);
     let rotation = cols(&xb, &yb, &zb);
 
     let j = &vehicle.inertia;

@@ -10,8 +10,8 @@
 //! `ż_b = (j − (z_b·j) z_b)/‖t‖` (jerk j) and `z̈_b` from the snap.
 //!
 //! [`unit_derivs`] (a unit vector and its first two derivatives), [`heading_axes`] (the
-//! regular construction of `x_b`, `y_b` from `z_b` and the heading) and [`body_rates`]
-//! are the one construction of this map and of the fuller one in `planning::flatness`,
+//! regular construction of `x_b`, `y_b` from `z_b` and the heading), [`body_rates`] and
+//! [`body_acceleration`] are the one construction of this map and of the fuller one in `planning::flatness`,
 //! which adds the fallbacks for the singular cases, thrust, torques and motor forces.
 //!
 //! Cannot do: free fall (`‖t‖ ≈ 0`) or `z_b ∥ x_c` (heading undefined): returns `None`;
@@ -123,6 +123,28 @@ pub fn body_rates<T: Real>(
     Vector3::new(-y.dot(dz), x.dot(dz), -x.dot(dy))
 }
 
+/// Body angular acceleration from differentiating the three entries of [`body_rates`]:
+/// `ω̇_x = −(ẏ_b·ż_b + y_b·z̈_b)`, `ω̇_y = ẋ_b·ż_b + x_b·z̈_b`, `ω̇_z = −(ẋ_b·ẏ_b + x_b·ÿ_b)`
+/// with `ẋ_b = ẏ_b × z_b + y_b × ż_b` (from `x_b = y_b × z_b`, which every construction
+/// here satisfies, the fallbacks of `planning::flatness` included).
+#[inline(always)]
+pub fn body_acceleration<T: Real>(
+    x: &Vector3<T>,
+    y: &Vector3<T>,
+    dy: &Vector3<T>,
+    ddy: &Vector3<T>,
+    z: &Vector3<T>,
+    dz: &Vector3<T>,
+    ddz: &Vector3<T>,
+) -> Vector3<T> {
+    let dx = dy.cross(z) + y.cross(dz);
+    Vector3::new(
+        -(dy.dot(dz) + y.dot(ddz)),
+        dx.dot(dz) + x.dot(ddz),
+        -(dx.dot(dy) + x.dot(ddy)),
+    )
+}
+
 /// ‖a + g e₃‖ \[m/s²\] and ‖z_b × x_c‖ at or below which [`flat_attitude`] returns
 /// `None` (`planning::flatness` has its own, larger thresholds and fallbacks there).
 const MIN_NORM: f64 = 1e-6;
@@ -162,17 +184,10 @@ pub fn flat_attitude_sc<T: Real>(
     let zb = unit_derivs(&t, jerk, &s, min)?;
     let HeadingAxes { x, y, dy, ddy } = heading_axes(&zb, sin_cos_yaw, yaw_rate, yaw_acc, min)?;
     let (z, dz, ddz) = (zb.e, zb.de, zb.dde);
-    let dx = dy.cross(&z) + y.cross(&dz);
 
     let w = body_rates(&x, &y, &dy, &dz);
-    // ω̇ from differentiating the three entries of ω (`planning::flatness` takes the
-    // same quantity from RᵀR̈ = ω̂² + (ω̇)^ instead; the two round differently).
     let dw = if snap.is_some() {
-        Vector3::new(
-            -(dy.dot(&dz) + y.dot(&ddz)),
-            dx.dot(&dz) + x.dot(&ddz),
-            -(dx.dot(&dy) + x.dot(&ddy)),
-        )
+        body_acceleration(&x, &y, &dy, &ddy, &z, &dz, &ddz)
     } else {
         zero
     };
