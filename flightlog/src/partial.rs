@@ -15,6 +15,18 @@ pub struct Damage {
     pub error: LogError,
 }
 
+/// `damaged at byte N (why); read the M records before it`: the one wording of every
+/// warning about a log read up to its damage (callers put the file name in front).
+impl std::fmt::Display for Damage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "damaged at byte {} ({}); read the {} records before it",
+            self.offset, self.error, self.records_read
+        )
+    }
+}
+
 /// A log read up to its first damage.
 #[derive(Debug)]
 pub struct Partial {

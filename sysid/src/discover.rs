@@ -71,13 +71,7 @@ pub fn discover_flights_with(dir: &Path, strict: bool) -> Result<Discovered, Sys
             (part.log, part.damage)
         };
         if let Some(dmg) = damage {
-            d.warnings.push((
-                p.clone(),
-                format!(
-                    "damaged at byte {}: {}; using the {} records before it",
-                    dmg.offset, dmg.error, dmg.records_read
-                ),
-            ));
+            d.warnings.push((p.clone(), dmg.to_string()));
         }
         let name = p.file_name().map_or_else(
             || "flight".to_string(),

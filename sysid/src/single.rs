@@ -157,15 +157,7 @@ pub fn validate_log(
         (flightlog::Log::from_file(path).with_context(cant)?, None)
     } else {
         let p = flightlog::Log::from_file_partial(path).with_context(cant)?;
-        let w = p.damage.map(|d| {
-            format!(
-                "{}: damaged at byte {} ({}); using the {} records before it",
-                path.display(),
-                d.offset,
-                d.error,
-                d.records_read
-            )
-        });
+        let w = p.damage.map(|d| format!("{}: {d}", path.display()));
         (p.log, w)
     };
     let name = path.file_name().map_or_else(

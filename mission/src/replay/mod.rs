@@ -81,38 +81,26 @@ pub fn read_log_partial(path: &Path, strict: bool) -> Result<(Log, Option<String
     if strict {
         return Ok((read_log(path)?, None));
     }
-    let p = Log::from_file_partial(path).map_err(|e| {
-        let named = e.to_string().contains(&path.display().to_string());
-        let e = anyhow::Error::new(e);
-        if named {
-            e
-        } else {
-            e.context(format!("cannot read log {}", path.display()))
-        }
-    })?;
-    let w = p.damage.map(|d| {
-        format!(
-            "{}: damaged at byte {} ({}); replaying the {} records before it",
-            path.display(),
-            d.offset,
-            d.error,
-            d.records_read
-        )
-    });
+    let p = Log::from_file_partial(path).map_err(|e| name_path(e, path))?;
+    let w = p.damage.map(|d| format!("{}: {d}", path.display()));
     Ok((p.log, w))
 }
 
 /// Reads a uSD log; the error names the path once (the reader's I/O errors already do).
 pub fn read_log(path: &Path) -> Result<Log> {
-    Log::from_file(path).map_err(|e| {
-        let named = e.to_string().contains(&path.display().to_string());
-        let e = anyhow::Error::new(e);
-        if named {
-            e
-        } else {
-            e.context(format!("cannot read log {}", path.display()))
-        }
-    })
+    Log::from_file(path).map_err(|e| name_path(e, path))
+}
+
+/// `e` with `cannot read log <path>` as its context, unless its message names the path
+/// already.
+fn name_path(e: flightlog::LogError, path: &Path) -> anyhow::Error {
+    let named = e.to_string().contains(&path.display().to_string());
+    let e = anyhow::Error::new(e);
+    if named {
+        e
+    } else {
+        e.context(format!("cannot read log {}", path.display()))
+    }
 }
 
 /// Replays the log at `path` through `estimator` (`Truth` is refused: there is no
