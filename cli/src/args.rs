@@ -2,7 +2,7 @@
 //! parsers of the compound values. What each subcommand does is in `main.rs`.
 
 use clap::{Args, Parser, Subcommand};
-use mission::flight::{self, EstimatorKind};
+use mission::flight::{self, EstimatorKind, FlightCodeKind};
 use mission::scenario;
 use std::path::PathBuf;
 
@@ -100,6 +100,10 @@ pub(crate) struct FlyArgs {
     /// Estimator feeding the controller.
     #[arg(long, value_enum, default_value_t = EstimatorKind::Mekf)]
     pub(crate) estimator: EstimatorKind,
+    /// Flight code: the stack built for the host (SI calls) or the firmware's C ABI run
+    /// on the host (its queue, units and rates; MEKF only).
+    #[arg(long, value_enum, default_value_t = FlightCodeKind::Host)]
+    pub(crate) flight_code: FlightCodeKind,
     /// Vehicle parameter file (TOML, as written by `rfr sysid`); default: Crazyflie 2.1 stock.
     #[arg(long)]
     pub(crate) params: Option<PathBuf>,

@@ -28,7 +28,7 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         gains: gains(a.gains),
         faults: a.faults.faults(),
     };
-    let flight = flight::fly(&m, &cfg)?;
+    let flight = flight::fly_on(&m, &cfg, a.flight_code)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;

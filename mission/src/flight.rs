@@ -241,10 +241,35 @@ fn plant_params(c: &FlightConfig) -> Result<QuadrotorParams> {
     Ok(p)
 }
 
+/// Which build of the flight code a mission flies.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum FlightCodeKind {
+    /// The flight stack built for the host, called in SI units ([`HostFlightCode`]).
+    #[default]
+    Host,
+    /// The firmware's C ABI on the host: its queue, units, rates and parameters
+    /// ([`crate::firmware_abi::AbiFlightCode`]; MEKF only).
+    Abi,
+}
+
 /// Flies `mission` with `config` and the host flight code ([`HostFlightCode`]); never
 /// panics on bad parameters (typed error instead).
 pub fn fly(mission: &Mission, config: &FlightConfig) -> Result<Flight> {
-    fly_with(mission, config, |x0| HostFlightCode::new(config, x0))
+    fly_on(mission, config, FlightCodeKind::Host)
+}
+
+/// [`fly`] with the flight code `kind`.
+///
+/// # Errors
+/// As [`fly_with`]; [`FlightCodeKind::Abi`] also refuses estimators other than the MEKF.
+pub fn fly_on(mission: &Mission, config: &FlightConfig, kind: FlightCodeKind) -> Result<Flight> {
+    match kind {
+        FlightCodeKind::Host => fly_with(mission, config, |x0| HostFlightCode::new(config, x0)),
+        FlightCodeKind::Abi => fly_with(mission, config, |x0| {
+            crate::firmware_abi::AbiFlightCode::new(config, x0)
+        }),
+    }
 }
 
 /// Flies `mission` with `config`'s plant, sensors and faults, and the flight code

@@ -5,6 +5,7 @@
 //!   the Lee controller and the mixer (f32, as on the STM32F405), the log of the flight;
 //! * [`flight_code`] — the flight code behind one interface ([`flight_code::FlightCode`]:
 //!   sensor readings in, motor command out), with the host build of the flight stack;
+//! * [`firmware_abi`] — the same interface over the firmware's C ABI, run on the host;
 //! * [`closed_loop`] — the same loop with perfect state and the controller in f32 or
 //!   f64, step by step (the closed-loop tests and figures);
 //! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
@@ -13,12 +14,14 @@
 //! * [`summary`] — the summary tables `rfr` prints;
 //! * [`replay`] — Crazyflie uSD logs replayed through every estimator.
 //!
-//! `std` only: the flight code it drives (`control`, `estimators`, `planning`) stays
-//! `no_std`, and nothing here is flown.
+//! `std` only: the flight code it drives (`control`, `estimators`, `planning`,
+//! `firmware`) stays `no_std`, and nothing here is flown.
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+// `unsafe` only where the firmware's C ABI is called (`firmware_abi`).
+#![deny(unsafe_code)]
 
 pub mod closed_loop;
+pub mod firmware_abi;
 pub mod flight;
 pub mod flight_code;
 pub mod plan;

@@ -54,3 +54,9 @@ pub const FLOW_REPLAY_VS_INFLIGHT: (f64, f64) = (0.33, 3.0);
 pub const FLOW_REPLAY_ATTITUDE_DEG: f64 = 5.0;
 /// A log whose flow axes are swapped must drift at least this many times more.
 pub const FLOW_WRONG_AXES_FACTOR: f64 = 2.0;
+/// The built-in figure-8 flown by the firmware's C ABI (MEKF on flow + ToF, seed 1),
+/// tracking RMS (m). The host flight code's flight of the same mission tracks to
+/// 78.9 mm, almost all of it the flow-only filter's drift; the ABI's flight measured
+/// 71.5 mm. 0.10 m: the host's figure plus a quarter, so a broken queue, unit or rate
+/// (metres off within a second) fails while the two filters' drift may differ.
+pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
