@@ -6,10 +6,12 @@
 //! * [`flight_code`] — the flight code behind one interface ([`flight_code::FlightCode`]:
 //!   sensor readings in, motor command out), with the host build of the flight stack;
 //! * [`firmware_abi`] — the same interface over the firmware's C ABI, run on the host;
-//! * [`closed_loop`] — the same loop with perfect state and the controller in f32 or
+//! * [`closed_loop`] — the loop of [`flight`] with perfect state and the controller in f32 or
 //!   f64, step by step (the closed-loop tests and figures);
 //! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
 //!   CSV files, minimum-snap plans from TOML);
+//! * [`estimator_loop`] — the estimators on simulated sensors of an analytic truth (no
+//!   plant, no controller), scored by RMS errors and NEES;
 //! * [`sweep`] — Monte Carlo over seeds and perturbations;
 //! * [`summary`] — the summary tables `rfr` prints;
 //! * [`replay`] — Crazyflie uSD logs replayed through every estimator.
@@ -21,6 +23,7 @@
 #![deny(unsafe_code)]
 
 pub mod closed_loop;
+pub mod estimator_loop;
 pub mod firmware_abi;
 pub mod flight;
 pub mod flight_code;

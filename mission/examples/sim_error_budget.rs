@@ -1,20 +1,19 @@
 //! Error budget of the flow + ToF MEKF in the simulator: the sim-in-the-loop scenarios
-//! of `tests/sim_loop.rs` (20 seeds, one 7.28 s lap) with one cause of error changed at a
-//! time, to show what the position RMS is made of. Prints a table (docs/estimation.md).
+//! of `tests/estimator_sim_loop.rs` (`mission::estimator_loop`, 20 seeds, one 7.28 s lap)
+//! with one cause of error changed at a time, to show what the position RMS is made of.
+//! Prints a table (docs/estimation.md).
 //!
-//! `cargo run --release -p estimators --example sim_error_budget`
+//! `cargo run --release -p mission --example sim_error_budget`
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-use common::*;
 use estimators::MekfConfig;
+use mission::estimator_loop::*;
 
 const SEEDS: u64 = 20;
 
 fn row(name: &str, tr: Trajectory, cfg: MekfConfig<f64>, dur: f64, setup: &SimSetup) {
     let all: Vec<RunResult> = (0..SEEDS)
-        .map(|s| run_sim_with(tr, s, cfg, dur, false, setup))
+        .map(|s| run_sim_with(tr, s, cfg, dur, false, setup).unwrap())
         .collect();
     let m = |f: fn(&RunResult) -> f64| all.iter().map(f).sum::<f64>() / SEEDS as f64;
     println!(

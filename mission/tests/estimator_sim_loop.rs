@@ -1,11 +1,11 @@
-//! Simulator in the loop: the simulator's IMU, flow and ToF models (and motion capture in
-//! one scenario) at the Crazyflie's noise levels, analytic hover and figure-8 truth,
-//! 20 seeds each, one figure-8 lap (7.28 s, the length of the reference figure-8).
+//! Simulator in the loop of the estimators (`mission::estimator_loop`): the simulator's
+//! IMU, flow and ToF models (and motion capture in one scenario) at the Crazyflie's noise
+//! levels, analytic hover and figure-8 truth, 20 seeds each, one figure-8 lap (7.28 s,
+//! the length of the reference figure-8).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-use common::*;
 use estimators::tolerances as tol;
+use mission::estimator_loop::*;
 
 const SEEDS: u64 = 20;
 const DURATION: f64 = 7.28;
@@ -61,7 +61,7 @@ fn measure(
     setup: &SimSetup,
 ) -> Summary {
     let all: Vec<RunResult> = (0..SEEDS)
-        .map(|s| run_sim_with(tr, s, config, DURATION, with_mocap, setup))
+        .map(|s| run_sim_with(tr, s, config, DURATION, with_mocap, setup).unwrap())
         .collect();
     let mean = |f: fn(&RunResult) -> f64| all.iter().map(f).sum::<f64>() / all.len() as f64;
     let worst = |f: fn(&RunResult) -> f64| all.iter().map(f).fold(0.0, f64::max);
@@ -129,7 +129,11 @@ fn nees_detects_an_overconfident_filter() {
     };
     let m = SEEDS as f64;
     let nees = (0..SEEDS)
-        .map(|s| run_sim(Trajectory::Figure8, s, c, DURATION, false).nees_mean)
+        .map(|s| {
+            run_sim(Trajectory::Figure8, s, c, DURATION, false)
+                .unwrap()
+                .nees_mean
+        })
         .sum::<f64>()
         / m;
     let hi = chi2_quantile(9.0 * m, 1.959964) / m;

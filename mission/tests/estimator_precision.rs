@@ -1,11 +1,11 @@
-//! f32 against f64 over a long simulated run with the same inputs.
+//! The MEKF in f32 against f64 over a long simulated run with the same inputs (the
+//! analytic truth and sensors of `mission::estimator_loop`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-use common::*;
 use estimators::tolerances as tol;
 use estimators::{Mekf, MekfConfig};
 use linalg::{Quaternion, Vector3};
+use mission::estimator_loop::*;
 
 fn to_f32(c: &MekfConfig<f64>) -> MekfConfig<f32> {
     let f = |v: f64| v as f32;

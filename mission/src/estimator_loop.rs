@@ -1,12 +1,18 @@
-//! Shared helpers of the estimator integration tests: an analytic truth trajectory, the
-//! NEES, χ² bounds, RMS accumulators, the RFR_DATA lookup.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+//! Estimators in the loop of an analytic truth: no plant and no controller — smooth
+//! trajectories with their attitude from differential flatness, the simulator's IMU,
+//! flow, ToF and motion-capture models sampling them at the Crazyflie's rates, and the
+//! estimators (f64) on those samples, scored against the truth (RMS errors, NEES).
+//!
+//! [`truth`] gives the trajectory; [`run_sim_with`] one seeded run of the MEKF, Mahony
+//! and Madgwick on the same samples; [`nees`] and [`chi2_quantile`] the consistency
+//! check. The closed loop with a plant is [`crate::flight`].
 
+use anyhow::Result;
 use estimators::Mekf;
 use linalg::decomp::Cholesky;
 use linalg::{Matrix3, Quaternion, Vector3, Vector9};
-use std::path::PathBuf;
 
+/// Gravity of the analytic truth \[m/s²\].
 pub const G: f64 = 9.81;
 
 /// Truth at one instant: position, world velocity, world acceleration, attitude
@@ -14,10 +20,15 @@ pub const G: f64 = 9.81;
 /// yaw ψ(t)), body rate.
 #[derive(Clone, Copy, Debug)]
 pub struct Truth {
+    /// Position \[m\].
     pub p: Vector3<f64>,
+    /// Velocity, world \[m/s\].
     pub v: Vector3<f64>,
+    /// Acceleration, world \[m/s²\].
     pub a: Vector3<f64>,
+    /// Attitude, body → world.
     pub q: Quaternion<f64>,
+    /// Body rate \[rad/s\].
     pub omega: Vector3<f64>,
 }
 
@@ -26,9 +37,12 @@ impl Truth {
     pub fn specific_force(&self) -> Vector3<f64> {
         self.q.inverse_rotate(&(self.a + Vector3::new(0.0, 0.0, G)))
     }
+    /// Velocity in the body frame \[m/s\].
     pub fn velocity_body(&self) -> Vector3<f64> {
         self.q.inverse_rotate(&self.v)
     }
+    /// As the simulator's state (what its flow, ToF and mocap models read; motors at
+    /// rest).
     pub fn sim_state(&self) -> sim::QuadrotorState<f64> {
         sim::QuadrotorState {
             position: self.p,
@@ -99,6 +113,7 @@ fn attitude(a: &Vector3<f64>, yaw: f64) -> Matrix3<f64> {
     Matrix3::from_cols([xb.to_array(), yb.to_array(), zb.to_array()])
 }
 
+/// The truth of `tr` at time `t` \[s\] (ω by a central difference of the attitude).
 pub fn truth(tr: Trajectory, t: f64) -> Truth {
     let (p, v, a, yaw) = pva(tr, t);
     let r = attitude(&a, yaw);
@@ -133,11 +148,12 @@ pub fn error_state(f: &Mekf<f64>, t: &Truth) -> Vector9<f64> {
     e
 }
 
-/// Normalised estimation error squared `eᵀ P⁻¹ e`.
-pub fn nees(f: &Mekf<f64>, t: &Truth) -> f64 {
+/// Normalised estimation error squared `eᵀ P⁻¹ e`; `None` when P is not positive
+/// definite.
+pub fn nees(f: &Mekf<f64>, t: &Truth) -> Option<f64> {
     let e = error_state(f, t);
-    let c = Cholesky::new(f.covariance()).expect("P positive definite");
-    e.dot(&c.solve(&e))
+    let c = Cholesky::new(f.covariance())?;
+    Some(e.dot(&c.solve(&e)))
 }
 
 /// χ² quantile by the Wilson–Hilferty approximation (Wilson & Hilferty 1931; relative
@@ -145,32 +161,6 @@ pub fn nees(f: &Mekf<f64>, t: &Truth) -> f64 {
 pub fn chi2_quantile(k: f64, z: f64) -> f64 {
     let a = 2.0 / (9.0 * k);
     k * (1.0 - a + z * a.sqrt()).powi(3)
-}
-
-/// Root-mean-square accumulator.
-#[derive(Default, Clone, Copy, Debug)]
-pub struct Rms {
-    sum: f64,
-    n: usize,
-}
-impl Rms {
-    pub fn add(&mut self, sq: f64) {
-        self.sum += sq;
-        self.n += 1;
-    }
-    pub fn get(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            (self.sum / self.n as f64).sqrt()
-        }
-    }
-}
-
-/// `RFR_DATA` as a directory under the policy of [`testkit::data`]: `None` (print a skip
-/// reason) when unset; a failure when `CI` is set without it.
-pub fn data_dir(test: &str) -> Option<PathBuf> {
-    testkit::data_dir(test)
 }
 
 /// Flow noise of the simulated PMW3901 in model pixels. The firmware's std is 2 *raw
@@ -186,12 +176,19 @@ pub const MOCAP_STD: f64 = 1e-3;
 /// Result of one simulated run.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RunResult {
+    /// MEKF position error RMS \[m\] (sampled at 100 Hz).
     pub pos_rms: f64,
+    /// MEKF body-velocity error RMS \[m/s\].
     pub vel_rms: f64,
+    /// MEKF attitude error RMS \[deg\].
     pub att_rms_deg: f64,
+    /// Time-averaged NEES of the MEKF's 9-dof error state.
     pub nees_mean: f64,
+    /// Mahony attitude error RMS \[deg\].
     pub mahony_att_rms_deg: f64,
+    /// Madgwick attitude error RMS \[deg\].
     pub madgwick_att_rms_deg: f64,
+    /// Scalar measurements the MEKF fused.
     pub fused: u32,
 }
 
@@ -228,7 +225,9 @@ pub fn sim_config() -> estimators::MekfConfig<f64> {
 /// an initial error drawn from the filter's initial covariance.
 #[derive(Clone, Debug)]
 pub struct SimSetup {
+    /// The IMU model.
     pub imu: sim::sensors::ImuParams,
+    /// Flow noise \[model px\], simulated and assumed by the filter.
     pub flow_noise_px: f64,
     /// Initial error std (position, velocity, attitude) instead of the filter's own
     /// initial std; `None`: drawn from the filter's initial covariance.
@@ -246,13 +245,16 @@ impl Default for SimSetup {
 }
 
 /// [`run_sim_with`] in the default [`SimSetup`].
+///
+/// # Errors
+/// As [`run_sim_with`].
 pub fn run_sim(
     tr: Trajectory,
     seed: u64,
     config: estimators::MekfConfig<f64>,
     duration: f64,
     with_mocap: bool,
-) -> RunResult {
+) -> Result<RunResult> {
     run_sim_with(tr, seed, config, duration, with_mocap, &SimSetup::default())
 }
 
@@ -260,6 +262,9 @@ pub fn run_sim(
 /// flow (100 Hz) and ToF (40 Hz) models; MEKF, Mahony and Madgwick on the same
 /// samples. The initial filter error is drawn from the initial covariance (or
 /// `setup.init_error_std`).
+///
+/// # Errors
+/// A sensor model or an estimator refused its parameters or a sample.
 pub fn run_sim_with(
     tr: Trajectory,
     seed: u64,
@@ -267,19 +272,19 @@ pub fn run_sim_with(
     duration: f64,
     with_mocap: bool,
     setup: &SimSetup,
-) -> RunResult {
+) -> Result<RunResult> {
     use sim::sensors::{
         FlowParams, FlowSensor, Imu, Mocap, MocapParams, Rng, TofParams, TofReading, TofSensor,
     };
     let mocap_params = MocapParams::default();
-    let mut mocap = Mocap::<f64>::new(&mocap_params, 3 * seed + 4).unwrap();
-    let mut imu = Imu::<f64>::new(&setup.imu, 3 * seed + 1).unwrap();
+    let mut mocap = Mocap::<f64>::new(&mocap_params, 3 * seed + 4)?;
+    let mut imu = Imu::<f64>::new(&setup.imu, 3 * seed + 1)?;
     let flow_params = FlowParams {
         noise_std: setup.flow_noise_px,
         ..FlowParams::default()
     };
-    let mut flow = FlowSensor::<f64>::new(&flow_params, 3 * seed + 2).unwrap();
-    let mut tof = TofSensor::<f64>::new(&TofParams::default(), 3 * seed + 3).unwrap();
+    let mut flow = FlowSensor::<f64>::new(&flow_params, 3 * seed + 2)?;
+    let mut tof = TofSensor::<f64>::new(&TofParams::default(), 3 * seed + 3)?;
     let mut rng = Rng::new(1000 + seed);
     let t0 = truth(tr, 0.0);
     let c = &config;
@@ -297,12 +302,12 @@ pub fn run_sim_with(
     let ev = rng.gaussian3(sv);
     let ea = Vector3::new(rng.gaussian(srp), rng.gaussian(srp), rng.gaussian(syaw));
     let q0 = t0.q * Quaternion::exp(&(-ea));
-    let mut f = Mekf::new(config, t0.p - ep, q0).unwrap();
+    let mut f = Mekf::new(config, t0.p - ep, q0).map_err(refused("MEKF"))?;
     f.set_velocity_body(&(t0.velocity_body() - ev)).unwrap();
     let mut mahony = estimators::Mahony::<f64>::default();
-    mahony.set_attitude(q0).unwrap();
+    mahony.set_attitude(q0).map_err(refused("Mahony"))?;
     let mut madgwick = estimators::Madgwick::<f64>::default();
-    madgwick.set_attitude(q0).unwrap();
+    madgwick.set_attitude(q0).map_err(refused("Madgwick"))?;
     let dt = 0.001;
     let n = (duration / dt).round() as usize;
     let (mut pr, mut vr, mut ar, mut mr, mgr) = (
@@ -317,9 +322,14 @@ pub fn run_sim_with(
         let t = k as f64 * dt;
         let tr_k = truth(tr, t);
         let s = imu.sample(&tr_k.specific_force(), &tr_k.omega);
-        f.add_imu(&s.gyro, &s.accel, dt).unwrap();
-        mahony.update(&s.gyro, &s.accel, dt).unwrap();
-        madgwick.update(&s.gyro, &s.accel, dt).unwrap();
+        f.add_imu(&s.gyro, &s.accel, dt)
+            .map_err(refused("MEKF IMU sample"))?;
+        mahony
+            .update(&s.gyro, &s.accel, dt)
+            .map_err(refused("Mahony IMU sample"))?;
+        madgwick
+            .update(&s.gyro, &s.accel, dt)
+            .map_err(refused("Madgwick IMU sample"))?;
         let st = tr_k.sim_state();
         if let Some(r) = flow.poll(t, &st) {
             f.update_flow(r.dpixel[0], r.dpixel[1], setup.flow_noise_px, r.dt);
@@ -339,11 +349,12 @@ pub fn run_sim_with(
             ar.add(e.fixed_rows::<3, 6>().norm_squared());
             mr.add(mahony.attitude().angle_to(&tr_k.q).powi(2));
             mgr.add(madgwick.attitude().angle_to(&tr_k.q).powi(2));
-            nees_sum += nees(&f, &tr_k);
+            nees_sum += nees(&f, &tr_k)
+                .ok_or_else(|| anyhow::anyhow!("MEKF covariance not positive definite"))?;
             nees_n += 1;
         }
     }
-    RunResult {
+    Ok(RunResult {
         pos_rms: pr.get(),
         vel_rms: vr.get(),
         att_rms_deg: ar.get().to_degrees(),
@@ -351,5 +362,30 @@ pub fn run_sim_with(
         mahony_att_rms_deg: mr.get().to_degrees(),
         madgwick_att_rms_deg: mgr.get().to_degrees(),
         fused: f.stats().fused,
+    })
+}
+
+/// An estimator's refusal as an error.
+fn refused<E: core::fmt::Debug>(what: &'static str) -> impl Fn(E) -> anyhow::Error {
+    move |e| anyhow::anyhow!("{what} refused: {e:?}")
+}
+
+/// Root-mean-square accumulator.
+#[derive(Default, Clone, Copy, Debug)]
+struct Rms {
+    sum: f64,
+    n: usize,
+}
+impl Rms {
+    fn add(&mut self, sq: f64) {
+        self.sum += sq;
+        self.n += 1;
+    }
+    fn get(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            (self.sum / self.n as f64).sqrt()
+        }
     }
 }
