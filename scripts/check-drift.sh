@@ -13,7 +13,8 @@
 #               folders that it does not write, --backends on a byte that changes under
 #               another numerical back-end
 #   header      firmware/include/rfr.h — firmware/tests/header.rs (cbindgen)
-#   recording   firmware/stm32f405/src/cases/firmware_figure8.rs — firmware/tests/record_figure8.rs
+#   recording   firmware/stm32f405/src/cases/firmware_figure8.rs — mission/tests/record_figure8.rs
+#               (mission::recording)
 #   golden      firmware/stm32f405/src/golden.rs — firmware/stm32f405/src/bless.rs (host f32
 #               results of the on-target cases; after the recording, which is its input)
 #   estimators  mission/tests/golden/*.csv — mission/tests/real_data.rs (the estimator replays; needs RFR_DATA;
@@ -57,7 +58,7 @@ if on header; then
 fi
 if on recording; then
     part recording
-    cargo test -q -p firmware --test record_figure8
+    cargo test -q -p mission --test record_figure8
 fi
 if on golden; then
     part golden

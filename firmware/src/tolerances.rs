@@ -23,14 +23,3 @@ pub const ABI_VS_LIBRARY: Tolerance = Tolerance {
     value: 0.0,
     reason: "same f32 code path behind the ABI: bit-exact",
 };
-
-/// The simulated figure-8 the on-target replay's inputs are recorded from
-/// (`tests/record_figure8.rs`): rfr's Lee controller (tuned gains) on the true state of
-/// `sim`'s Crazyflie, 0.4 m × 0.2 m figure-8 in 4 s. After the first second (the start
-/// from hover with the reference already moving at 0.63 m/s) the closed-loop tests of
-/// `control` track such references within a few cm; 5 cm says the recording is a flight
-/// along the figure-8, not a crash (measured: 1.8 cm, printed by the test).
-pub const RECORDED_FIGURE8_TRACKING_M: Tolerance = Tolerance {
-    value: 0.05,
-    reason: "recorded flight follows the figure-8 after its first second",
-};

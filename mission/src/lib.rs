@@ -13,6 +13,8 @@
 //! * [`estimator_loop`] — the estimators on simulated sensors of an analytic truth (no
 //!   plant, no controller), scored by RMS errors and NEES;
 //! * [`sweep`] — Monte Carlo over seeds and perturbations;
+//! * [`recording`] — the figure-8 whose simulated sensors the on-target replay feeds
+//!   through the firmware (its own mode of the loop, kept for the committed recording);
 //! * [`summary`] — the summary tables `rfr` prints;
 //! * [`replay`] — Crazyflie uSD logs replayed through every estimator.
 //!
@@ -28,6 +30,7 @@ pub mod firmware_abi;
 pub mod flight;
 pub mod flight_code;
 pub mod plan;
+pub mod recording;
 pub mod replay;
 pub mod scenario;
 pub mod summary;

@@ -60,3 +60,10 @@ pub const FLOW_WRONG_AXES_FACTOR: f64 = 2.0;
 /// 71.5 mm. 0.10 m: the host's figure plus a quarter, so a broken queue, unit or rate
 /// (metres off within a second) fails while the two filters' drift may differ.
 pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
+/// The simulated figure-8 the on-target replay's inputs are recorded from
+/// (`recording::figure8`): rfr's Lee controller (tuned gains) on the true state of
+/// `sim`'s Crazyflie, 0.4 m × 0.2 m figure-8 in 4 s. After the first second (the start
+/// from hover with the reference already moving at 0.63 m/s) the closed-loop tests
+/// track such references within a few cm; 5 cm says the recording is a flight along the
+/// figure-8, not a crash (measured: 1.8 cm, printed by the test).
+pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;

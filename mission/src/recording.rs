@@ -1,19 +1,21 @@
-//! Records the input sequence of the on-target replay `firmware::figure8_replay`
-//! (`firmware/stm32f405/src/cases/firmware_figure8.rs`): a simulated Crazyflie flies one
+//! The recorder of the on-target replay's inputs (`firmware::figure8_replay` in
+//! `firmware/stm32f405/src/cases/firmware_figure8.rs`): a simulated Crazyflie flies one
 //! whole figure-8 (4 s) with rfr's Lee controller (f64, true state), and its simulated
-//! sensors (sim::sensors, seeded) are written in the firmware's queue units — gyro
+//! sensors (`sim::sensors`, seeded) are written in the firmware's queue units — gyro
 //! deg/s, accelerometer G (1 kHz), flow in raw counts after the deck driver's axis flip
 //! (100 Hz), ToF in m (40 Hz), motion-capture position (100 Hz).
 //!
-//! The recording is reproducible: this test regenerates it and fails when the committed
-//! file differs (a change in `sim`, `control` or here). To accept a change on purpose:
-//! `RFR_BLESS=1 cargo test -p firmware --test record_figure8`, then re-bless the
-//! runner's golden file (`RFR_BLESS=1 cargo test --lib --target <host>` in
-//! firmware/stm32f405). The simulation is f64 with the host's libm: another platform's
-//! libm could change the last digits (this check would say so). The reference
-//! (`figure8_reference`) is the same formula as the one the replay evaluates in f32.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! Its own mode of the closed loop, unlike [`crate::flight`] and
+//! [`crate::closed_loop`]: the plant steps first and the sensors sample the new state,
+//! then the controller runs on even ticks from tick 2 on (the hover command holds
+//! before), and its wrench is inverted exactly into motor forces clamped at zero (no
+//! mixer, no PWM). The replay needs plausible sensor data of a figure-8, not a flight
+//! of the firmware; the mode is kept as it is so the committed recording does not
+//! change. The simulation is f64 with the host's libm: another platform's libm could
+//! change the last digits (the check in `mission/tests/record_figure8.rs` would say
+//! so). [`figure8_reference`] is the formula the replay evaluates in f32.
 
+use anyhow::{anyhow, Context, Result};
 use control::{Config, LeeController, LeeGains, Params, Reference, Setpoint, VehicleState};
 use linalg::Vector3;
 use sim::sensors::{
@@ -21,17 +23,28 @@ use sim::sensors::{
 };
 use sim::{Integrator, MotorInput, Quadrotor, QuadrotorParams};
 use std::fmt::Write as _;
-use std::path::Path;
+
+/// A recording: the Rust source of `firmware_figure8.rs` and how well the recorded
+/// flight followed the figure-8.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    /// The file's text.
+    pub text: String,
+    /// Worst distance from the reference after the first second \[m\].
+    pub worst_tracking_m: f64,
+}
 
 /// 4 s at 1 kHz: one period of the figure-8.
-const TICKS: usize = 4000;
-/// Figure-8 amplitude (m), angular frequency (rad/s: 4 s period), height (m).
-const A: f64 = 0.4;
-const W: f64 = core::f64::consts::FRAC_PI_2;
-const Z: f64 = 0.5;
+pub const TICKS: usize = 4000;
+/// Figure-8 amplitude (m).
+pub const A: f64 = 0.4;
+/// Figure-8 angular frequency (rad/s: 4 s period).
+pub const W: f64 = core::f64::consts::FRAC_PI_2;
+/// Figure-8 height (m).
+pub const Z: f64 = 0.5;
 
 /// x = A sin ωt, y = A/2 sin 2ωt, z = Z: position, velocity, acceleration.
-fn figure8_reference(t: f64) -> [[f64; 3]; 3] {
+pub fn figure8_reference(t: f64) -> [[f64; 3]; 3] {
     let (s1, c1) = (W * t).sin_cos();
     let (s2, c2) = (2.0 * W * t).sin_cos();
     [
@@ -41,39 +54,13 @@ fn figure8_reference(t: f64) -> [[f64; 3]; 3] {
     ]
 }
 
-#[test]
-fn committed_recording_is_reproduced() {
-    let text = record();
-    let out = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("stm32f405")
-        .join("src")
-        .join("cases")
-        .join("firmware_figure8.rs");
-    if std::env::var_os("RFR_BLESS").is_some_and(|v| v == "1") {
-        std::fs::write(&out, text).unwrap();
-        return;
-    }
-    let have = std::fs::read_to_string(&out).unwrap_or_default();
-    let first_diff = have
-        .lines()
-        .zip(text.lines())
-        .position(|(a, b)| a != b)
-        .map_or(have.lines().count().min(text.lines().count()) + 1, |i| {
-            i + 1
-        });
-    assert!(
-        have == text,
-        "{} differs from a fresh recording (first difference at line {first_diff}): sim, \
-         control or the recorder changed. Review, then run `RFR_BLESS=1 cargo test -p \
-         firmware --test record_figure8` and re-bless the runner's golden file",
-        out.display()
-    );
-}
-
-/// The recording's text.
-fn record() -> String {
+/// Flies the recording's figure-8 and returns the recording.
+///
+/// # Errors
+/// A sensor model refused its parameters, or the simulation failed.
+pub fn figure8() -> Result<Recording> {
     let p = QuadrotorParams::crazyflie21_stock();
-    let quad = Quadrotor::<f64>::new(&p).unwrap();
+    let quad = Quadrotor::<f64>::new(&p).context("invalid plant")?;
     let mut x = quad.hover_state(Vector3::new(0.0, 0.0, Z));
     let mut lee = LeeController::new(
         LeeGains::<f64>::tuned(),
@@ -86,11 +73,10 @@ fn record() -> String {
             ..ImuParams::default()
         },
         1,
-    )
-    .unwrap();
-    let mut flow = FlowSensor::<f64>::new(&FlowParams::default(), 2).unwrap();
-    let mut tof = TofSensor::<f64>::new(&TofParams::default(), 3).unwrap();
-    let mut mocap = Mocap::<f64>::new(&MocapParams::default(), 4).unwrap();
+    )?;
+    let mut flow = FlowSensor::<f64>::new(&FlowParams::default(), 2)?;
+    let mut tof = TofSensor::<f64>::new(&TofParams::default(), 3)?;
+    let mut mocap = Mocap::<f64>::new(&MocapParams::default(), 4)?;
     let (mut imu_rows, mut flow_rows, mut tof_rows, mut pos_rows) =
         (String::new(), String::new(), String::new(), String::new());
     let mut u = quad.hover_command();
@@ -98,13 +84,17 @@ fn record() -> String {
     let mut worst = 0.0f64;
     for tick in 1..=TICKS {
         let t = tick as f64 * dt;
-        x = quad.step(&x, &u, dt, Integrator::Rk4).unwrap();
+        x = quad
+            .step(&x, &u, dt, Integrator::Rk4)
+            .map_err(|e| anyhow!("simulation failed at t = {t} s: {e:?}"))?;
         if t >= 1.0 {
             let [pr, _, _] = figure8_reference(t);
             worst = worst.max((x.position - Vector3::new(pr[0], pr[1], pr[2])).norm());
         }
         let sf = quad.specific_force(&x, &u);
-        let s = imu.poll(t, &sf, &x.omega).expect("IMU due every tick");
+        let s = imu
+            .poll(t, &sf, &x.omega)
+            .ok_or_else(|| anyhow!("no IMU sample at t = {t} s"))?;
         let d = 180.0 / core::f64::consts::PI;
         let g = 9.81;
         writeln!(
@@ -116,8 +106,7 @@ fn record() -> String {
             (s.accel[0] / g) as f32,
             (s.accel[1] / g) as f32,
             (s.accel[2] / g) as f32
-        )
-        .unwrap();
+        )?;
         if let Some(f) = flow.poll(t, &x) {
             // The deck's raw counts, then the driver's flip (accpx = −ΔY, accpy = −ΔX).
             let raw = f.to_deck_raw();
@@ -126,11 +115,10 @@ fn record() -> String {
                 flow_rows,
                 "    ({tick}, {px:?}, {py:?}, {:?}),",
                 f.dt as f32
-            )
-            .unwrap();
+            )?;
         }
         if let Some(TofReading::Range { distance, .. }) = tof.poll(t, &x) {
-            writeln!(tof_rows, "    ({tick}, {:?}),", distance as f32).unwrap();
+            writeln!(tof_rows, "    ({tick}, {:?}),", distance as f32)?;
         }
         if let Some(m) = mocap.poll(t, &x) {
             let q = m.position;
@@ -138,8 +126,7 @@ fn record() -> String {
                 pos_rows,
                 "    ({tick}, {:?}, {:?}, {:?}),",
                 q[0] as f32, q[1] as f32, q[2] as f32
-            )
-            .unwrap();
+            )?;
         }
         if tick % 2 == 0 {
             let [pr, vr, ar] = figure8_reference(t);
@@ -163,24 +150,16 @@ fn record() -> String {
             u = MotorInput::Force(f.map(|v| v.max(0.0)));
         }
     }
-    let tol = firmware::tolerances::RECORDED_FIGURE8_TRACKING_M;
-    println!("recorded flight: worst tracking error after 1 s {worst:.4} m");
-    assert!(
-        worst <= f64::from(tol.value),
-        "the recorded flight leaves the figure-8 ({worst:.3} m > {} m: {})",
-        tol.value,
-        tol.reason
-    );
     let n = |s: &str| s.lines().count();
-    format!(
+    let text = format!(
         "//! Recorded inputs of `firmware::figure8_replay`: {secs} s (one period) of a simulated\n\
          //! figure-8 (x = {A} sin({W:.6} t), y = {A}/2 sin(2·{W:.6} t), z = {Z} m; sim\n\
          //! crazyflie21_stock flown by rfr's Lee controller, tuned gains, true state), sensors\n\
          //! from sim::sensors with seeds 1 (IMU), 2 (flow), 3 (ToF), 4 (mocap).\n\
          //!\n\
-         //! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`, which\n\
-         //! fails when this file is stale (`RFR_BLESS=1 cargo test -p firmware --test\n\
-         //! record_figure8` rewrites it).\n\
+         //! GENERATED — do not edit. Generator: `mission::recording::figure8`, checked by\n\
+         //! `mission/tests/record_figure8.rs`, which fails when this file is stale\n\
+         //! (`RFR_BLESS=1 cargo test -p mission --test record_figure8` rewrites it).\n\
          //! Units as the firmware's queue: gyro deg/s, acc G, flow raw counts in body\n\
          //! axes, ToF m, position m.\n\
          #![allow(clippy::approx_constant, clippy::excessive_precision)]\n\n\
@@ -199,5 +178,9 @@ fn record() -> String {
         n(&tof_rows),
         n(&pos_rows),
         secs = TICKS / 1000,
-    )
+    );
+    Ok(Recording {
+        text,
+        worst_tracking_m: worst,
+    })
 }
