@@ -3,9 +3,9 @@
 //! crazyflie21_stock flown by rfr's Lee controller, tuned gains, true state), sensors
 //! from sim::sensors with seeds 1 (IMU), 2 (flow), 3 (ToF), 4 (mocap).
 //!
-//! GENERATED — do not edit. Generator: `firmware/tests/record_figure8.rs`, which
-//! fails when this file is stale (`RFR_BLESS=1 cargo test -p firmware --test
-//! record_figure8` rewrites it).
+//! GENERATED — do not edit. Generator: `mission::recording::figure8`, checked by
+//! `mission/tests/record_figure8.rs`, which fails when this file is stale
+//! (`RFR_BLESS=1 cargo test -p mission --test record_figure8` rewrites it).
 //! Units as the firmware's queue: gyro deg/s, acc G, flow raw counts in body
 //! axes, ToF m, position m.
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
