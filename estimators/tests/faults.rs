@@ -31,19 +31,15 @@ mod tol {
 
 const G: f32 = 9.81;
 
-/// A small deterministic generator (xorshift64*) for noise: no dependency, reproducible.
-struct Rng(u64);
+/// testkit's seeded generator with standard-normal draws (Box–Muller) for the noise.
+struct Rng(testkit::XorShift);
 impl Rng {
-    fn uniform(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 + 0.5) / (1u64 << 24) as f32
+    fn new(seed: u64) -> Self {
+        Self(testkit::XorShift::new(seed))
     }
-    /// Standard normal (Box–Muller).
     fn normal(&mut self) -> f32 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (core::f32::consts::TAU * v).cos()
+        let (u, v) = (self.0.uniform(), self.0.uniform());
+        ((-2.0 * u.ln()).sqrt() * (core::f64::consts::TAU * v).cos()) as f32
     }
 }
 
@@ -95,7 +91,7 @@ fn hover_imu(f: &mut Mekf<f32>, n: usize) {
 /// rad off level about random axes, and 80°…90° tilts; both ToF models.
 #[test]
 fn tof_update_finite_at_level_and_near_90_degrees_firmware_182() {
-    let mut rng = Rng(0x182);
+    let mut rng = Rng::new(0x182);
     let mut attitudes = vec![
         Quaternion::identity(),
         Quaternion::new(1.0, 1e-20, -1e-20, 0.3),
@@ -217,7 +213,7 @@ fn zero_or_non_unit_initial_quaternion_firmware_453() {
 fn outage_60_s() -> (Mekf<f32>, Vector3<f32>, Rng, f32) {
     let truth = Vector3::new(0.3f32, -0.2, 1.0);
     let mut f = Mekf::new(MekfConfig::<f32>::default(), truth, Quaternion::identity()).unwrap();
-    let mut rng = Rng(320);
+    let mut rng = Rng::new(320);
     for ms in 0..5000 {
         noisy_hover_imu(&mut f, &mut rng);
         if ms % 10 == 0 {
@@ -274,8 +270,9 @@ fn positioning_lost_60_s_stays_bounded_firmware_320() {
 /// the gate admits (`gate_sigma · σ_prior` on every axis). Found by this suite: the
 /// entry-wise covariance clamp left correlations above 1 (|P_xz| = 100 = P_zz with
 /// P_xx ≈ 1), so fused z scalars moved x by ≈10 m per update, while x/y — dead-reckoned
-/// ≈110 m away, beyond the gate at the capped covariance (5 · √100 = 50 m) — were gated
-/// for good. Fixed: the bound pass scales rows/columns (P stays positive semi-definite),
+/// ≈110 m away with the noise draws of the time, beyond the gate at the capped covariance
+/// (5 · √100 = 50 m) — were gated for good (testkit's draws give 21.5 m, still gated
+/// until the supervisor steps in). Fixed: the bound pass scales rows/columns (P stays positive semi-definite),
 /// and the supervisor re-initialises at the measured position once position scalars
 /// keep being gated. That re-initialisation is the one jump allowed: it is counted in
 /// `supervisor_resets` (exactly one here) and it moves the estimate onto the measurement
@@ -464,7 +461,7 @@ fn stuck_flow_on_the_ground_firmware_617() {
     )
     .unwrap();
     f.set_flying(false);
-    let mut rng = Rng(617);
+    let mut rng = Rng::new(617);
     for k in 0..10_000 {
         let acc = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.02
             + Vector3::new(0.0, 0.0, G);

@@ -20,6 +20,12 @@ impl XorShift {
         self.0
     }
 
+    /// A value in the open interval (0, 1): the top 53 bits of the next state plus one
+    /// half, over 2⁵³ (never 0, so `ln` of it is finite).
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
     /// A value in [−1, 1] on a grid of 1e-4: `(x mod 20001) / 10000 − 1`.
     pub fn symmetric(&mut self) -> f64 {
         (self.next_u64() % 20001) as f64 / 10000.0 - 1.0
