@@ -1,7 +1,7 @@
-//! The firmware's C ABI as flight code: [`AbiFlightCode`] calls the `#[no_mangle]`
-//! functions of `firmware/include/rfr.h` on the host, exactly as the Crazyflie's C glue
-//! and the on-target replay (`firmware/stm32f405`, case `firmware::figure8_replay`) call
-//! them in each 1 kHz stabilizer tick: the tick's queue entries in the firmware's units
+//! The firmware's C ABI as flight code: [`AbiFlightCode`] calls the exported
+//! `extern "C"` functions of `firmware/include/rfr.h` ([`firmware::ffi`]) on the host,
+//! exactly as the Crazyflie's C glue and the on-target replay (`firmware/stm32f405`, case
+//! `firmware::figure8_replay`) call them in each 1 kHz stabilizer tick: the tick's queue entries in the firmware's units
 //! (`rfr_estimator_push_measurement`: gyro deg/s, accelerometer G, flow in the deck's
 //! integer counts after the driver's axis flip, ToF m with the deck driver's std),
 //! `rfr_estimator_set_flying`, `rfr_estimator_step`, then `rfr_controller_step` on the
@@ -30,30 +30,14 @@ use anyhow::{bail, Result};
 use control::Mixer;
 use firmware::abi::*;
 use firmware::app::{RfrLog, RfrParams};
+use firmware::ffi::{
+    rfr_controller_init, rfr_controller_step, rfr_controller_test, rfr_estimator_init,
+    rfr_estimator_push_measurement, rfr_estimator_set_flying, rfr_estimator_step,
+    rfr_estimator_test, rfr_log_ptr, rfr_params_ptr,
+};
 use linalg::{Quaternion, Vector3};
 use sim::QuadrotorState;
 use std::sync::{Mutex, MutexGuard};
-
-// The ABI of `firmware/include/rfr.h`, declared as a C program declares it (the linker
-// resolves these to the firmware crate's exported symbols).
-extern "C" {
-    fn rfr_controller_init();
-    fn rfr_controller_test() -> bool;
-    fn rfr_estimator_init();
-    fn rfr_estimator_test() -> bool;
-    fn rfr_estimator_set_flying(flying: bool);
-    fn rfr_estimator_push_measurement(m: *const RfrMeasurement) -> bool;
-    fn rfr_estimator_step(state: *mut RfrState, stabilizer_step: u32);
-    fn rfr_controller_step(
-        control: *mut RfrControl,
-        setpoint: *const RfrSetpoint,
-        sensors: *const RfrSensorData,
-        state: *const RfrState,
-        stabilizer_step: u32,
-    );
-    fn rfr_params_ptr() -> *mut RfrParams;
-    fn rfr_log_ptr() -> *const RfrLog;
-}
 
 /// Serialises the users of the ABI's statics in this process.
 static ABI: Mutex<()> = Mutex::new(());
@@ -210,32 +194,16 @@ impl AbiFlightCode {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         firmware::app::reset_all();
-        // SAFETY: no pointers.
-        unsafe { rfr_estimator_init() };
+        rfr_estimator_init();
         // The estimator's init wrote the firmware's defaults; the controller takes the
         // flight's gains and mass from them, as from the param task.
-        let g = &config.gains;
-        set_params(&RfrParams {
-            kp_xy: g.kp[0],
-            kp_z: g.kp[2],
-            kd_xy: g.kd[0],
-            kd_z: g.kd[2],
-            ki_xy: g.ki[0],
-            ki_z: g.ki[2],
-            kr_xy: g.kr[0],
-            kr_z: g.kr[2],
-            kw_xy: g.kw[0],
-            kw_z: g.kw[2],
-            ki_att_xy: g.ki_att[0],
-            ki_att_z: g.ki_att[2],
-            mass: config.params.airframe.mass as f32,
-            ..params()
-        });
-        // SAFETY: no pointers.
-        let ready = unsafe {
-            rfr_controller_init();
-            rfr_estimator_test() && rfr_controller_test()
-        };
+        set_params(&firmware::app::with_gains(
+            &params(),
+            &config.gains,
+            config.params.airframe.mass as f32,
+        ));
+        rfr_controller_init();
+        let ready = rfr_estimator_test() && rfr_controller_test();
         if !ready {
             bail!("the firmware's init or test hooks failed");
         }
@@ -284,9 +252,9 @@ impl FlightCode for AbiFlightCode {
             self.sensors.gyro = axis(&gyro, 180.0 / core::f64::consts::PI);
             self.sensors.acc = axis(&acc, 1.0 / estimators::units::GRAVITY);
         }
+        rfr_estimator_set_flying(true);
         // SAFETY: valid, aligned references.
         unsafe {
-            rfr_estimator_set_flying(true);
             rfr_estimator_step(&mut self.state, tick);
             rfr_controller_step(
                 &mut self.control,

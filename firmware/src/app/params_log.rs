@@ -176,8 +176,23 @@ pub(super) fn update_log(f: impl FnOnce(&mut RfrLog)) {
 /// simulation with perfect state — the firmware's own Lee gains are the safer start for
 /// a first flight, see the README), the firmware's mass 29 g and MEKF noise values.
 pub fn default_params() -> RfrParams {
-    let g = LeeGains::<f32>::tuned();
     let m = MekfConfig::<f32>::default();
+    with_gains(
+        &RfrParams {
+            est_acc_xy: m.proc_noise_acc_xy,
+            est_acc_z: m.proc_noise_acc_z,
+            est_gyro: m.meas_noise_gyro_roll_pitch,
+            ..RfrParams::default()
+        },
+        &LeeGains::<f32>::tuned(),
+        Params::<f32>::default().mass,
+    )
+}
+
+/// `p` with the controller's parameters set from gains `g` (their x and z entries: the
+/// parameters have one value for x and y) and vehicle mass `mass` \[kg\].
+#[inline]
+pub fn with_gains(p: &RfrParams, g: &LeeGains<f32>, mass: f32) -> RfrParams {
     RfrParams {
         kp_xy: g.kp[0],
         kp_z: g.kp[2],
@@ -191,11 +206,8 @@ pub fn default_params() -> RfrParams {
         kw_z: g.kw[2],
         ki_att_xy: g.ki_att[0],
         ki_att_z: g.ki_att[2],
-        mass: Params::<f32>::default().mass,
-        est_acc_xy: m.proc_noise_acc_xy,
-        est_acc_z: m.proc_noise_acc_z,
-        est_gyro: m.meas_noise_gyro_roll_pitch,
-        est_reset: 0,
+        mass,
+        ..*p
     }
 }
 
