@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // setup code: a panic is a bench bug
 
 use bench_inputs::{lee_inputs as inputs, mixer_torque};
-use control::{Config, FeedForward, LeeController, LeeGains, Mixer, Params};
+use control::{FeedForward, LeeGains, Mixer};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -22,14 +22,7 @@ fn bench(c: &mut Criterion) {
             FeedForward::FirmwareCompat,
         ),
     ] {
-        let mut ctrl = LeeController::<f32>::new(
-            LeeGains::firmware(),
-            Params::crazyflie(0.0347),
-            Config {
-                feed_forward: ff,
-                ..Config::default()
-            },
-        );
+        let mut ctrl = bench_inputs::lee_controller(LeeGains::firmware(), ff);
         let mixer = Mixer::<f32>::crazyflie();
         let mut i = 0usize;
         g.bench_function(name, |b| {
@@ -42,11 +35,7 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    let mut ctrl = LeeController::<f32>::new(
-        LeeGains::firmware(),
-        Params::crazyflie(0.0347),
-        Config::default(),
-    );
+    let mut ctrl = bench_inputs::lee_controller(LeeGains::firmware(), FeedForward::Full);
     let mixer = Mixer::<f32>::crazyflie();
     let mut i = 0usize;
     g.bench_function("lee_step+power/full+battery", |b| {

@@ -77,14 +77,7 @@ fn main() {
         ("compat", FeedForward::FirmwareCompat, None),
         ("full+bat", FeedForward::Full, Some(3.8f32)),
     ] {
-        let mut ctrl = LeeController::<f32>::new(
-            LeeGains::firmware(),
-            Params::crazyflie(0.0347),
-            Config {
-                feed_forward: ff,
-                ..Config::default()
-            },
-        );
+        let mut ctrl = bench_inputs::lee_controller(LeeGains::firmware(), ff);
         let mixer = Mixer::<f32>::crazyflie();
         let n = 2_000_000u64;
         let mut best = f64::MAX;

@@ -9,7 +9,9 @@
 #![no_std]
 #![deny(missing_docs)]
 
-use control::{Reference, Setpoint, VehicleState};
+use control::{
+    Config, FeedForward, LeeController, LeeGains, Params, Reference, Setpoint, VehicleState,
+};
 use estimators::{Mekf, MekfConfig};
 use linalg::{Matrix, Matrix9, Quaternion, Real, Vector3};
 use planning::{Piece, Trajectory};
@@ -52,6 +54,18 @@ pub fn matrix9(seed: u32) -> Matrix9<f32> {
 pub fn spd9(seed: u32) -> Matrix9<f32> {
     let b = matrix9(seed);
     b.transpose() * b + Matrix9::identity()
+}
+
+/// The host benchmarks' controller: `gains`, the 34.7 g Crazyflie, feed-forward `ff`.
+pub fn lee_controller(gains: LeeGains<f32>, ff: FeedForward) -> LeeController<f32> {
+    LeeController::new(
+        gains,
+        Params::crazyflie(0.0347),
+        Config {
+            feed_forward: ff,
+            ..Config::default()
+        },
+    )
 }
 
 /// The controller's input at phase `k` (2 ms apart): an aggressive figure-8-like
