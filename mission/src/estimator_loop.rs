@@ -303,7 +303,8 @@ pub fn run_sim_with(
     let ea = Vector3::new(rng.gaussian(srp), rng.gaussian(srp), rng.gaussian(syaw));
     let q0 = t0.q * Quaternion::exp(&(-ea));
     let mut f = Mekf::new(config, t0.p - ep, q0).map_err(refused("MEKF"))?;
-    f.set_velocity_body(&(t0.velocity_body() - ev)).unwrap();
+    f.set_velocity_body(&(t0.velocity_body() - ev))
+        .map_err(refused("MEKF velocity"))?;
     let mut mahony = estimators::Mahony::<f64>::default();
     mahony.set_attitude(q0).map_err(refused("Mahony"))?;
     let mut madgwick = estimators::Madgwick::<f64>::default();
