@@ -266,15 +266,15 @@ fn positioning_lost_60_s_stays_bounded_firmware_320() {
 }
 
 /// crazyflie-firmware #320, second half: when positions return after the 60 s outage the
-/// filter must re-converge, and no fused measurement may move the estimate further than
-/// the gate admits (`gate_sigma · σ_prior` on every axis). Found by this suite: the
-/// entry-wise covariance clamp left correlations above 1 (|P_xz| = 100 = P_zz with
-/// P_xx ≈ 1), so fused z scalars moved x by ≈10 m per update, while x/y — dead-reckoned
-/// ≈110 m away with the noise draws of the time, beyond the gate at the capped covariance
-/// (5 · √100 = 50 m) — were gated for good (testkit's draws give 21.5 m, still gated
-/// until the supervisor steps in). Fixed: the bound pass scales rows/columns (P stays positive semi-definite),
-/// and the supervisor re-initialises at the measured position once position scalars
-/// keep being gated. That re-initialisation is the one jump allowed: it is counted in
+/// filter must re-converge, and no fused measurement may move the estimate further than the
+/// gate admits (`gate_sigma · σ_prior` on every axis). Found by this suite: the entry-wise
+/// covariance clamp left correlations above 1 (|P_xz| = 100 = P_zz with P_xx ≈ 1), so fused
+/// z scalars moved x by ≈10 m per update, while x/y — dead-reckoned ≈110 m away with the
+/// noise draws of the time, beyond the gate at the capped covariance (5 · √100 = 50 m) —
+/// were gated for good (testkit's draws give 21.5 m, still gated until the supervisor steps
+/// in). Fixed: the bound pass scales rows/columns (P stays positive semi-definite), and the
+/// supervisor re-initialises at the measured position once position scalars keep being
+/// gated. That re-initialisation is the one jump allowed: it is counted in
 /// `supervisor_resets` (exactly one here) and it moves the estimate onto the measurement
 /// rather than by a fused innovation.
 #[test]

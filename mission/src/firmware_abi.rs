@@ -1,14 +1,14 @@
-//! The firmware's C ABI as flight code: [`AbiFlightCode`] calls the exported
-//! `extern "C"` functions of `firmware/include/rfr.h` ([`firmware::ffi`]) on the host,
-//! exactly as the Crazyflie's C glue and the on-target replay (`firmware/stm32f405`, case
-//! `firmware::figure8_replay`) call them in each 1 kHz stabilizer tick: the tick's queue entries in the firmware's units
-//! (`rfr_estimator_push_measurement`: gyro deg/s, accelerometer G, flow in the deck's
-//! integer counts after the driver's axis flip, ToF m with the deck driver's std),
-//! `rfr_estimator_set_flying`, `rfr_estimator_step`, then `rfr_controller_step` on the
-//! written `state_t`, which runs the controller on even ticks (the firmware's own
-//! 500 Hz decimation) and returns the force/torque command. The Crazyflie mixer
-//! (`control::Mixer`, as in [`crate::flight_code::HostFlightCode`]) turns the command
-//! into PWM, standing in for the firmware's power distribution.
+//! The firmware's C ABI as flight code: [`AbiFlightCode`] calls the exported `extern "C"`
+//! functions of `firmware/include/rfr.h` ([`firmware::ffi`]) on the host, exactly as the
+//! Crazyflie's C glue and the on-target replay (`firmware/stm32f405`, case
+//! `firmware::figure8_replay`) call them in each 1 kHz stabilizer tick: the tick's queue
+//! entries in the firmware's units (`rfr_estimator_push_measurement`: gyro deg/s,
+//! accelerometer G, flow in the deck's integer counts after the driver's axis flip, ToF m
+//! with the deck driver's std), `rfr_estimator_set_flying`, `rfr_estimator_step`, then
+//! `rfr_controller_step` on the written `state_t`, which runs the controller on even ticks
+//! (the firmware's own 500 Hz decimation) and returns the force/torque command. The
+//! Crazyflie mixer (`control::Mixer`, as in [`crate::flight_code::HostFlightCode`]) turns
+//! the command into PWM, standing in for the firmware's power distribution.
 //!
 //! What differs from the host flight code, on purpose: the estimator is the firmware's
 //! (its MEKF defaults, its ToF std model), the controller gets no snap, yaw rate or yaw

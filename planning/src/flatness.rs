@@ -17,10 +17,11 @@
 //! `n̈ = ė·u̇ + e·ü` (for `z_b`: `u = t`, `u̇ = jerk`, `ü = snap`). `RᵀṘ = ω̂` gives `ω`
 //! from three entries (`ω_x = −y_b·ż_b`, `ω_y = x_b·ż_b`, `ω_z = −x_b·ẏ_b`), and `ω̇` is
 //! their derivative (`vehicle::flat::body_acceleration`, the controller's formula too:
-//! `ẋ_b = ẏ_b × z_b + y_b × ż_b` is formed, `ẍ_b` never). Same result as the closed forms of Faessler, Franchi & Scaramuzza 2018
-//! (RA-L, "Differential flatness of quadrotor dynamics subject to rotor drag", Sec. IV,
-//! without drag), but also exact for ω_z — Mellinger & Kumar's `ω_z = ψ̇ z_W·z_B`
-//! belongs to their Z-X-Y Euler construction, not to the `x_c` one used here.
+//! `ẋ_b = ẏ_b × z_b + y_b × ż_b` is formed by `x_axis_rate`, `ẍ_b` never). Same result
+//! as the closed forms of Faessler, Franchi & Scaramuzza 2018 (RA-L, "Differential
+//! flatness of quadrotor dynamics subject to rotor drag", Sec. IV, without drag), but
+//! also exact for ω_z — Mellinger & Kumar's `ω_z = ψ̇ z_W·z_B` belongs to their Z-X-Y
+//! Euler construction, not to the `x_c` one used here.
 //!
 //! Inputs: thrust `T = m‖t‖` along `z_b`; Euler's equation `τ = J ω̇ + ω × J ω`;
 //! motor forces by the Crazyflie power distribution (CRAZYFLIE.md, "Power
@@ -53,7 +54,9 @@
 
 use crate::poly4d::FlatOutput;
 use linalg::{Matrix3, Quaternion, Real, Vector3};
-use vehicle::flat::{body_acceleration, body_rates, heading_axes, unit_derivs, UnitDerivs};
+use vehicle::flat::{
+    body_acceleration, body_rates, heading_axes, unit_derivs, x_axis_rate, UnitDerivs,
+};
 use vehicle::{Airframe, InverseX};
 
 /// Vehicle constants the flatness map needs. Build with [`Vehicle::new`] (validated)
@@ -370,7 +373,8 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
     let yb = y[0];
     let thrust_acc = z.n;
     let omega = body_rates(&xb, &yb, &y[1], &dzb);
-    let omega_dot = body_acceleration(&xb, &yb, &y[1], &y[2], &zb, &dzb, &ddzb);
+    let dxb = x_axis_rate(&yb, &y[1], &zb, &dzb);
+    let omega_dot = body_acceleration(&xb, &dxb, &yb, &y[1], &y[2], &dzb, &ddzb);
     let rotation = cols(&xb, &yb, &zb);
 
     let j = &vehicle.inertia;

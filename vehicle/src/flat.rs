@@ -10,9 +10,10 @@
 //! `ż_b = (j − (z_b·j) z_b)/‖t‖` (jerk j) and `z̈_b` from the snap.
 //!
 //! [`unit_derivs`] (a unit vector and its first two derivatives), [`heading_axes`] (the
-//! regular construction of `x_b`, `y_b` from `z_b` and the heading), [`body_rates`] and
-//! [`body_acceleration`] are the one construction of this map and of the fuller one in `planning::flatness`,
-//! which adds the fallbacks for the singular cases, thrust, torques and motor forces.
+//! regular construction of `x_b`, `y_b` from `z_b` and the heading), [`body_rates`],
+//! [`x_axis_rate`] and [`body_acceleration`] are the one construction of this map and of
+//! the fuller one in `planning::flatness`, which adds the fallbacks for the singular
+//! cases, thrust, torques and motor forces.
 //!
 //! Cannot do: free fall (`‖t‖ ≈ 0`) or `z_b ∥ x_c` (heading undefined): returns `None`;
 //! so do non-finite inputs and finite ones whose products overflow.
@@ -123,21 +124,31 @@ pub fn body_rates<T: Real>(
     Vector3::new(-y.dot(dz), x.dot(dz), -x.dot(dy))
 }
 
+/// `ẋ_b = ẏ_b × z_b + y_b × ż_b`, the derivative of `x_b = y_b × z_b` (which every
+/// construction here satisfies, the fallbacks of `planning::flatness` included).
+#[inline(always)]
+pub fn x_axis_rate<T: Real>(
+    y: &Vector3<T>,
+    dy: &Vector3<T>,
+    z: &Vector3<T>,
+    dz: &Vector3<T>,
+) -> Vector3<T> {
+    dy.cross(z) + y.cross(dz)
+}
+
 /// Body angular acceleration from differentiating the three entries of [`body_rates`]:
-/// `ω̇_x = −(ẏ_b·ż_b + y_b·z̈_b)`, `ω̇_y = ẋ_b·ż_b + x_b·z̈_b`, `ω̇_z = −(ẋ_b·ẏ_b + x_b·ÿ_b)`
-/// with `ẋ_b = ẏ_b × z_b + y_b × ż_b` (from `x_b = y_b × z_b`, which every construction
-/// here satisfies, the fallbacks of `planning::flatness` included).
+/// `ω̇_x = −(ẏ_b·ż_b + y_b·z̈_b)`, `ω̇_y = ẋ_b·ż_b + x_b·z̈_b`, `ω̇_z = −(ẋ_b·ẏ_b + x_b·ÿ_b)`,
+/// with `dx` = [`x_axis_rate`].
 #[inline(always)]
 pub fn body_acceleration<T: Real>(
     x: &Vector3<T>,
+    dx: &Vector3<T>,
     y: &Vector3<T>,
     dy: &Vector3<T>,
     ddy: &Vector3<T>,
-    z: &Vector3<T>,
     dz: &Vector3<T>,
     ddz: &Vector3<T>,
 ) -> Vector3<T> {
-    let dx = dy.cross(z) + y.cross(dz);
     Vector3::new(
         -(dy.dot(dz) + y.dot(ddz)),
         dx.dot(dz) + x.dot(ddz),
@@ -184,10 +195,11 @@ pub fn flat_attitude_sc<T: Real>(
     let zb = unit_derivs(&t, jerk, &s, min)?;
     let HeadingAxes { x, y, dy, ddy } = heading_axes(&zb, sin_cos_yaw, yaw_rate, yaw_acc, min)?;
     let (z, dz, ddz) = (zb.e, zb.de, zb.dde);
+    let dx = x_axis_rate(&y, &dy, &z, &dz);
 
     let w = body_rates(&x, &y, &dy, &dz);
     let dw = if snap.is_some() {
-        body_acceleration(&x, &y, &dy, &ddy, &z, &dz, &ddz)
+        body_acceleration(&x, &dx, &y, &dy, &ddy, &dz, &ddz)
     } else {
         zero
     };
