@@ -54,3 +54,16 @@ pub const FLOW_REPLAY_VS_INFLIGHT: (f64, f64) = (0.33, 3.0);
 pub const FLOW_REPLAY_ATTITUDE_DEG: f64 = 5.0;
 /// A log whose flow axes are swapped must drift at least this many times more.
 pub const FLOW_WRONG_AXES_FACTOR: f64 = 2.0;
+/// The built-in figure-8 flown by the firmware's C ABI (MEKF on flow + ToF, seed 1),
+/// tracking RMS (m). The host flight code's flight of the same mission tracks to
+/// 78.9 mm, almost all of it the flow-only filter's drift; the ABI's flight measured
+/// 71.5 mm. 0.10 m: the host's figure plus a quarter, so a broken queue, unit or rate
+/// (metres off within a second) fails while the two filters' drift may differ.
+pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
+/// The simulated figure-8 the on-target replay's inputs are recorded from
+/// (`recording::figure8`): rfr's Lee controller (tuned gains) on the true state of
+/// `sim`'s Crazyflie, 0.4 m × 0.2 m figure-8 in 4 s. After the first second (the start
+/// from hover with the reference already moving at 0.63 m/s) the closed-loop tests
+/// track such references within a few cm; 5 cm says the recording is a flight along the
+/// figure-8, not a crash (measured: 1.8 cm, printed by the test).
+pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;
