@@ -19,7 +19,7 @@ use super::basis::NCOEF;
 use super::problem::{PlanError, Problem};
 use super::Solution;
 use linalg::decomp::Lu;
-use linalg::{Real, Vector};
+use linalg::{Matrix, Real};
 
 /// Ruiz equilibration passes on the KKT matrix.
 const RUIZ_PASSES: usize = 12;
@@ -156,18 +156,22 @@ impl<T: Real, const K: usize> KktSolver<T, K> {
             return Err(PlanError::HasInequalities);
         }
         let mut sol = Solution::new(problem);
+        // The three axes as the columns of one right-hand side: each factor entry is
+        // loaded once for all three (every column gets the operations of a lone solve).
+        let mut b = Matrix::<T, K, 3>::zeros();
         for axis in 0..3 {
-            let mut b = Vector::<T, K>::zeros();
             for (r, row) in problem.rows().iter().enumerate() {
                 let v = row.lower[axis];
                 if !v.is_finite() {
                     return Err(PlanError::NonFinite { row: row.kind });
                 }
-                b[self.nv + r] = v * self.scale[self.nv + r];
+                b.data[self.nv + r][axis] = v * self.scale[self.nv + r];
             }
-            let y = self.lu.solve(&b);
-            for i in 0..self.nv {
-                sol.coef[axis][i] = y[i] * self.scale[i];
+        }
+        let y = self.lu.solve_matrix(&b);
+        for i in 0..self.nv {
+            for axis in 0..3 {
+                sol.coef[axis][i] = y.data[i][axis] * self.scale[i];
             }
         }
         if !sol.is_finite() {
