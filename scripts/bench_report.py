@@ -63,6 +63,7 @@ REQUIRED = [
     "planning/rfr/eval+flatness",
     "planning/rfr/qp_course_resolve",
     "planning/rfr/qp_slalom_solve",
+    "planning/rfr/qp_slalom_gate_resolve",
     "planning/rfr/qp_slalom_admm",
     "firmware/rfr/tick_1khz",
 ]
@@ -131,7 +132,8 @@ DESCRIPTION = {
     "planning/rfr/eval+flatness": "trajectory eval + flatness",
     "planning/rfr/qp_course_resolve": "QP course: equality-only gate re-solve (KKT)",
     "planning/rfr/qp_slalom_solve": "QP slalom: 3-gate corridor solve (ADMM, 3 axes, cold)",
-    "planning/rfr/qp_slalom_admm": "QP slalom: ADMM only on the reduced QP (3 axes, cold)",
+    "planning/rfr/qp_slalom_gate_resolve": "QP slalom: re-solve after a gate move (3 axes, warm start)",
+    "planning/rfr/qp_slalom_admm": "QP slalom: ADMM only on the reduced QP (3 axes, cold, no polishing)",
     "firmware/rfr/tick_1khz": "full 1 kHz tick (queue + estimator + controller, ABI)",
 }
 PEERS = {
@@ -503,6 +505,13 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         rows.append(("3-gate solve ≤ 2 ms (slalom, cold start, 3 axes)",
                      f"{ms:.2f} ms est. ({fmt_int(s['cycles'])} cycles, {fmt_int(s['insn'])} instructions)",
                      *verdict(ms <= 2.0, f"{ms / 2.0:.2f}× the limit")))
+    for n, what in (("planning/rfr/qp_course_resolve", "course (equality-only, direct KKT solve)"),
+                    ("planning/rfr/qp_slalom_gate_resolve", "slalom (corridors, ADMM warm start)")):
+        r = res.get(n)
+        if r:
+            rows.append((f"QP gate re-solve ≤ 50,000 instructions: {what}, 3 axes",
+                         f"{fmt_int(r['insn'])} (max {fmt_int(r['max'])}; {fmt_int(r['cycles'])} cycles est.)",
+                         *verdict(r["max"] <= 50_000, f"{r['max'] / 50_000:.2f}× the limit")))
     return rows
 
 
@@ -654,19 +663,19 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
              "trajectory code (the `ahrs` crate needs std); the controller's and the complementary "
              "filters' peers are the firmware's C (above); the QP's peer is OSQP's generated C (below).\n")
     qrows = []
-    for n, label in (("planning/rfr/qp_slalom_solve", "rfr `ReducedSolver::solve` (bounds G·b, ADMM, recovery X·b + Z·ξ)"),
-                     ("planning/rfr/qp_slalom_admm", "rfr `Admm` only (reduced bounds given)"),
+    for n, label in (("planning/rfr/qp_slalom_solve", "rfr `ReducedSolver::solve` (bounds G·b, ADMM with polishing, recovery X·b + Z·ξ)"),
+                     ("planning/rfr/qp_slalom_admm", "rfr `Admm` only (reduced bounds given, no polishing)"),
                      (OSQP, "OSQP 1.1.3 generated C (`osqp_update_data_vec` + `osqp_cold_start` + `osqp_solve`)")):
         q = res.get(n)
         if not q:
             continue
         it = int(q["fields"].get("iterations", 0))
-        if it <= 0:
-            continue
-        per_it = q["insn"] * q["calls"] / it
+        # a polished solve may end before the first iteration: no per-iteration figure
+        per_it = fmt_int(q["insn"] * q["calls"] / it) if it > 0 else "—"
+        per_itc = fmt_int(q["cycles"] * q["calls"] / it) if it > 0 else "—"
         qrows.append(f"| {label} | {q['fields'].get('iter_x')}, {q['fields'].get('iter_y')}, {q['fields'].get('iter_z')} | "
-                     f"{fmt_int(q['insn'])} | {fmt_int(q['cycles'])} | {q['cycles'] / 168:.0f} | {fmt_int(per_it)} | "
-                     f"{fmt_int(q['cycles'] * q['calls'] / it)} | {q['stack']} | {fmt_int(q['flash'])} |")
+                     f"{fmt_int(q['insn'])} | {fmt_int(q['cycles'])} | {q['cycles'] / 168:.0f} | {per_it} | "
+                     f"{per_itc} | {q['stack']} | {fmt_int(q['flash'])} |")
     if qrows:
         o.append("### QP: rfr's generated solver vs OSQP's generated C (slalom, 3 gates, f32, cold start)\n")
         o.append("Both solve the same reduced QP (13 variables, 48 rows per axis, equalities "

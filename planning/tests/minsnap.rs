@@ -164,11 +164,13 @@ fn generated_reduction_agrees_with_the_rust_builder() {
 #[test]
 fn admm_f64_matches_python_osqp_and_clarabel() {
     let p = qp_slalom::build::<f64>().expect("build");
-    let mut solver =
+    // OSQP's iteration alone (no polishing: the fixture is unpolished OSQP)
+    let mut plain =
         SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
-    let s = solver.solve(&p).expect("solve");
+    plain.set_polishing(false);
+    let s = plain.solve(&p).expect("solve");
     for a in 0..3 {
-        let it = solver.axis(a).iterations();
+        let it = plain.axis(a).iterations();
         println!(
             "axis {a}: f64 ADMM {it} iterations (Python OSQP {})",
             fixtures::qp_slalom::OSQP_ITER[a]
@@ -177,6 +179,24 @@ fn admm_f64_matches_python_osqp_and_clarabel() {
             let d = (s.coef[a][i] - fixtures::qp_slalom::OSQP_X[a][i]).abs();
             assert!(d < tol::ADMM_VS_OSQP, "axis {a} coef {i}: {d}");
         }
+        let (_, c_ref) = clarabel_axis(&p, a);
+        let c = p.cost(&s.coef[a]);
+        if c_ref > 1e-9 {
+            assert!(
+                rel(c, c_ref) < tol::COST_VS_CLARABEL,
+                "axis {a}: {c} vs {c_ref}"
+            );
+        }
+    }
+    // with polishing (the default): the exact optimum on the active set
+    let mut solver =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let s = solver.solve(&p).expect("solve");
+    for a in 0..3 {
+        println!(
+            "axis {a}: f64 ADMM + polishing {} iterations",
+            solver.axis(a).iterations()
+        );
         let (_, c_ref) = clarabel_axis(&p, a);
         let c = p.cost(&s.coef[a]);
         println!("axis {a}: cost {c} clarabel {c_ref}");

@@ -16,7 +16,7 @@
 
 use super::admm::{infty, Admm, DataError, Index, QpData, Status};
 use super::basis::NCOEF;
-use super::problem::{PlanError, Problem};
+use super::problem::{PlanError, Problem, RowKind};
 use super::Solution;
 use linalg::Real;
 
@@ -85,6 +85,13 @@ impl<
         &self.admm[axis.min(2)]
     }
 
+    /// Solution polishing on or off for all axes ([`Admm::set_polishing`]).
+    pub fn set_polishing(&mut self, on: bool) {
+        for a in self.admm.iter_mut() {
+            a.set_polishing(on);
+        }
+    }
+
     /// Cold-start all axes (otherwise each solve warm-starts from the previous one).
     pub fn cold_start(&mut self) {
         for a in self.admm.iter_mut() {
@@ -117,23 +124,43 @@ impl<
         }
         let inf = infty::<T>();
         let mut sol = Solution::new(problem);
-        for axis in 0..3 {
+        // b of every axis; an axis with a non-finite value fails at its turn below (the
+        // axes before it are solved first, as in a one-axis-at-a-time loop).
+        let mut bad: [Option<RowKind>; 3] = [None; 3];
+        for (axis, bad) in bad.iter_mut().enumerate() {
             for (j, &r) in self.red.fix_rows.iter().enumerate() {
                 let row = &rows[usize::from(r)];
                 let v = row.lower[axis];
-                if !v.is_finite() {
-                    return Err(PlanError::NonFinite { row: row.kind });
+                if !v.is_finite() && bad.is_none() {
+                    *bad = Some(row.kind);
                 }
                 self.b[axis][j] = v;
+            }
+        }
+        // G·b of the three axes in one pass over G (each entry loaded once; per axis the
+        // same sums in the same order as alone).
+        let mut gb = [[T::ZERO; MI]; 3];
+        for (i, g) in self.red.gmap.chunks_exact(NF).take(MI).enumerate() {
+            let mut acc = [T::ZERO; 3];
+            for (j, &gij) in g.iter().enumerate().take(NF) {
+                for a in 0..3 {
+                    acc[a] += gij * self.b[a][j];
+                }
+            }
+            for a in 0..3 {
+                gb[a][i] = acc[a];
+            }
+        }
+        let mut xi = [[T::ZERO; NR]; 3];
+        for axis in 0..3 {
+            if let Some(row) = bad[axis] {
+                return Err(PlanError::NonFinite { row });
             }
             let mut l = [T::ZERO; MI];
             let mut u = [T::ZERO; MI];
             for (i, &r) in self.red.ineq_rows.iter().enumerate() {
                 let row = &rows[usize::from(r)];
-                let mut gb = T::ZERO;
-                for j in 0..NF {
-                    gb += self.red.gmap[i * NF + j] * self.b[axis][j];
-                }
+                let gb = gb[axis][i];
                 let lo = row.lower[axis];
                 let hi = row.upper[axis];
                 l[i] = if lo <= -inf { -inf } else { lo - gb };
@@ -145,23 +172,39 @@ impl<
                 return Err(PlanError::Solver { axis, status: st });
             }
             let st = admm.solve();
-            let xi = match (st, admm.solution()) {
-                (Status::Solved, Some(xi)) => xi,
+            match (st, admm.solution()) {
+                (Status::Solved, Some(x)) => xi[axis] = x,
                 _ => {
                     // a failed solve must not become the next warm start
                     admm.cold_start();
                     return Err(PlanError::Solver { axis, status: st });
                 }
-            };
-            for i in 0..NV {
-                let mut v = T::ZERO;
-                for j in 0..NF {
-                    v += self.red.xmap[i * NF + j] * self.b[axis][j];
+            }
+        }
+        // X·b of the three axes in one pass over X, then + Z·ξ for each axis whose ξ is not
+        // zero (an axis whose corridors are inactive has ξ = 0). Per axis the same sums in
+        // the same order as alone.
+        for (i, xr) in self.red.xmap.chunks_exact(NF).take(NV).enumerate() {
+            let mut v = [T::ZERO; 3];
+            for (j, &x) in xr.iter().enumerate().take(NF) {
+                for a in 0..3 {
+                    v[a] += x * self.b[a][j];
                 }
-                for k in 0..NR {
-                    v += self.red.zmap[i * NR + k] * xi[k];
+            }
+            for a in 0..3 {
+                sol.coef[a][i] = v[a];
+            }
+        }
+        for (xi, coef) in xi.iter().zip(sol.coef.iter_mut()) {
+            if xi.iter().all(|v| *v == T::ZERO) {
+                continue;
+            }
+            for (zr, c) in self.red.zmap.chunks_exact(NR).zip(coef.iter_mut()) {
+                let mut v = *c;
+                for (&z, &x) in zr.iter().zip(xi) {
+                    v += z * x;
                 }
-                sol.coef[axis][i] = v;
+                *c = v;
             }
         }
         if !sol.is_finite() {

@@ -34,7 +34,7 @@ pub fn qp() -> bool {
     } else {
         ok = false;
     }
-    let Ok(p) = qp_slalom::build::<f32>() else {
+    let Ok(mut p) = qp_slalom::build::<f32>() else {
         return false;
     };
     let red = qp_slalom::reduction();
@@ -73,13 +73,64 @@ pub fn qp() -> bool {
         iters[1],
         iters[2]
     ));
+    ok &= slalom_gate_resolve(&mut s, &mut p);
     ok &= slalom_admm_only(&p, red, data);
     ok
 }
 
+/// On-board re-planning: the middle gate moves between calls and the slalom is re-solved
+/// warm (each axis from its previous solution), from the state the cold solves left.
+fn slalom_gate_resolve(
+    s: &mut planning::minsnap::ReducedSolver<
+        '_,
+        f32,
+        { qp_slalom::N },
+        { qp_slalom::NF },
+        { qp_slalom::NR },
+        { qp_slalom::MI },
+        { qp_slalom::K },
+    >,
+    p: &mut planning::minsnap::Problem<f32, { qp_slalom::N }, { qp_slalom::M }>,
+) -> bool {
+    let Some(gate) = p
+        .rows()
+        .iter()
+        .position(|r| matches!(r.kind, RowKind::Fixed { knot: 4, order: 0 }))
+    else {
+        return false;
+    };
+    let g0 = p.rows()[gate].lower;
+    let mut b = Bench::new("planning/rfr/qp_slalom_gate_resolve");
+    b.state(s);
+    b.state(p);
+    let mut iters = [0u32; 3];
+    let mut ok = true;
+    for i in 0..16 {
+        // gate offsets of up to ±3 cm in x and y, ±1 cm in z
+        let k = (i % 7) as f32 - 3.0;
+        let g = g0 + Vector3::new(0.01 * k, -0.008 * k, 0.003 * k);
+        ok &= p.set_bounds(gate, g, g).is_ok();
+        b.call(&mut || {
+            ok &= black_box(s.solve(black_box(&*p))).is_ok();
+        });
+        for (a, it) in iters.iter_mut().enumerate() {
+            *it += s.axis(a).iterations();
+        }
+    }
+    ok &= p.set_bounds(gate, g0, g0).is_ok();
+    b.finish(format_args!(
+        " iterations={} iter_x={} iter_y={} iter_z={}",
+        iters.iter().sum::<u32>(),
+        iters[0],
+        iters[1],
+        iters[2]
+    ));
+    ok
+}
+
 /// rfr's ADMM alone on the reduced slalom QP (bounds reduced once outside the calls, no
-/// recovery of the coefficients): the like-for-like peer of OSQP's generated C, which
-/// solves the same reduced QP.
+/// recovery of the coefficients, no polishing): the like-for-like peer of OSQP's generated
+/// C, which solves the same reduced QP.
 fn slalom_admm_only(
     p: &planning::minsnap::Problem<f32, { qp_slalom::N }, { qp_slalom::M }>,
     red: &planning::minsnap::reduced::Reduction<'static, f32>,
@@ -108,6 +159,8 @@ fn slalom_admm_only(
     let Ok(mut admm) = Admm::<f32, { qp_slalom::NR }, MI, { qp_slalom::K }>::new(data) else {
         return false;
     };
+    // OSQP's generated C (embedded mode) does not polish: compare the iteration alone.
+    admm.set_polishing(false);
     let mut b = Bench::new("planning/rfr/qp_slalom_admm");
     b.state(&admm);
     let mut iters = [0u32; 3];

@@ -121,11 +121,17 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
 
     /// Residuals (eqs. 11–13, unscaled) and the convergence test.
     pub(super) fn converged(&mut self) -> bool {
+        let xs = self.x;
+        Self::a_mul(self.data, &xs, &mut self.ax);
+        self.converged_ax()
+    }
+
+    /// [`Self::converged`] with `ax` = Ā x already computed.
+    pub(super) fn converged_ax(&mut self) -> bool {
         let d = self.data;
         let s = &d.settings;
         let xs = self.x;
         let ys = self.y;
-        Self::a_mul(d, &xs, &mut self.ax);
         Self::p_mul(d, &xs, &mut self.px);
         Self::at_mul(d, &ys, &mut self.aty);
         let mut prim = T::ZERO;

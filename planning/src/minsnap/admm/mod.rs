@@ -8,7 +8,10 @@
 //! Like OSQP's "embedded mode 1" code generation (vector updates only): ρ, σ, α, the
 //! scaling and the permuted LDLᵀ factor of
 //! `[P̄ + σI, Āᵀ; Ā, −diag(ρ)⁻¹]` are fixed at generation; q, l and u may change between
-//! solves without refactorisation. No adaptive ρ, no polishing.
+//! solves without refactorisation. No adaptive ρ. Polishing (module `polish`): before the
+//! first iteration and at every termination check whose active-set guess is new, a few
+//! active-set steps solve equality QPs exactly; a result is accepted only if it passes the
+//! termination test. Needs a positive definite P̄.
 //!
 //! Storage is fixed: `N` variables, `M` constraints and `K = N + M` (checked by
 //! [`Admm::new`]). The solver never returns coefficients unless the status is
@@ -34,6 +37,7 @@
 
 mod data;
 mod iterate;
+mod polish;
 #[cfg(test)]
 mod tests;
 
@@ -124,6 +128,10 @@ pub struct Admm<'a, T, const N: usize, const M: usize, const K: usize> {
     prim_ok: bool,
     dual_ok: bool,
     detecting: bool,
+    chol: Option<[[T; N]; N]>,
+    polishing: bool,
+    guess: [i8; M],
+    guess_tried: bool,
 }
 
 fn csc_ok(colptr: &[Index], rowind: &[Index], nval: usize, cols: usize, rows: usize) -> bool {
@@ -172,6 +180,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             return Err(DataError::Malformed);
         }
         let inf = infty::<T>();
+        let chol = polish::cholesky::<T, N>(data);
         Ok(Self {
             data,
             q: [T::ZERO; N],
@@ -197,6 +206,10 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             prim_ok: false,
             dual_ok: false,
             detecting: false,
+            polishing: chol.is_some(),
+            chol,
+            guess: [polish::INACTIVE; M],
+            guess_tried: false,
         })
     }
 
@@ -343,6 +356,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         }
         let mut k = 0u32;
         self.detecting = false;
+        self.guess_tried = false;
         self.status = self.run(self.data.settings.max_iter, &mut k);
         if self.status == Status::MaxIterations {
             if let Some(f) = self.data.detect {
@@ -365,6 +379,9 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     fn run(&mut self, max_iter: u32, total: &mut u32) -> Status {
         let check = self.data.settings.check_termination;
         let mut k = 0u32;
+        if self.try_polish() {
+            return Status::Solved;
+        }
         while k < max_iter {
             k += 1;
             *total = total.saturating_add(1);
@@ -383,9 +400,23 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
                 if !self.dual_ok && self.dual_infeasible() {
                     return Status::DualInfeasible;
                 }
+                if self.try_polish() {
+                    return Status::Solved;
+                }
             }
         }
         Status::MaxIterations
+    }
+
+    /// Polishing, in the main phase only (the detection phase runs plain ADMM).
+    fn try_polish(&mut self) -> bool {
+        self.polishing && !self.detecting && self.polish()
+    }
+
+    /// Turn solution polishing on or off (on by default when P̄ is positive definite;
+    /// without it, the solver runs OSQP's iteration alone).
+    pub fn set_polishing(&mut self, on: bool) {
+        self.polishing = on && self.chol.is_some();
     }
 
     /// The data this solver runs on.

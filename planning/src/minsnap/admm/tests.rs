@@ -92,6 +92,8 @@ fn one_variable_two_rows_solved_and_primal_infeasible() {
         detect: None,
     };
     let mut s = Admm::<f64, 1, 2, 3>::new(&data).expect("data");
+    let mut plain = s.clone();
+    plain.set_polishing(false);
     // feasible: x ≥ 1, x ≤ 2 → x = 1
     assert_eq!(
         s.update_bounds(&[1.0, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]),
@@ -100,6 +102,16 @@ fn one_variable_two_rows_solved_and_primal_infeasible() {
     assert_eq!(s.solve(), Status::Solved);
     let x = s.solution().expect("x");
     assert!((x[0] - 1.0).abs() < 1e-5, "{}", x[0]);
+    // polishing: the row violated at the cold start is the active set, solved exactly
+    // before any iteration; OSQP's iteration alone gets within its tolerance
+    assert_eq!(s.iterations(), 0);
+    assert_eq!(x[0], 1.0);
+    assert_eq!(s.dual().map(|y| y[0] < 0.0), Some(true));
+    plain.update_bounds(&[1.0, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
+    assert_eq!(plain.solve(), Status::Solved);
+    assert!(plain.iterations() > 0);
+    let xp = plain.solution().expect("x");
+    assert!((xp[0] - 1.0).abs() < 1e-5 && xp[0] != 1.0, "{}", xp[0]);
     // 0 ∈ [l, u] with q = 0: the origin is optimal, no iterations
     s.update_bounds(&[-1.0, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
     assert_eq!(s.solve(), Status::Solved);
@@ -109,14 +121,30 @@ fn one_variable_two_rows_solved_and_primal_infeasible() {
     s.update_lin_cost(&[1.0]);
     s.update_bounds(&[-0.5, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
     assert_eq!(s.solve(), Status::Solved);
-    assert!(s.iterations() > 0);
     let x = s.solution().expect("x");
     assert!((x[0] + 0.5).abs() < 1e-5, "{}", x[0]);
+    // polishing: the unconstrained optimum −1 violates the row, which becomes the active
+    // set of the next step and is then exact; the iteration alone needs iterations
+    assert_eq!(x[0], -0.5);
+    plain.update_lin_cost(&[1.0]);
+    plain.update_bounds(&[-0.5, f64::NEG_INFINITY], &[f64::INFINITY, 2.0]);
+    assert_eq!(plain.solve(), Status::Solved);
+    assert!(plain.iterations() > 0);
+    let xp = plain.solution().expect("x");
+    assert!((xp[0] + 0.5).abs() < 1e-5, "{}", xp[0]);
     s.update_lin_cost(&[0.0]);
+    plain.update_lin_cost(&[0.0]);
     // infeasible: x ≥ 1 and x ≤ 0
     s.update_bounds(&[1.0, f64::NEG_INFINITY], &[f64::INFINITY, 0.0]);
     assert_eq!(s.solve(), Status::PrimalInfeasible);
     assert!(s.solution().is_none());
+    // failed polishing attempts leave the iteration (and its certificate) as it was
+    s.cold_start();
+    assert_eq!(s.solve(), Status::PrimalInfeasible);
+    plain.cold_start();
+    plain.update_bounds(&[1.0, f64::NEG_INFINITY], &[f64::INFINITY, 0.0]);
+    assert_eq!(plain.solve(), Status::PrimalInfeasible);
+    assert_eq!(plain.iterations(), s.iterations());
     // l > u is refused before iterating
     assert_eq!(
         s.update_bounds(&[1.0, 0.0], &[0.0, 1.0]),

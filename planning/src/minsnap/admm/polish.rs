@@ -1,0 +1,275 @@
+//! Solution polishing (Stellato et al. 2020, §4.1): guess the active rows from the ADMM
+//! iterates, solve the equality-constrained QP on them exactly, and accept the result if
+//! it passes the solver's own termination test.
+//!
+//! The equality QP `min ½ξᵀP̄ξ + q̄ᵀξ s.t. Ā_A ξ = b_A` is solved by its range-space form
+//! (Nocedal & Wright 2006, §16.2) with the Cholesky factor P̄ = L Lᵀ computed once in
+//! [`Admm::new`](super::Admm::new): W = Ā_A L⁻ᵀ, (W Wᵀ) λ = −b_A − W L⁻¹q̄,
+//! ξ = −L⁻ᵀ(L⁻¹q̄ + Wᵀλ). OSQP regularises its polishing system instead (it allows a
+//! singular P̄); here P̄ must be positive definite, otherwise there is no polishing.
+//!
+//! The result depends only on the guessed active set, so a set that failed once is not
+//! tried again until the guess changes. A failed attempt leaves the ADMM iterates as they
+//! were: the iteration sequence (and so every infeasibility certificate) is that of plain
+//! ADMM; polishing only ends a feasible solve earlier and more accurately.
+
+use super::{Admm, QpData};
+use linalg::Real;
+
+/// Side of a row in the active-set guess.
+pub(super) const INACTIVE: i8 = 0;
+/// Active-set steps per polishing attempt.
+const PASSES: usize = 6;
+const LOWER: i8 = -1;
+const UPPER: i8 = 1;
+
+/// Lower Cholesky factor of the dense P̄ (from its upper-triangle CSC), or `None` when a
+/// pivot is not positive and finite, or below `N·ε` times the largest diagonal entry.
+pub(super) fn cholesky<T: Real, const N: usize>(d: &QpData<'_, T>) -> Option<[[T; N]; N]> {
+    let mut a = [[T::ZERO; N]; N];
+    for j in 0..N {
+        let (s, e) = (usize::from(d.p_colptr[j]), usize::from(d.p_colptr[j + 1]));
+        for (&i, &v) in d.p_rowind[s..e].iter().zip(&d.p_val[s..e]) {
+            let i = usize::from(i);
+            a[i][j] = v;
+            a[j][i] = v;
+        }
+    }
+    let dmax = (0..N).fold(T::ZERO, |m, i| m.max(a[i][i].abs()));
+    let tol = T::from_f64(N as f64) * T::EPSILON * dmax;
+    for j in 0..N {
+        let mut djj = a[j][j];
+        for k in 0..j {
+            djj -= a[j][k] * a[j][k];
+        }
+        if !(djj > tol && djj.is_finite()) {
+            return None;
+        }
+        let ljj = djj.sqrt();
+        a[j][j] = ljj;
+        for i in (j + 1)..N {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * a[j][k];
+            }
+            a[i][j] = s / ljj;
+        }
+        for k in (j + 1)..N {
+            a[j][k] = T::ZERO;
+        }
+    }
+    Some(a)
+}
+
+/// L v = b in place (L lower, dense).
+fn forward<T: Real, const N: usize>(l: &[[T; N]; N], v: &mut [T; N]) {
+    for i in 0..N {
+        let mut s = v[i];
+        for k in 0..i {
+            s -= l[i][k] * v[k];
+        }
+        v[i] = s / l[i][i];
+    }
+}
+
+/// Lᵀ v = b in place.
+fn backward<T: Real, const N: usize>(l: &[[T; N]; N], v: &mut [T; N]) {
+    for i in (0..N).rev() {
+        let mut s = v[i];
+        for k in (i + 1)..N {
+            s -= l[k][i] * v[k];
+        }
+        v[i] = s / l[i][i];
+    }
+}
+
+impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N, M, K> {
+    /// The active-set guess of OSQP's polishing from the current iterates: lower-active
+    /// where `z − l < −y`, upper-active where `u − z < y`. Stored in `self.guess`;
+    /// `false` if it is the set tried last in this solve or has more rows than variables.
+    fn guess_changed(&mut self) -> bool {
+        let mut changed = false;
+        let mut count = 0usize;
+        for i in 0..M {
+            let (z, y) = (self.z[i], self.y[i]);
+            let side = if z - self.l[i] < -y {
+                LOWER
+            } else if self.u[i] - z < y {
+                UPPER
+            } else {
+                INACTIVE
+            };
+            if side != INACTIVE {
+                count += 1;
+            }
+            changed |= side != self.guess[i];
+            self.guess[i] = side;
+        }
+        let fresh = !self.guess_tried;
+        self.guess_tried = true;
+        (changed || fresh) && count <= N
+    }
+
+    /// Try to finish the solve by polishing (module docs): `true` when the polished
+    /// iterates passed the termination test (they are then the solver's iterates).
+    ///
+    /// From the ADMM guess, up to [`PASSES`] primal-dual active-set steps (Hintermüller,
+    /// Ito & Kunisch 2002, "The primal-dual active set strategy as a semismooth Newton
+    /// method", SIAM J. Optim. 13): solve on the set, then drop the rows whose multiplier
+    /// has the wrong sign and add the rows the solution violates; a set that no longer
+    /// changes satisfies the KKT conditions and goes to the termination test.
+    pub(super) fn polish(&mut self) -> bool {
+        if self.chol.is_none() || !self.guess_changed() {
+            return false;
+        }
+        let mut set = self.guess;
+        for _ in 0..PASSES {
+            let Some((xi, y)) = self.equality_qp(&set) else {
+                return false;
+            };
+            Self::a_mul(self.data, &xi, &mut self.ax);
+            let mut next = set;
+            let mut count = 0usize;
+            for i in 0..M {
+                let side = match set[i] {
+                    UPPER if y[i] < T::ZERO => INACTIVE,
+                    LOWER if y[i] > T::ZERO => INACTIVE,
+                    INACTIVE if self.ax[i] > self.u[i] => UPPER,
+                    INACTIVE if self.ax[i] < self.l[i] => LOWER,
+                    side => side,
+                };
+                if side != INACTIVE {
+                    count += 1;
+                }
+                next[i] = side;
+            }
+            if next == set {
+                return self.accept(xi, y);
+            }
+            if count > N {
+                return false;
+            }
+            set = next;
+        }
+        false
+    }
+
+    /// Take (ξ, y) as the iterates if they pass the termination test (`self.ax` = Āξ);
+    /// otherwise leave the iterates as they were.
+    fn accept(&mut self, xi: [T; N], y: [T; M]) -> bool {
+        let saved = (self.x, self.z, self.y, self.prim_res, self.dual_res);
+        let (prim_ok, dual_ok) = (self.prim_ok, self.dual_ok);
+        self.x = xi;
+        self.y = y;
+        for i in 0..M {
+            self.z[i] = self.ax[i].max(self.l[i]).min(self.u[i]);
+        }
+        if self.iterates_finite() && self.converged_ax() {
+            return true;
+        }
+        (self.x, self.z, self.y, self.prim_res, self.dual_res) = saved;
+        (self.prim_ok, self.dual_ok) = (prim_ok, dual_ok);
+        false
+    }
+
+    /// The solution ξ and multipliers y (zero off the set) of the equality QP on the rows
+    /// of `set` at their active bound; `None` if the set has more rows than variables or
+    /// its rows are dependent.
+    fn equality_qp(&self, set: &[i8; M]) -> Option<([T; N], [T; M])> {
+        let l = self.chol.as_ref()?;
+        let d = self.data;
+        // Rows of Ā in the active set, as dense rows.
+        let mut rows = [0usize; N];
+        let mut pos = [usize::MAX; M];
+        let mut na = 0;
+        for i in 0..M {
+            if set[i] != INACTIVE {
+                *rows.get_mut(na)? = i;
+                pos[i] = na;
+                na += 1;
+            }
+        }
+        let mut w = [[T::ZERO; N]; N];
+        for j in 0..N {
+            let (s, e) = (usize::from(d.a_colptr[j]), usize::from(d.a_colptr[j + 1]));
+            for (&i, &v) in d.a_rowind[s..e].iter().zip(&d.a_val[s..e]) {
+                if let Some(r) = pos.get(usize::from(i)).and_then(|&p| w.get_mut(p)) {
+                    r[j] = v;
+                }
+            }
+        }
+        // t = L⁻¹ q̄, W = Ā_A L⁻ᵀ (row by row: L wᵣ = āᵣ)
+        let mut t = self.q;
+        forward(l, &mut t);
+        for r in w.iter_mut().take(na) {
+            forward(l, r);
+        }
+        // S = W Wᵀ (lower part) and its Cholesky factor, in place; rhs −b_A − W t.
+        let mut s = [[T::ZERO; N]; N];
+        let mut lam = [T::ZERO; N];
+        let dot = |a: &[T; N], b: &[T; N]| (0..N).fold(T::ZERO, |acc, k| acc + a[k] * b[k]);
+        for a in 0..na {
+            for b in 0..=a {
+                s[a][b] = dot(&w[a], &w[b]);
+            }
+            let r = rows[a];
+            let bound = if set[r] == LOWER {
+                self.l[r]
+            } else {
+                self.u[r]
+            };
+            lam[a] = -bound - dot(&w[a], &t);
+        }
+        let smax = (0..na).fold(T::ZERO, |m, a| m.max(s[a][a]));
+        let tol = T::from_f64(N as f64) * T::EPSILON * smax;
+        for j in 0..na {
+            let mut djj = s[j][j];
+            for k in 0..j {
+                djj -= s[j][k] * s[j][k];
+            }
+            if !(djj > tol && djj.is_finite()) {
+                // dependent active rows: not this set
+                return None;
+            }
+            let ljj = djj.sqrt();
+            s[j][j] = ljj;
+            for i in (j + 1)..na {
+                let mut v = s[i][j];
+                for k in 0..j {
+                    v -= s[i][k] * s[j][k];
+                }
+                s[i][j] = v / ljj;
+            }
+        }
+        for i in 0..na {
+            let mut v = lam[i];
+            for k in 0..i {
+                v -= s[i][k] * lam[k];
+            }
+            lam[i] = v / s[i][i];
+        }
+        for i in (0..na).rev() {
+            let mut v = lam[i];
+            for k in (i + 1)..na {
+                v -= s[k][i] * lam[k];
+            }
+            lam[i] = v / s[i][i];
+        }
+        // ξ = −L⁻ᵀ (t + Wᵀλ)
+        let mut xi = t;
+        for a in 0..na {
+            for k in 0..N {
+                xi[k] += w[a][k] * lam[a];
+            }
+        }
+        backward(l, &mut xi);
+        for v in xi.iter_mut() {
+            *v = -*v;
+        }
+        let mut y = [T::ZERO; M];
+        for a in 0..na {
+            y[rows[a]] = lam[a];
+        }
+        Some((xi, y))
+    }
+}
