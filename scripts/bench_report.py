@@ -106,6 +106,8 @@ GATED = [
     "Madgwick ≤ its firmware-C peer",
     "full 1 kHz tick ≤ 3,000 instructions on average",
     "rfr MEKF ≥ 5× fewer instructions than the dense reference",
+    "3-gate solve ≤ 2 ms",
+    "QP gate re-solve ≤ 50,000 instructions: course",
 ]
 
 DESCRIPTION = {
