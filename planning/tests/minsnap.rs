@@ -675,3 +675,49 @@ fn admm_f32_converges_on_perturbed_corridor_problems() {
     }
     println!("worst f32 iterations over the perturbed cases: {worst_iter}");
 }
+
+#[test]
+fn polishing_keeps_the_f32_answer_of_the_iteration() {
+    // The f32 cold solve with and without polishing: the same optimum (cost within the f32
+    // cost requirement of each other and of Clarabel's), both within the f32 corridor slack.
+    let p64 = qp_slalom::build::<f64>().expect("build");
+    let p32 = qp_slalom::build::<f32>().expect("build");
+    let mut polished =
+        SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let mut plain = polished.clone();
+    plain.set_polishing(false);
+    let sp = polished.solve(&p32).expect("polished");
+    let sq = plain.solve(&p32).expect("plain");
+    for a in 0..3 {
+        let (_, c_ref) = clarabel_axis(&p64, a);
+        let mut out = [(0.0, 0.0); 2];
+        for (o, s) in out.iter_mut().zip([&sp, &sq]) {
+            let x: Vec<f64> = s.coef[a].iter().map(|v| *v as f64).collect();
+            let viol = p64
+                .rows()
+                .iter()
+                .filter(|r| !r.kind.is_equality())
+                .map(|r| {
+                    let v = r.dot(&x);
+                    (r.lower[a] - v).max(v - r.upper[a]).max(0.0)
+                })
+                .fold(0.0, f64::max);
+            *o = (p64.cost(&x), viol);
+        }
+        let [(cp, vp), (cq, vq)] = out;
+        println!(
+            "axis {a}: polished {} iterations cost {cp} (rel. to Clarabel {:.2e}) violation {vp:.2e}; \
+             plain {} iterations cost {cq} ({:.2e}) violation {vq:.2e}; polished vs plain {:.2e}",
+            polished.axis(a).iterations(),
+            rel(cp, c_ref),
+            plain.axis(a).iterations(),
+            rel(cq, c_ref),
+            rel(cp, cq)
+        );
+        assert!(vp <= tol::CORRIDOR_SLACK_F32 && vq <= tol::CORRIDOR_SLACK_F32);
+        if c_ref > 1e-9 {
+            assert!(rel(cp, cq) < tol::COST_F32, "axis {a}: {cp} vs {cq}");
+            assert!(rel(cp, c_ref) < tol::COST_F32, "axis {a}: {cp} vs {c_ref}");
+        }
+    }
+}

@@ -122,18 +122,18 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     /// Residuals (eqs. 11–13, unscaled) and the convergence test.
     pub(super) fn converged(&mut self) -> bool {
         let xs = self.x;
+        let ys = self.y;
         Self::a_mul(self.data, &xs, &mut self.ax);
-        self.converged_ax()
+        Self::at_mul(self.data, &ys, &mut self.aty);
+        self.converged_products()
     }
 
-    /// [`Self::converged`] with `ax` = Ā x already computed.
-    pub(super) fn converged_ax(&mut self) -> bool {
+    /// [`Self::converged`] with `ax` = Ā x and `aty` = Āᵀ y already computed.
+    pub(super) fn converged_products(&mut self) -> bool {
         let d = self.data;
         let s = &d.settings;
         let xs = self.x;
-        let ys = self.y;
         Self::p_mul(d, &xs, &mut self.px);
-        Self::at_mul(d, &ys, &mut self.aty);
         let mut prim = T::ZERO;
         for i in 0..M {
             prim = prim.max((d.scale_einv[i] * (self.ax[i] - self.z[i])).abs());

@@ -217,12 +217,18 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     /// [`Status::NonFiniteInput`], l > u → [`Status::PrimalInfeasible`]; the bounds are then
     /// left unchanged and the next [`Self::solve`] reports the same status.
     pub fn update_bounds(&mut self, l: &[T; M], u: &[T; M]) -> Status {
-        if l.iter().chain(u.iter()).any(|v| v.is_nan()) {
+        // one pass for both tests (branch-free), NaN reported first
+        let (mut nan, mut inverted) = (false, false);
+        for (a, b) in l.iter().zip(u) {
+            nan |= a.is_nan() | b.is_nan();
+            inverted |= a > b;
+        }
+        if nan {
             self.status = Status::NonFiniteInput;
             self.rejected = Some(self.status);
             return self.status;
         }
-        if l.iter().zip(u).any(|(a, b)| a > b) {
+        if inverted {
             self.status = Status::PrimalInfeasible;
             self.rejected = Some(self.status);
             return self.status;
@@ -231,8 +237,10 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         let inf = infty::<T>();
         for i in 0..M {
             let e = self.data.scale_e[i];
-            self.l[i] = e * l[i].max(-inf);
-            self.u[i] = e * u[i].min(inf);
+            // no NaN here, so a plain comparison clamps as max / min would
+            let (lo, hi) = (l[i], u[i]);
+            self.l[i] = e * if lo < -inf { -inf } else { lo };
+            self.u[i] = e * if hi > inf { inf } else { hi };
         }
         self.status = Status::Unsolved;
         self.status

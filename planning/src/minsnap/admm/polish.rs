@@ -5,7 +5,7 @@
 //! The equality QP `min ½ξᵀP̄ξ + q̄ᵀξ s.t. Ā_A ξ = b_A` is solved by its range-space form
 //! (Nocedal & Wright 2006, §16.2) with the Cholesky factor P̄ = L Lᵀ computed once in
 //! [`Admm::new`](super::Admm::new): W = Ā_A L⁻ᵀ, (W Wᵀ) λ = −b_A − W L⁻¹q̄,
-//! ξ = −L⁻ᵀ(L⁻¹q̄ + Wᵀλ). OSQP regularises its polishing system instead (it allows a
+//! ξ = −L⁻ᵀ L⁻¹(q̄ + Ā_Aᵀλ). OSQP regularises its polishing system instead (it allows a
 //! singular P̄); here P̄ must be positive definite, otherwise there is no polishing.
 //!
 //! The result depends only on the guessed active set, so a set that failed once is not
@@ -124,7 +124,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         }
         let mut set = self.guess;
         for _ in 0..PASSES {
-            let Some((xi, y)) = self.equality_qp(&set) else {
+            let Some((xi, y, aty)) = self.equality_qp(&set) else {
                 return false;
             };
             Self::a_mul(self.data, &xi, &mut self.ax);
@@ -144,7 +144,7 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
                 next[i] = side;
             }
             if next == set {
-                return self.accept(xi, y);
+                return self.accept(xi, y, aty);
             }
             if count > N {
                 return false;
@@ -154,17 +154,18 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         false
     }
 
-    /// Take (ξ, y) as the iterates if they pass the termination test (`self.ax` = Āξ);
-    /// otherwise leave the iterates as they were.
-    fn accept(&mut self, xi: [T; N], y: [T; M]) -> bool {
+    /// Take (ξ, y) as the iterates if they pass the termination test (`self.ax` = Āξ,
+    /// `aty` = Āᵀy); otherwise leave the iterates as they were.
+    fn accept(&mut self, xi: [T; N], y: [T; M], aty: [T; N]) -> bool {
         let saved = (self.x, self.z, self.y, self.prim_res, self.dual_res);
         let (prim_ok, dual_ok) = (self.prim_ok, self.dual_ok);
         self.x = xi;
         self.y = y;
+        self.aty = aty;
         for i in 0..M {
             self.z[i] = self.ax[i].max(self.l[i]).min(self.u[i]);
         }
-        if self.iterates_finite() && self.converged_ax() {
+        if self.iterates_finite() && self.converged_products() {
             return true;
         }
         (self.x, self.z, self.y, self.prim_res, self.dual_res) = saved;
@@ -173,19 +174,19 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
     }
 
     /// The solution ξ and multipliers y (zero off the set) of the equality QP on the rows
-    /// of `set` at their active bound; `None` if the set has more rows than variables or
-    /// its rows are dependent.
-    fn equality_qp(&self, set: &[i8; M]) -> Option<([T; N], [T; M])> {
+    /// of `set` at their active bound, and Āᵀy; `None` if the set has more rows than
+    /// variables or its rows are dependent.
+    fn equality_qp(&self, set: &[i8; M]) -> Option<([T; N], [T; M], [T; N])> {
         let l = self.chol.as_ref()?;
         let d = self.data;
         // Rows of Ā in the active set, as dense rows.
         let mut rows = [0usize; N];
-        let mut pos = [usize::MAX; M];
+        let mut pos = [u16::MAX; M];
         let mut na = 0;
         for i in 0..M {
             if set[i] != INACTIVE {
                 *rows.get_mut(na)? = i;
-                pos[i] = na;
+                pos[i] = u16::try_from(na).ok()?;
                 na += 1;
             }
         }
@@ -193,25 +194,28 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         for j in 0..N {
             let (s, e) = (usize::from(d.a_colptr[j]), usize::from(d.a_colptr[j + 1]));
             for (&i, &v) in d.a_rowind[s..e].iter().zip(&d.a_val[s..e]) {
-                if let Some(r) = pos.get(usize::from(i)).and_then(|&p| w.get_mut(p)) {
+                if let Some(r) = pos
+                    .get(usize::from(i))
+                    .and_then(|&p| w.get_mut(usize::from(p)))
+                {
                     r[j] = v;
                 }
             }
         }
+        let raw = w;
         // t = L⁻¹ q̄, W = Ā_A L⁻ᵀ (row by row: L wᵣ = āᵣ)
         let mut t = self.q;
-        forward(l, &mut t);
+        if t.iter().any(|v| *v != T::ZERO) {
+            forward(l, &mut t);
+        }
         for r in w.iter_mut().take(na) {
             forward(l, r);
         }
-        // S = W Wᵀ (lower part) and its Cholesky factor, in place; rhs −b_A − W t.
-        let mut s = [[T::ZERO; N]; N];
+        // rhs −b_A − W t; then S = W Wᵀ (lower part) over W, last row first (row a of S
+        // needs rows ≤ a of W), and its Cholesky factor in place
         let mut lam = [T::ZERO; N];
         let dot = |a: &[T; N], b: &[T; N]| (0..N).fold(T::ZERO, |acc, k| acc + a[k] * b[k]);
         for a in 0..na {
-            for b in 0..=a {
-                s[a][b] = dot(&w[a], &w[b]);
-            }
             let r = rows[a];
             let bound = if set[r] == LOWER {
                 self.l[r]
@@ -220,6 +224,14 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             };
             lam[a] = -bound - dot(&w[a], &t);
         }
+        for a in (0..na).rev() {
+            let mut row = [T::ZERO; N];
+            for b in 0..=a {
+                row[b] = dot(&w[a], &w[b]);
+            }
+            w[a] = row;
+        }
+        let s = &mut w;
         let smax = (0..na).fold(T::ZERO, |m, a| m.max(s[a][a]));
         let tol = T::from_f64(N as f64) * T::EPSILON * smax;
         for j in 0..na {
@@ -255,21 +267,25 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
             }
             lam[i] = v / s[i][i];
         }
-        // ξ = −L⁻ᵀ (t + Wᵀλ)
-        let mut xi = t;
+        // Āᵀy from the active rows, in increasing row order as a CSC column sum takes them
+        // (the other rows' products are zero); ξ = −P̄⁻¹ (q̄ + Āᵀy) = −L⁻ᵀ L⁻¹ (q̄ + Āᵀy)
+        let mut y = [T::ZERO; M];
+        let mut aty = [T::ZERO; N];
         for a in 0..na {
+            y[rows[a]] = lam[a];
             for k in 0..N {
-                xi[k] += w[a][k] * lam[a];
+                aty[k] += raw[a][k] * lam[a];
             }
         }
+        let mut xi = [T::ZERO; N];
+        for k in 0..N {
+            xi[k] = self.q[k] + aty[k];
+        }
+        forward(l, &mut xi);
         backward(l, &mut xi);
         for v in xi.iter_mut() {
             *v = -*v;
         }
-        let mut y = [T::ZERO; M];
-        for a in 0..na {
-            y[rows[a]] = lam[a];
-        }
-        Some((xi, y))
+        Some((xi, y, aty))
     }
 }
