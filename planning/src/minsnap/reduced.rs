@@ -49,6 +49,8 @@ pub struct ReducedSolver<
     red: &'a Reduction<'a, T>,
     admm: [Admm<'a, T, NR, MI, K>; 3],
     b: [[T; NF]; 3],
+    /// G·b per axis (scratch of [`Self::solve`], here to keep it off the stack).
+    gb: [[T; MI]; 3],
 }
 
 impl<
@@ -77,6 +79,7 @@ impl<
             red,
             admm: [a.clone(), a.clone(), a],
             b: [[T::ZERO; NF]; 3],
+            gb: [[T::ZERO; MI]; 3],
         })
     }
 
@@ -139,7 +142,6 @@ impl<
         }
         // G·b of the three axes in one pass over G (each entry loaded once; per axis the
         // same sums in the same order as alone).
-        let mut gb = [[T::ZERO; MI]; 3];
         for (i, g) in self.red.gmap.chunks_exact(NF).take(MI).enumerate() {
             let mut acc = [T::ZERO; 3];
             for (j, &gij) in g.iter().enumerate().take(NF) {
@@ -148,42 +150,12 @@ impl<
                 }
             }
             for a in 0..3 {
-                gb[a][i] = acc[a];
+                self.gb[a][i] = acc[a];
             }
         }
-        let mut xi = [[T::ZERO; NR]; 3];
-        for axis in 0..3 {
-            if let Some(row) = bad[axis] {
-                return Err(PlanError::NonFinite { row });
-            }
-            let mut l = [T::ZERO; MI];
-            let mut u = [T::ZERO; MI];
-            for (i, &r) in self.red.ineq_rows.iter().enumerate() {
-                let row = &rows[usize::from(r)];
-                let gb = gb[axis][i];
-                let lo = row.lower[axis];
-                let hi = row.upper[axis];
-                l[i] = if lo <= -inf { -inf } else { lo - gb };
-                u[i] = if hi >= inf { inf } else { hi - gb };
-            }
-            let admm = &mut self.admm[axis];
-            let st = admm.update_bounds(&l, &u);
-            if st == Status::NonFiniteInput {
-                return Err(PlanError::Solver { axis, status: st });
-            }
-            let st = admm.solve();
-            match (st, admm.solution()) {
-                (Status::Solved, Some(x)) => xi[axis] = x,
-                _ => {
-                    // a failed solve must not become the next warm start
-                    admm.cold_start();
-                    return Err(PlanError::Solver { axis, status: st });
-                }
-            }
-        }
-        // X·b of the three axes in one pass over X, then + Z·ξ for each axis whose ξ is not
-        // zero (an axis whose corridors are inactive has ξ = 0). Per axis the same sums in
-        // the same order as alone.
+        // X·b of the three axes in one pass over X; each axis adds Z·ξ once solved unless
+        // ξ = 0 (an axis whose corridors are inactive). Per axis the same sums in the same
+        // order as alone.
         for (i, xr) in self.red.xmap.chunks_exact(NF).take(NV).enumerate() {
             let mut v = [T::ZERO; 3];
             for (j, &x) in xr.iter().enumerate().take(NF) {
@@ -195,16 +167,47 @@ impl<
                 sol.coef[a][i] = v[a];
             }
         }
-        for (xi, coef) in xi.iter().zip(sol.coef.iter_mut()) {
-            if xi.iter().all(|v| *v == T::ZERO) {
-                continue;
+        for axis in 0..3 {
+            if let Some(row) = bad[axis] {
+                return Err(PlanError::NonFinite { row });
             }
-            for (zr, c) in self.red.zmap.chunks_exact(NR).zip(coef.iter_mut()) {
-                let mut v = *c;
-                for (&z, &x) in zr.iter().zip(xi) {
-                    v += z * x;
+            let mut l = [T::ZERO; MI];
+            let mut u = [T::ZERO; MI];
+            for (i, &r) in self.red.ineq_rows.iter().enumerate() {
+                let row = &rows[usize::from(r)];
+                let gb = self.gb[axis][i];
+                let lo = row.lower[axis];
+                let hi = row.upper[axis];
+                l[i] = if lo <= -inf { -inf } else { lo - gb };
+                u[i] = if hi >= inf { inf } else { hi - gb };
+            }
+            let admm = &mut self.admm[axis];
+            let st = admm.update_bounds(&l, &u);
+            if st == Status::NonFiniteInput {
+                return Err(PlanError::Solver { axis, status: st });
+            }
+            let st = admm.solve();
+            let xi = match (st, admm.solution()) {
+                (Status::Solved, Some(x)) => x,
+                _ => {
+                    // a failed solve must not become the next warm start
+                    admm.cold_start();
+                    return Err(PlanError::Solver { axis, status: st });
                 }
-                *c = v;
+            };
+            if xi.iter().any(|v| *v != T::ZERO) {
+                for (zr, c) in self
+                    .red
+                    .zmap
+                    .chunks_exact(NR)
+                    .zip(sol.coef[axis].iter_mut())
+                {
+                    let mut v = *c;
+                    for (&z, &x) in zr.iter().zip(&xi) {
+                        v += z * x;
+                    }
+                    *c = v;
+                }
             }
         }
         if !sol.is_finite() {

@@ -156,20 +156,24 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
 
     /// Take (ξ, y) as the iterates if they pass the termination test (`self.ax` = Āξ,
     /// `aty` = Āᵀy); otherwise leave the iterates as they were.
-    fn accept(&mut self, xi: [T; N], y: [T; M], aty: [T; N]) -> bool {
-        let saved = (self.x, self.z, self.y, self.prim_res, self.dual_res);
-        let (prim_ok, dual_ok) = (self.prim_ok, self.dual_ok);
-        self.x = xi;
-        self.y = y;
-        self.aty = aty;
+    fn accept(&mut self, mut x: [T; N], mut y: [T; M], aty: [T; N]) -> bool {
+        let saved = (self.prim_res, self.dual_res, self.prim_ok, self.dual_ok);
+        let mut z = [T::ZERO; M];
         for i in 0..M {
-            self.z[i] = self.ax[i].max(self.l[i]).min(self.u[i]);
+            z[i] = self.ax[i].max(self.l[i]).min(self.u[i]);
         }
+        // swapped in, and back out on failure (x, y, z then hold the candidate again)
+        core::mem::swap(&mut self.x, &mut x);
+        core::mem::swap(&mut self.y, &mut y);
+        core::mem::swap(&mut self.z, &mut z);
+        self.aty = aty;
         if self.iterates_finite() && self.converged_products() {
             return true;
         }
-        (self.x, self.z, self.y, self.prim_res, self.dual_res) = saved;
-        (self.prim_ok, self.dual_ok) = (prim_ok, dual_ok);
+        core::mem::swap(&mut self.x, &mut x);
+        core::mem::swap(&mut self.y, &mut y);
+        core::mem::swap(&mut self.z, &mut z);
+        (self.prim_res, self.dual_res, self.prim_ok, self.dual_ok) = saved;
         false
     }
 
