@@ -128,7 +128,9 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         self.converged_products()
     }
 
-    /// [`Self::converged`] with `ax` = Ā x and `aty` = Āᵀ y already computed.
+    /// [`Self::converged`] with `ax` = Ā x and `aty` = Āᵀ y already computed. Inlined:
+    /// out of line, the termination checks of a solve cost ≈2 % more instructions on the M4.
+    #[inline(always)]
     pub(super) fn converged_products(&mut self) -> bool {
         let d = self.data;
         let s = &d.settings;
