@@ -125,13 +125,20 @@ impl<'a, T: Real, const N: usize, const M: usize, const K: usize> Admm<'a, T, N,
         let ys = self.y;
         Self::a_mul(self.data, &xs, &mut self.ax);
         Self::at_mul(self.data, &ys, &mut self.aty);
-        self.converged_products()
+        self.converged_test()
     }
 
-    /// [`Self::converged`] with `ax` = Ā x and `aty` = Āᵀ y already computed. Inlined:
-    /// out of line, the termination checks of a solve cost ≈2 % more instructions on the M4.
-    #[inline(always)]
+    /// [`Self::converged`] with `ax` = Ā x and `aty` = Āᵀ y already computed (out of line:
+    /// polishing calls it rarely, and inlined there it deepens the stack).
+    #[inline(never)]
     pub(super) fn converged_products(&mut self) -> bool {
+        self.converged_test()
+    }
+
+    /// The test itself, inlined into the iteration's checks (out of line it cost the
+    /// unpolished slalom solve ≈7,000 instructions on the M4).
+    #[inline(always)]
+    fn converged_test(&mut self) -> bool {
         let d = self.data;
         let s = &d.settings;
         let xs = self.x;
