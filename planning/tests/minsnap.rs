@@ -164,11 +164,13 @@ fn generated_reduction_agrees_with_the_rust_builder() {
 #[test]
 fn admm_f64_matches_python_osqp_and_clarabel() {
     let p = qp_slalom::build::<f64>().expect("build");
-    let mut solver =
+    // OSQP's iteration alone (no polishing: the fixture is unpolished OSQP)
+    let mut plain =
         SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
-    let s = solver.solve(&p).expect("solve");
+    plain.set_polishing(false);
+    let s = plain.solve(&p).expect("solve");
     for a in 0..3 {
-        let it = solver.axis(a).iterations();
+        let it = plain.axis(a).iterations();
         println!(
             "axis {a}: f64 ADMM {it} iterations (Python OSQP {})",
             fixtures::qp_slalom::OSQP_ITER[a]
@@ -177,6 +179,24 @@ fn admm_f64_matches_python_osqp_and_clarabel() {
             let d = (s.coef[a][i] - fixtures::qp_slalom::OSQP_X[a][i]).abs();
             assert!(d < tol::ADMM_VS_OSQP, "axis {a} coef {i}: {d}");
         }
+        let (_, c_ref) = clarabel_axis(&p, a);
+        let c = p.cost(&s.coef[a]);
+        if c_ref > 1e-9 {
+            assert!(
+                rel(c, c_ref) < tol::COST_VS_CLARABEL,
+                "axis {a}: {c} vs {c_ref}"
+            );
+        }
+    }
+    // with polishing (the default): the exact optimum on the active set
+    let mut solver =
+        SlalomSolver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let s = solver.solve(&p).expect("solve");
+    for a in 0..3 {
+        println!(
+            "axis {a}: f64 ADMM + polishing {} iterations",
+            solver.axis(a).iterations()
+        );
         let (_, c_ref) = clarabel_axis(&p, a);
         let c = p.cost(&s.coef[a]);
         println!("axis {a}: cost {c} clarabel {c_ref}");
@@ -654,4 +674,50 @@ fn admm_f32_converges_on_perturbed_corridor_problems() {
         }
     }
     println!("worst f32 iterations over the perturbed cases: {worst_iter}");
+}
+
+#[test]
+fn polishing_keeps_the_f32_answer_of_the_iteration() {
+    // The f32 cold solve with and without polishing: the same optimum (cost within the f32
+    // cost requirement of each other and of Clarabel's), both within the f32 corridor slack.
+    let p64 = qp_slalom::build::<f64>().expect("build");
+    let p32 = qp_slalom::build::<f32>().expect("build");
+    let mut polished =
+        SlalomSolver::<f32>::new(qp_slalom::reduction(), qp_slalom::data()).expect("data");
+    let mut plain = polished.clone();
+    plain.set_polishing(false);
+    let sp = polished.solve(&p32).expect("polished");
+    let sq = plain.solve(&p32).expect("plain");
+    for a in 0..3 {
+        let (_, c_ref) = clarabel_axis(&p64, a);
+        let mut out = [(0.0, 0.0); 2];
+        for (o, s) in out.iter_mut().zip([&sp, &sq]) {
+            let x: Vec<f64> = s.coef[a].iter().map(|v| *v as f64).collect();
+            let viol = p64
+                .rows()
+                .iter()
+                .filter(|r| !r.kind.is_equality())
+                .map(|r| {
+                    let v = r.dot(&x);
+                    (r.lower[a] - v).max(v - r.upper[a]).max(0.0)
+                })
+                .fold(0.0, f64::max);
+            *o = (p64.cost(&x), viol);
+        }
+        let [(cp, vp), (cq, vq)] = out;
+        println!(
+            "axis {a}: polished {} iterations cost {cp} (rel. to Clarabel {:.2e}) violation {vp:.2e}; \
+             plain {} iterations cost {cq} ({:.2e}) violation {vq:.2e}; polished vs plain {:.2e}",
+            polished.axis(a).iterations(),
+            rel(cp, c_ref),
+            plain.axis(a).iterations(),
+            rel(cq, c_ref),
+            rel(cp, cq)
+        );
+        assert!(vp <= tol::CORRIDOR_SLACK_F32 && vq <= tol::CORRIDOR_SLACK_F32);
+        if c_ref > 1e-9 {
+            assert!(rel(cp, cq) < tol::COST_F32, "axis {a}: {cp} vs {cq}");
+            assert!(rel(cp, c_ref) < tol::COST_F32, "axis {a}: {cp} vs {c_ref}");
+        }
+    }
 }
