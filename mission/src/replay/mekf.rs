@@ -23,7 +23,7 @@ use core::fmt;
 use estimators::mekf::{tof_std, MekfStats};
 use estimators::units::{
     acc_from_g, flow_from_deck, flow_std_from_deck, gyro_from_deg_s, quat_from_xyzw, range_from_mm,
-    FLOW_RESOLUTION,
+    FLOW_RESOLUTION, GRAVITY,
 };
 use estimators::{FilterError, Mekf, MekfConfig};
 use flightlog::{Event, Log, LogError};
@@ -109,6 +109,14 @@ pub struct Replay {
     pub stats: MekfStats,
     /// IMU samples and measurements the filter refused (bad time step, non-finite).
     pub skipped: u32,
+    /// The accelerometer bias the replay subtracted \[m/s²\] (given, or estimated at
+    /// the start of the flight), `None` when it used the thrust only.
+    pub acc_bias: Option<[f64; 3]>,
+    /// The gyro bias the replay subtracted \[rad/s\] (given, or estimated at the start).
+    pub gyro_bias: [f64; 3],
+    /// Start of the comparison with motion capture \[s\] after the first pose: the end
+    /// of the start calibration window ([`MocapSettings::start_calibration_s`]), else 0.
+    pub judged_from_s: f64,
 }
 
 /// Why a log cannot be replayed.
@@ -263,12 +271,20 @@ pub struct MocapSettings {
     /// Per-axis gyro scale applied to the logged gyro before it is fed (a calibration,
     /// e.g. the one `rfr sysid` identifies from motion capture; 1 = none).
     pub gyro_scale: [f64; 3],
+    /// Gyro bias per body axis \[rad/s\], subtracted after the scale (0 = none).
+    pub gyro_bias: [f64; 3],
     /// Accelerometer calibration: the bias per body axis \[m/s²\] (the zero-g offset
     /// `rfr sysid` identifies from motion capture), subtracted from the logged
     /// accelerometer. With it the filter uses the whole calibrated specific force while
     /// flying (its horizontal part is the rotor drag); without it (`None`) only the body
     /// z part, as the firmware does ([`MekfConfig::thrust_only_when_flying`]).
     pub acc_bias: Option<[f64; 3]>,
+    /// Start calibration: the accelerometer and gyro biases are instead estimated from
+    /// the first this-many seconds of the log's poses and IMU (the calibration a lab makes
+    /// before take-off; [`ACC_BIAS_START_S`]) and frozen; the filter runs with them from
+    /// the first pose, but is compared with motion capture only after the window, so no
+    /// pose it is judged on entered the calibration.
+    pub start_calibration_s: Option<f64>,
 }
 
 impl MocapSettings {
@@ -280,7 +296,9 @@ impl MocapSettings {
             position_std_m: MOCAP_STD_M,
             quat_std_rad: MOCAP_QUAT_STD_RAD,
             gyro_scale: [1.0; 3],
+            gyro_bias: [0.0; 3],
             acc_bias: None,
+            start_calibration_s: None,
         }
     }
 
@@ -359,21 +377,23 @@ fn feed_imu(
     t: u64,
     gai: (&[&[f64]; 3], &[&[f64]; 3], usize),
 ) {
-    feed_imu_scaled(f, out, last_imu, t, gai, ([1.0; 3], None));
+    feed_imu_scaled(f, out, last_imu, t, gai, ([1.0; 3], [0.0; 3], None));
 }
 
-/// [`feed_imu`] with the gyro multiplied by `scale` per axis (×1 leaves it bit-equal)
-/// and `bias` \[m/s²\] subtracted from the accelerometer (`None` leaves it untouched).
+/// [`feed_imu`] with the gyro multiplied by `scale` per axis less `gyro_bias` \[rad/s\]
+/// (×1 and 0 leave it bit-equal) and `bias` \[m/s²\] subtracted from the accelerometer
+/// (`None` leaves it untouched).
 fn feed_imu_scaled(
     f: &mut Mekf<f64>,
     out: &mut Replay,
     last_imu: &mut Option<u64>,
     t: u64,
     (g, a, i): (&[&[f64]; 3], &[&[f64]; 3], usize),
-    (scale, bias): ([f64; 3], Option<Vector3<f64>>),
+    (scale, gyro_bias, bias): ([f64; 3], [f64; 3], Option<Vector3<f64>>),
 ) {
     if let Some(tp) = *last_imu {
-        let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]]);
+        let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]])
+            - Vector3::new(gyro_bias[0], gyro_bias[1], gyro_bias[2]);
         let mut s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
         if let Some(b) = bias {
             s -= b;
@@ -588,6 +608,87 @@ pub fn replay_flow_tof_vs_mocap(
 /// quantisation, so 50 ms keeps the quantisation error of the velocity ≈ 0.03 m/s.
 pub const FLOW_MOCAP_V0_SPAN_S: f64 = 0.05;
 
+/// Length of the start calibration window \[s\] ([`MocapSettings::start_calibration_s`]):
+/// on the shared flights the accelerometer bias from the first 3 s is within 0.02 m/s²
+/// of the one from the whole flight (from the first 1 s: up to 0.09 m/s²), and the
+/// shortest flight lasts 9 s.
+pub const ACC_BIAS_START_S: f64 = 3.0;
+
+/// The log's motion-capture records (µs timestamps, position and xyzw quaternion columns).
+struct MocapWindow<'a> {
+    t: &'a [u64],
+    pos: [&'a [f64]; 3],
+    quat: [&'a [f64]; 4],
+}
+
+impl MocapWindow<'_> {
+    /// Pose at `t`, interpolated between the two bracketing records when they are at
+    /// most [`MOCAP_MAX_GAP_US`] apart.
+    fn at(&self, t: u64) -> Option<(Vector3<f64>, Quaternion<f64>)> {
+        let k = self.t.partition_point(|&x| x <= t);
+        if k == 0 || k >= self.t.len() {
+            return None;
+        }
+        let (ta, tb) = (self.t[k - 1], self.t[k]);
+        if tb - ta > MOCAP_MAX_GAP_US {
+            return None;
+        }
+        let s = (t - ta) as f64 / (tb - ta) as f64;
+        let p = |j: usize| Vector3::new(self.pos[0][j], self.pos[1][j], self.pos[2][j]);
+        let q = |j: usize| {
+            let c = &self.quat;
+            quat_from_xyzw([c[0][j], c[1][j], c[2][j], c[3][j]])
+        };
+        Some((p(k - 1) + (p(k) - p(k - 1)) * s, q(k - 1).slerp(&q(k), s)))
+    }
+}
+
+/// Longest motion-capture gap [`start_calibration`] interpolates across \[µs\] (records
+/// come every 10–20 ms; `sysid`'s limit).
+const MOCAP_MAX_GAP_US: u64 = 40_000;
+/// Half-width of the central second difference of the mocap position \[µs\] (`sysid`'s
+/// accelerometer-bias step: short against the manoeuvres, long against the 1 mm
+/// quantisation).
+const ACC_BIAS_DIFF_US: u64 = 50_000;
+
+/// IMU biases from the records in `(from, to)` µs, as (accelerometer \[m/s²\], gyro
+/// \[rad/s\]): the mean of the accelerometer minus the specific force motion capture
+/// implies, `q⁻¹ (p̈ + g e_z)`, and of the gyro (times `scale`) minus the body rate of
+/// the mocap attitude, `log(q(t−h)⁻¹ q(t+h)) / 2h`, both central differences that use
+/// no record after `to`. At rest this is the calibration a lab makes before take-off;
+/// hovering, the accelerometer's part also holds the rotor drag of the (small) body
+/// velocity. `None` without any usable sample.
+fn start_calibration(
+    imu_t: &[u64],
+    (g, a, scale): (&[&[f64]; 3], &[&[f64]; 3], [f64; 3]),
+    mocap: &MocapWindow<'_>,
+    (from, to): (u64, u64),
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let h = ACC_BIAS_DIFF_US;
+    let hs = h as f64 * 1e-6;
+    let zero = Vector3::new(0.0, 0.0, 0.0);
+    let (mut acc_sum, mut gyro_sum, mut n) = (zero, zero, 0usize);
+    for (i, &t) in imu_t.iter().enumerate() {
+        if t < from.saturating_add(h) || t.saturating_add(h) > to {
+            continue;
+        }
+        let (Some((pm, qm)), Some((p0, q)), Some((pp, qp))) =
+            (mocap.at(t - h), mocap.at(t), mocap.at(t + h))
+        else {
+            continue;
+        };
+        let acc = (pp - p0 * 2.0 + pm) * (1.0 / (hs * hs));
+        let fm = q.inverse_rotate(&(acc + Vector3::new(0.0, 0.0, GRAVITY)));
+        acc_sum += acc_from_g([a[0][i], a[1][i], a[2][i]]) - fm;
+        let wm = (qm.conjugate() * qp).to_rotation_vector() * (1.0 / (2.0 * hs));
+        let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]]);
+        gyro_sum += w - wm;
+        n += 1;
+    }
+    let k = 1.0 / n as f64;
+    (n > 0).then(|| (acc_sum * k, gyro_sum * k))
+}
+
 /// [`replay_mocap_with`] fusing positions only ([`MocapFusion::Position`]).
 ///
 /// # Errors
@@ -653,16 +754,51 @@ pub fn replay_mocap_settings(
     items.sort_unstable();
     // The last row at or before `t` (the first row if none).
     let before = |t: u64| ff.timestamps.partition_point(|&s| s <= t).saturating_sub(1);
+    let (t_judge, bias, gyro_bias) = match settings.start_calibration_s {
+        Some(w) => {
+            let t_end = t0.saturating_add((w.max(0.0) * 1e6) as u64);
+            let k = pose.timestamps.partition_point(|&t| t < t_end);
+            let Some(&tj) = pose.timestamps.get(k) else {
+                return Err(ReplayError::Inconsistent(
+                    "no pose after the calibration window",
+                ));
+            };
+            let window = MocapWindow {
+                t: &pose.timestamps,
+                pos,
+                quat,
+            };
+            let (b, gb) = start_calibration(
+                &ff.timestamps,
+                (&g, &a, settings.gyro_scale),
+                &window,
+                (t0, t_end),
+            )
+            .ok_or(ReplayError::Inconsistent(
+                "no motion capture in the calibration window",
+            ))?;
+            (tj, Some(b), [gb[0], gb[1], gb[2]])
+        }
+        None => (
+            t0,
+            settings.acc_bias.map(|b| Vector3::new(b[0], b[1], b[2])),
+            settings.gyro_bias,
+        ),
+    };
     let (p0, q0) = mocap(0);
     let (_, v0, _) = onboard.at(before(t0));
-    let bias = settings.acc_bias.map(|b| Vector3::new(b[0], b[1], b[2]));
     let config = MekfConfig {
         thrust_only_when_flying: config.thrust_only_when_flying && bias.is_none(),
         ..*config
     };
     let mut f = Mekf::new(config, p0, q0)?;
     f.set_velocity_body(&q0.inverse_rotate(&v0))?;
-    let mut out = Replay::default();
+    let mut out = Replay {
+        acc_bias: bias.map(|b| [b[0], b[1], b[2]]),
+        gyro_bias,
+        judged_from_s: micros(t_judge, t0),
+        ..Replay::default()
+    };
     let (mut last_imu, mut last_pose_t) = (None::<u64>, 0u64);
     for (t, kind, i) in items {
         if t < t0 {
@@ -670,7 +806,7 @@ pub fn replay_mocap_settings(
         }
         if kind == 0 {
             let (p, q) = mocap(i);
-            if i > 0 && t != last_pose_t {
+            if i > 0 && t != last_pose_t && t >= t_judge {
                 let ob = onboard.at(before(t));
                 out.vs_mocap.push(row(&f, micros(t, t0), (p, ob.1, q)));
                 out.onboard_vs_mocap.push(Row {
@@ -695,7 +831,7 @@ pub fn replay_mocap_settings(
                 &mut last_imu,
                 t,
                 (&g, &a, i),
-                (settings.gyro_scale, bias),
+                (settings.gyro_scale, gyro_bias, bias),
             );
             out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
         }

@@ -18,8 +18,8 @@ use linalg::{Quaternion, Vector3};
 pub use mekf::{
     detect, flow_tof_config, replay_flow_tof, replay_flow_tof_vs_mocap, replay_mocap,
     replay_mocap_settings, replay_mocap_with, rms, tilt_rms_deg, FlowMapping, MocapFusion,
-    MocapSettings, Replay, ReplayError, ReplayKind, Rms, Row, FLOW_STD_DEFAULT_DECK,
-    LAB_MOCAP_STD_M,
+    MocapSettings, Replay, ReplayError, ReplayKind, Rms, Row, ACC_BIAS_START_S,
+    FLOW_STD_DEFAULT_DECK, LAB_MOCAP_STD_M,
 };
 use std::path::Path;
 
@@ -63,6 +63,9 @@ pub struct ReplayOptions {
     /// Accelerometer calibration (bias per axis, m/s²); with it the MEKF uses the whole
     /// calibrated specific force ([`MocapSettings::acc_bias`]).
     pub acc_bias: Option<[f64; 3]>,
+    /// Start calibration window \[s\]: the accelerometer and gyro biases are estimated
+    /// from the flight's first seconds instead ([`MocapSettings::start_calibration_s`]).
+    pub start_calibration_s: Option<f64>,
     /// Refuse a damaged log instead of reading it up to its first damage.
     pub strict: bool,
 }
@@ -75,6 +78,7 @@ impl Default for ReplayOptions {
             quat_std_rad: mekf::MOCAP_QUAT_STD_RAD,
             gyro_scale: [1.0; 3],
             acc_bias: None,
+            start_calibration_s: None,
             strict: true,
         }
     }
@@ -181,6 +185,7 @@ fn run_log(
                         quat_std_rad: options.quat_std_rad,
                         gyro_scale: options.gyro_scale,
                         acc_bias: options.acc_bias,
+                        start_calibration_s: options.start_calibration_s,
                         ..MocapSettings::lab(fusion)
                     };
                     settings = Some(s);
