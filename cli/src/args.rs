@@ -281,6 +281,16 @@ pub(crate) fn parse_scale3(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
+/// Parses a calibration window [s] (finite, within (0, 60]).
+pub(crate) fn parse_window_s(s: &str) -> Result<f64, String> {
+    let w: f64 = s.trim().parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if w.is_finite() && w > 0.0 && w <= 60.0 {
+        Ok(w)
+    } else {
+        Err(format!("the window must be within (0, 60] s, got {w}"))
+    }
+}
+
 /// Parses "x,y,z" accelerometer biases [m/s²] (finite, each below 1 m/s² ≈ 0.1 g: a
 /// larger zero-g offset is a broken sensor or a wrong unit, not a calibration).
 pub(crate) fn parse_bias3(s: &str) -> Result<[f64; 3], String> {
@@ -341,6 +351,18 @@ pub(crate) struct ReplayArgs {
     /// drag); without it only the body-z part, as the firmware does.
     #[arg(long, value_parser = parse_bias3, allow_hyphen_values = true)]
     pub(crate) acc_bias: Option<[f64; 3]>,
+    /// Start calibration [s] (3 when given without a value): estimate the accelerometer
+    /// and gyro biases from the flight's first seconds of motion capture (the IMU
+    /// calibration a lab makes before take-off), freeze them, use the whole calibrated
+    /// specific force, and compare with motion capture only after that window. With it
+    /// the replay meets the motion-capture goals on the shared flights
+    /// (docs/estimation.md). Not the default: it leaves the first seconds out of the
+    /// comparison, and the default replays the firmware's filter (thrust only, no
+    /// calibration). Neither is --acc-bias from `rfr sysid`: fitted on other flights, it
+    /// over-corrects a flight whose offset differs.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_window_s, num_args = 0..=1,
+          default_missing_value = "3", conflicts_with = "acc_bias")]
+    pub(crate) start_calibration: Option<f64>,
     /// Refuse a damaged log instead of replaying it up to its first damage.
     #[arg(long)]
     pub(crate) strict: bool,

@@ -185,6 +185,7 @@ fn replay(a: &ReplayArgs) -> Result<()> {
         quat_std_rad: a.mocap_quat_std,
         gyro_scale: a.gyro_scale.unwrap_or([1.0; 3]),
         acc_bias: a.acc_bias,
+        start_calibration_s: a.start_calibration,
         strict: a.strict,
     };
     let r = mission::replay::run_with(&a.log, a.estimator, &opts)?;

@@ -406,6 +406,38 @@ fn replay_applies_an_accelerometer_calibration_and_says_so() {
 }
 
 #[test]
+fn replay_calibrates_from_the_first_seconds_and_compares_after_them() {
+    let Some(data) = data_dir("replay_calibrates_from_the_first_seconds_and_compares_after_them")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let log = data.join("crazyflie/flights/jana01").display().to_string();
+    let out = dir.path().display().to_string();
+    let run = |extra: &[&str]| {
+        let mut a = vec!["replay", log.as_str(), "--mocap", "position", "--out", &out];
+        a.extend_from_slice(extra);
+        let r = rfr(&a);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        String::from_utf8_lossy(&r.stdout).into_owned()
+    };
+    let cal = run(&["--start-calibration"]);
+    assert!(
+        cal.contains("from the first 3 s (compared after them), whole specific force used"),
+        "{cal}"
+    );
+    let plain = run(&[]);
+    // The continuously yawing flight: without the gyro bias its yaw drifts by ≈ 10°.
+    let yaw = |t: &str| numbers_on(t, "RMS vs motion capture")[2];
+    assert!(yaw(&cal) < 0.5 * yaw(&plain), "{cal}\n{plain}");
+    // Fewer poses are compared: those of the calibration window are left out.
+    let poses = |t: &str| numbers_on(t, "RMS vs motion capture")[0];
+    assert!(poses(&cal) < poses(&plain), "{cal}\n{plain}");
+    let r = rfr(&["replay", &log, "--start-calibration", "--acc-bias", "0,0,0"]);
+    assert_eq!(r.status.code(), Some(2));
+}
+
+#[test]
 fn validate_takes_a_single_log() {
     let Some(data) = data_dir("validate_takes_a_single_log") else {
         return;

@@ -219,8 +219,19 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
                     } else {
                         format!("; gyro scale {:?}", m.gyro_scale)
                     };
-                    if let Some(b) = m.acc_bias {
-                        g += &format!("; accelerometer bias {b:?} m/s², whole specific force used");
+                    match (m.acc_bias, m.start_calibration_s) {
+                        (Some(b), Some(w)) => {
+                            let (a, r) = (fmt3(b), fmt3(m.gyro_bias.map(|x| x * 1e3)));
+                            g += &format!(
+                                "; accelerometer bias {a} m/s² and gyro bias {r} mrad/s from the first {w} s (compared after them), whole specific force used"
+                            );
+                        }
+                        (Some(b), None) => {
+                            g += &format!(
+                                "; accelerometer bias {b:?} m/s², whole specific force used"
+                            );
+                        }
+                        (None, _) => {}
                     }
                     match m.fusion {
                         crate::replay::MocapFusion::Pose => format!(
@@ -298,4 +309,9 @@ pub fn replay_table(log: &str, estimator: EstimatorKind, r: &Outcome) -> Table {
         ));
     }
     table
+}
+
+/// `[x, y, z]` with three decimals (an estimated calibration).
+fn fmt3(v: [f64; 3]) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", v[0], v[1], v[2])
 }

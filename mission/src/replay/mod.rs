@@ -188,8 +188,14 @@ fn run_log(
                         start_calibration_s: options.start_calibration_s,
                         ..MocapSettings::lab(fusion)
                     };
-                    settings = Some(s);
-                    mekf::replay_mocap_settings(log, &Default::default(), &s)
+                    let r = mekf::replay_mocap_settings(log, &Default::default(), &s);
+                    // What was subtracted (estimated when the start calibration ran).
+                    settings = r.as_ref().ok().map(|r| MocapSettings {
+                        acc_bias: r.acc_bias,
+                        gyro_bias: r.gyro_bias,
+                        ..s
+                    });
+                    r
                 }
             }
             .map_err(|e| anyhow::anyhow!("replay of {} failed: {e}", path.display()))?;
