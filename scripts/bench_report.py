@@ -94,6 +94,16 @@ FW_PEERS = {
     "estimators/rfr/mekf_position": ("estimators/firmware-c/kalman_position",
                                      "`kalmanCoreUpdateWithPosition`"),
 }
+# Components whose measured function is called out of line from its closure (through a
+# function pointer), so the report can also count the function alone, without the
+# closure's argument handling: the complementary filters and their firmware-C peers
+# (`sensfusion6UpdateQ`, the issue's count of "the function alone").
+ALONE = [
+    "estimators/rfr/mahony",
+    "estimators/rfr/madgwick",
+    "estimators/firmware-c/mahony",
+    "estimators/firmware-c/madgwick",
+]
 # Goals that are met today and therefore checked by `check` (CI's bench-target step):
 # a regression past one of these limits fails. Keys are the goal texts' first words.
 GATED = [
@@ -101,6 +111,7 @@ GATED = [
     "estimator per 10 ms cycle ≤ firmware C",
     "Lee step (full feed-forward) + power distribution ≤ 2,000",
     "Lee step (firmware-compatible) + power ≤ firmware C",
+    "Mahony ≤ 144 instructions",
     "Mahony ≤ its firmware-C peer",
     "Madgwick ≤ its firmware-C peer",
     "full 1 kHz tick ≤ 3,000 instructions on average",
@@ -318,8 +329,9 @@ def parse_run(stdout_path: str, counts_path: str):
     return [(n, fl, r, c) for (n, fl), (r, c) in zip(lines, blocks)]
 
 
-def _price(counts, insns):
-    """(cycles, bound, mix, functions) summed over per-address counts."""
+def _price(counts, insns, skip=None):
+    """(cycles, bound, mix, functions) summed over per-address counts; `skip(function)`
+    leaves out the instructions of the functions it is true for."""
     mix = defaultdict(float)
     cycles = worst = 0.0
     funcs = set()
@@ -330,6 +342,8 @@ def _price(counts, insns):
             worst += e
             continue
         mnem, ops, func = insns.get(a, ("?", "", "?"))
+        if skip is not None and skip(func):
+            continue
         cls, base, br = classify(mnem, ops)
         mix[cls] += e
         c = e * base + (t * P_REFILL if br else 0.0)
@@ -365,7 +379,18 @@ def analyse(run, insns, sizes):
         cycles, worst, mix, funcs = _price(counts, insns)
         per = [r - o_insn for r in regions]
         dwt = fields.get("cycles", "-")
+        alone = None
+        if name in ALONE:
+            # The called function alone: every instruction outside the harness and the
+            # component's closure (its argument loads and the indirect call).
+            def skip(f):
+                return f in harness_funcs or "{{closure}}" in f
+            a_cyc, _, a_mix, _ = _price(counts, insns, skip)
+            if sum(a_mix.values()) > 0:  # nothing out of line: the closure inlined it
+                alone = {"insn": sum(a_mix.values()) / calls, "cycles": a_cyc / calls,
+                         "mix": {k: v / calls for k, v in a_mix.items()}}
         out[name] = {
+            "alone": alone,
             "calls": calls,
             "insn": sum(per) / calls,
             "min": min(per),
@@ -384,6 +409,10 @@ def analyse(run, insns, sizes):
         for r in out.values():
             r["dwt"] -= out["overhead"]["dwt"] if r is not out["overhead"] else 0.0
     return out
+
+
+MIX_CLASSES = ["alu", "load", "store", "load multiple", "store multiple", "branch", "it", "int mul",
+               "int div", "fpu arith", "fpu mac", "fpu div/sqrt", "fpu load/store", "fpu move"]
 
 
 def fmt_int(x: float) -> str:
@@ -413,19 +442,22 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         rows.append(("Lee step (firmware-compatible) + power ≤ firmware C (`controllerLee` + power)",
                      f"{fmt_int(lc['insn'])} vs {fmt_int(c['insn'])}",
                      *verdict(lc["insn"] <= c["insn"], f"{lc['insn'] / c['insn']:.2f}× the C")))
-    m = res.get("estimators/rfr/mahony")
-    if m:
-        rows.append(("Mahony ≤ 144 instructions (the firmware's `sensfusion6UpdateQ` alone; the row "
-                     "includes the harness closure's argument loads)", fmt_int(m["insn"]),
-                     *verdict(m["insn"] <= 144, f"{m['insn'] / 144:.2f}× the limit")))
-        mc = fw("estimators/rfr/mahony")
-        if mc:
-            rows.append(("Mahony ≤ its firmware-C peer (same harness call)", f"{fmt_int(m['insn'])} vs {fmt_int(mc['insn'])}",
+    for n, label, limit in (("estimators/rfr/mahony", "Mahony", 144), ("estimators/rfr/madgwick", "Madgwick", None)):
+        m, mc = res.get(n), fw(n)
+        ma = m and m["alone"]
+        if ma and limit:
+            rows.append((f"{label} ≤ {limit} instructions (the update function alone, as the issue counts the "
+                         "firmware's `sensfusion6UpdateQ` alone)", fmt_int(ma["insn"]),
+                         *verdict(ma["insn"] <= limit, f"{ma['insn'] / limit:.2f}× the limit")))
+        if ma and mc and mc["alone"]:
+            ca = mc["alone"]
+            rows.append((f"{label} ≤ its firmware-C peer, function alone (`update` vs `sensfusion6UpdateQ`, "
+                         "callees included)", f"{fmt_int(ma['insn'])} vs {fmt_int(ca['insn'])}",
+                         *verdict(ma["insn"] <= ca["insn"], f"{ma['insn'] / ca['insn']:.2f}× the C")))
+        if m and mc:
+            rows.append((f"{label} ≤ its firmware-C peer, whole harness call (closure: argument loads + "
+                         "indirect call + function)", f"{fmt_int(m['insn'])} vs {fmt_int(mc['insn'])}",
                          *verdict(m["insn"] <= mc["insn"], f"{m['insn'] / mc['insn']:.2f}× the C")))
-    g, gc = res.get("estimators/rfr/madgwick"), fw("estimators/rfr/madgwick")
-    if g and gc:
-        rows.append(("Madgwick ≤ its firmware-C peer (same harness call)", f"{fmt_int(g['insn'])} vs {fmt_int(gc['insn'])}",
-                     *verdict(g["insn"] <= gc["insn"], f"{g['insn'] / gc['insn']:.2f}× the C")))
     for n in ("estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
               "estimators/rfr/mekf_position"):
         r, c = res.get(n), fw(n)
@@ -544,6 +576,8 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
             o.append(f"| `{a}` | {what} (`{b}`) | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
                      f"{rb['insn'] / ra['insn']:.2f}× | {rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} |")
     f = res.get("estimators/firmware-c/kalman_finalize")
+    alone = [(a, FW_PEERS[a]) for a in ALONE if a in FW_PEERS and a in res and FW_PEERS[a][0] in res
+             and res[a]["alone"] and res[FW_PEERS[a][0]]["alone"]]
     if f:
         o.append(f"| — | `kalmanCoreFinalize` (once per cycle; `estimators/firmware-c/kalman_finalize`) | — | "
                  f"{fmt_int(f['insn'])} | — | — | — / {f['stack']} |")
@@ -553,6 +587,30 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
         o.append(f"| estimator, one 10 ms cycle (predict, flow, ToF) | + noise + finalize | {fmt_int(rr)} | "
                  f"{fmt_int(cc)} | {cc / rr:.2f}× | — | — |")
     o.append("")
+    if alone:
+        o.append("The complementary filters' rows above are whole harness calls: the closure loads the "
+                 "inputs (rfr: two vector pointers and `dt`; C: seven floats into s0–s6) and calls the "
+                 "update through a function pointer. The update functions alone (every instruction "
+                 "executed outside the closure and the harness, callees included: rfr's "
+                 "`Mahony::<f32>::update` / `Madgwick::<f32>::update`, the C's `sensfusion6UpdateQ` "
+                 "with its `invSqrt`):\n")
+        o.append("| rfr function | C function | rfr instructions | C instructions | C / rfr | cycles est. rfr | cycles est. C | C / rfr cycles |")
+        o.append("|---|---|---:|---:|---:|---:|---:|---:|")
+        for a, (b, what) in alone:
+            ra, rb = res[a]["alone"], res[b]["alone"]
+            o.append(f"| `{a}` | {what} | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
+                     f"{rb['insn'] / ra['insn']:.2f}× | {fmt_int(ra['cycles'])} | {fmt_int(rb['cycles'])} | "
+                     f"{rb['cycles'] / ra['cycles']:.2f}× |")
+        o.append("")
+        classes = [c for c in MIX_CLASSES if any(res[x]["alone"]["mix"].get(c, 0.0) >= 0.5
+                                                 for a, (b, _) in alone for x in (a, b))]
+        o.append("Their instruction mix (per call, the function alone):\n")
+        o.append("| function | " + " | ".join(classes) + " |")
+        o.append("|---|" + "---:|" * len(classes))
+        for a, (b, _) in alone:
+            for x in (a, b):
+                o.append(f"| `{x}` | " + " | ".join(fmt_int(res[x]["alone"]["mix"].get(c, 0.0)) for c in classes) + " |")
+        o.append("")
     return o
 
 
@@ -701,8 +759,7 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
         o.append("| " + " | ".join(g) + " |")
     o.append("")
     o.append("### Instruction mix per call (instructions by class)\n")
-    classes = ["alu", "load", "store", "load multiple", "store multiple", "branch", "it", "int mul",
-               "int div", "fpu arith", "fpu mac", "fpu div/sqrt", "fpu load/store", "fpu move"]
+    classes = MIX_CLASSES
     o.append("| component | " + " | ".join(classes) + " |")
     o.append("|---|" + "---:|" * len(classes))
     for name, r in res.items():

@@ -6,7 +6,7 @@ use crate::Bench;
 use control::{Config, FeedForward, LeeController, LeeGains, Mixer, Params};
 use core::hint::black_box;
 use dense_mekf::DenseMekf;
-use estimators::{Madgwick, Mahony, Mekf, MekfConfig};
+use estimators::{FilterError, Madgwick, Mahony, Mekf, MekfConfig};
 use firmware::abi::*;
 use firmware::app;
 use linalg::decomp::Cholesky;
@@ -142,25 +142,31 @@ fn control_step() {
     }
 }
 
-/// Mahony and Madgwick on the recorded IMU (1 kHz).
+/// Mahony and Madgwick on the recorded IMU (1 kHz). Each update is called through a
+/// function pointer, so the filter's own `update` is one out-of-line function in the ELF
+/// (as the firmware C's `sensfusion6UpdateQ`, which its peer calls the same way) and the
+/// report can count it alone, apart from the closure's argument handling.
 fn complementary() {
+    type Upd<F> = fn(&mut F, &Vector3<f32>, &Vector3<f32>, f32) -> Result<(), FilterError>;
+    let update: Upd<Mahony<f32>> = black_box(Mahony::<f32>::update);
     let mut m = Mahony::<f32>::default();
     let mut b = Bench::new("estimators/rfr/mahony");
     b.state(&m);
     for i in 0..inputs::imu_len() {
         let (g, a) = inputs::imu(i);
         b.call(&mut || {
-            let _ = black_box(m.update(black_box(&g), black_box(&a), black_box(0.001)));
+            let _ = black_box(update(&mut m, black_box(&g), black_box(&a), black_box(0.001)));
         });
     }
     b.finish(format_args!(""));
+    let update: Upd<Madgwick<f32>> = black_box(Madgwick::<f32>::update);
     let mut m = Madgwick::<f32>::default();
     let mut b = Bench::new("estimators/rfr/madgwick");
     b.state(&m);
     for i in 0..inputs::imu_len() {
         let (g, a) = inputs::imu(i);
         b.call(&mut || {
-            let _ = black_box(m.update(black_box(&g), black_box(&a), black_box(0.001)));
+            let _ = black_box(update(&mut m, black_box(&g), black_box(&a), black_box(0.001)));
         });
     }
     b.finish(format_args!(""));
