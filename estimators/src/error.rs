@@ -30,8 +30,9 @@ impl fmt::Display for FilterError {
 #[inline]
 pub(crate) fn check_dt<T: linalg::Real>(dt: T) -> Result<(), FilterError> {
     // 0 < dt ≤ 1 already excludes NaN and ±∞ (an explicit finiteness test cost the
-    // complementary filters a dozen integer instructions per call on the M4).
-    if dt > T::ZERO && dt <= T::ONE {
+    // complementary filters a dozen integer instructions per call on the M4); as one
+    // range test of the bits it is four instructions instead of seven.
+    if dt.in_open_closed(T::ZERO, T::ONE) {
         Ok(())
     } else {
         Err(FilterError::InvalidTimeStep)

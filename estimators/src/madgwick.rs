@@ -53,45 +53,55 @@ impl<T: Real> Madgwick<T> {
         // Non-finite input is detected where it surfaces (a refused accelerometer
         // normalisation, a non-finite new quaternion) instead of six tests per call.
         let Quaternion { w, x, y, z } = self.q;
-        let h = T::HALF;
-        // ½ q ⊗ (0, ω)
-        let mut dw = h * (-x * gyro[0] - y * gyro[1] - z * gyro[2]);
-        let mut dx = h * (w * gyro[0] + y * gyro[2] - z * gyro[1]);
-        let mut dy = h * (w * gyro[1] - x * gyro[2] + z * gyro[0]);
-        let mut dz = h * (w * gyro[2] + x * gyro[1] - y * gyro[0]);
-        let a = acc.try_normalize();
-        if a.is_none() && !acc.is_finite() {
+        // acc.try_normalize() and q.try_normalize() below, with their test (norm finite
+        // and above the smallest normal) as one range test of the bits: the same
+        // arithmetic, eight instructions less per normalisation on the M4.
+        let n = (acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]).sqrt();
+        let normal = n.in_open_closed(T::MIN_POSITIVE, T::MAX);
+        if !normal && !acc.is_finite() {
             return Err(FilterError::NonFinite);
         }
-        if let Some(a) = a {
+        // The correction step −β ∇/‖∇‖ first, the gyro's ½ q ⊗ (0, ω) after it: fewer
+        // values live at once (no callee-saved FPU registers on the M4).
+        let mut s = [T::ZERO; 4];
+        if normal {
+            let a = *acc * (T::ONE / n);
             let two = T::TWO;
-            let four = T::from_f64(4.0);
             // f = Rᵀ e_z − â  (Madgwick 2010, Eq. 25)
             let f1 = two * (x * z - w * y) - a[0];
             let f2 = two * (w * x + y * z) - a[1];
             let f3 = T::ONE - two * (x * x + y * y) - a[2];
-            // ∇ = Jᵀ f  (Eq. 26)
-            let gw = -two * y * f1 + two * x * f2;
-            let gx = two * z * f1 + two * w * f2 - four * x * f3;
-            let gy = -two * w * f1 + two * z * f2 - four * y * f3;
-            let gz = two * x * f1 + two * y * f2;
+            // ∇/2 = Jᵀ f / 2  (Eq. 26). The factor 2 leaves ∇/‖∇‖ unchanged and scaling
+            // by 2 is exact, so every result below is bit for bit the one of the full
+            // ∇ (unless an intermediate is subnormal): ‖∇‖² = 4 n2, ‖∇‖ = 2 √n2.
+            let f3x2 = f3 + f3;
+            let gw = x * f2 - y * f1;
+            let gx = z * f1 + w * f2 - x * f3x2;
+            let gy = z * f2 - w * f1 - y * f3x2;
+            let gz = x * f1 + y * f2;
             let n2 = gw * gw + gx * gx + gy * gy + gz * gz;
-            if n2 > T::MIN_POSITIVE {
+            // ‖∇‖² > MIN_POSITIVE
+            if n2 > T::MIN_POSITIVE * T::from_f64(0.25) {
                 let k = self.beta / n2.sqrt();
-                dw -= k * gw;
-                dx -= k * gx;
-                dy -= k * gy;
-                dz -= k * gz;
+                s = [k * gw, k * gx, k * gy, k * gz];
             }
         }
+        let h = T::HALF;
+        // ½ q ⊗ (0, ω)
+        let dw = h * (-x * gyro[0] - y * gyro[1] - z * gyro[2]) - s[0];
+        let dx = h * (w * gyro[0] + y * gyro[2] - z * gyro[1]) - s[1];
+        let dy = h * (w * gyro[1] - x * gyro[2] + z * gyro[0]) - s[2];
+        let dz = h * (w * gyro[2] + x * gyro[1] - y * gyro[0]) - s[3];
         let q = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
         // A unit quaternion plus a bounded step cannot reach zero for dt ≤ 1 s and
-        // finite rates below ~1e19 rad/s; normalise keeps the previous value otherwise.
+        // finite rates below ~1e19 rad/s; the previous value is kept otherwise.
         // A non-finite gyro always makes the new quaternion non-finite.
-        match q.try_normalize() {
-            Some(q) => self.q = q,
-            None if !gyro.is_finite() => return Err(FilterError::NonFinite),
-            None => {}
+        let n = q.norm();
+        if n.in_open_closed(T::MIN_POSITIVE, T::MAX) {
+            let k = T::ONE / n;
+            self.q = Quaternion::new(q.w * k, q.x * k, q.y * k, q.z * k);
+        } else if !gyro.is_finite() {
+            return Err(FilterError::NonFinite);
         }
         Ok(())
     }

@@ -72,37 +72,45 @@ impl<T: Real> Mahony<T> {
     ) -> Result<(), FilterError> {
         check_dt(dt)?;
         let Quaternion { w, x, y, z } = self.q;
-        let (mut ox, mut oy, mut oz) = (gyro[0], gyro[1], gyro[2]);
-        let mut integral = self.integral;
         let n2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
-        if n2.is_finite() {
-            if n2 > T::MIN_POSITIVE {
-                // The third row of R(q): the predicted direction of the specific force in
-                // the body; e = â × v̂ with â = a / |a| folded into one scale.
-                let two = T::TWO;
-                let vx = two * (x * z - w * y);
-                let vy = two * (y * z + w * x);
-                let vz = T::ONE - two * (x * x + y * y);
-                let k = T::ONE / n2.sqrt();
-                let ex = (acc[1] * vz - acc[2] * vy) * k;
-                let ey = (acc[2] * vx - acc[0] * vz) * k;
-                let ez = (acc[0] * vy - acc[1] * vx) * k;
-                if self.two_ki > T::ZERO {
-                    let ki = self.two_ki * T::HALF * dt;
-                    integral = Vector3::new(
-                        integral[0] + ex * ki,
-                        integral[1] + ey * ki,
-                        integral[2] + ez * ki,
-                    );
-                }
-                let kp = self.two_kp * T::HALF;
-                ox = ox + integral[0] + ex * kp;
-                oy = oy + integral[1] + ey * kp;
-                oz = oz + integral[2] + ez * kp;
+        // Finite and above the smallest normal, as one range test of the bits.
+        let (ox, oy, oz, integral) = if n2.in_open_closed(T::MIN_POSITIVE, T::MAX) {
+            // Half the third row of R(q) (the predicted direction of the specific force
+            // in the body), so e/2 = â × (v̂/2) with â = a / |a| folded into one scale,
+            // and k_P e = twoKp (e/2), k_I e dt = twoKi dt (e/2). Halving is exact in
+            // binary floating point: every rounded result is the former one's half
+            // (bit for bit, unless an intermediate is subnormal), at three additions
+            // and two multiplications less.
+            let hx = x * z - w * y;
+            let hy = y * z + w * x;
+            let hz = T::HALF - (x * x + y * y);
+            let k = T::ONE / n2.sqrt();
+            let ex = (acc[1] * hz - acc[2] * hy) * k;
+            let ey = (acc[2] * hx - acc[0] * hz) * k;
+            let ez = (acc[0] * hy - acc[1] * hx) * k;
+            // The gyro and the integral are read only now, so they do not hold FPU
+            // registers through the error computation (no callee-saved spills).
+            let mut integral = self.integral;
+            if self.two_ki > T::ZERO {
+                let ki = self.two_ki * dt;
+                integral = Vector3::new(
+                    integral[0] + ex * ki,
+                    integral[1] + ey * ki,
+                    integral[2] + ez * ki,
+                );
             }
+            let kp = self.two_kp;
+            (
+                gyro[0] + integral[0] + ex * kp,
+                gyro[1] + integral[1] + ey * kp,
+                gyro[2] + integral[2] + ez * kp,
+                integral,
+            )
         } else if !acc.is_finite() {
             return Err(FilterError::NonFinite);
-        }
+        } else {
+            (gyro[0], gyro[1], gyro[2], self.integral)
+        };
         // q + ½ dt q ⊗ (0, ω); renormalised below, the step turns by 2 atan(|ω| dt / 2)
         // = |ω| dt − |ω dt|³/12 + …: 1e-10 rad at 1 rad/s and 1 kHz, below f32 rounding.
         let h = T::HALF * dt;
@@ -112,7 +120,7 @@ impl<T: Real> Mahony<T> {
         let qy = y + w * oy - x * oz + z * ox;
         let qz = z + w * oz + x * oy - y * ox;
         let m2 = qw * qw + qx * qx + qy * qy + qz * qz;
-        if !(m2.is_finite() && m2 > T::MIN_POSITIVE) {
+        if !m2.in_open_closed(T::MIN_POSITIVE, T::MAX) {
             return Err(FilterError::NonFinite);
         }
         let k = T::ONE / m2.sqrt();

@@ -139,6 +139,12 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// True for NaN.
     fn is_nan(self) -> bool;
+    /// `lo < self ≤ hi` (false for NaN), for bounds with `+0 ≤ lo < hi ≤ +∞`, as one
+    /// unsigned comparison of the bit patterns (non-negative floats are ordered as their
+    /// bits, and a set sign bit or a NaN falls outside any such range). Two float
+    /// comparisons cost six instructions and a constant on the Cortex-M4 (compare,
+    /// flag transfer and branch each); with constant bounds this is three or four.
+    fn in_open_closed(self, lo: Self, hi: Self) -> bool;
 
     /// The smaller of two values; if one is NaN the other is returned.
     #[inline]
@@ -188,7 +194,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ident, $m:ident, $sqrt:path, $fma:path,
+    ($t:ident, $m:ident, $bits:ty, $sbits:ty, $sqrt:path, $fma:path,
      $sin:path, $cos:path, $sincos:path, $tan:path, $asin:path, $acos:path, $atan:path,
      $atan2:path, $exp:path, $ln:path, $pow:path, $hypot:path, $floor:path, $ceil:path,
      $round:path, $copysign:path, $fabs:path) => {
@@ -311,6 +317,27 @@ macro_rules! impl_real {
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
             }
+            #[inline(always)]
+            fn in_open_closed(self, lo: Self, hi: Self) -> bool {
+                // bits(self) ∈ [bits(lo) + 1, bits(hi)]. Both forms below test exactly
+                // that for every bit pattern; which one is cheaper depends on whether
+                // its constants are Thumb-2 immediates (the choice folds away when the
+                // bounds are constants).
+                let (x, lo, hi): ($bits, $bits, $bits) =
+                    (self.to_bits(), lo.to_bits(), hi.to_bits());
+                let top = <$bits>::MAX >> 1;
+                if hi == $t::MAX.to_bits() {
+                    // Shifted so that hi lands on the largest signed value: above it
+                    // everything is negative, and the wrapped-around patterns (sign
+                    // set) land below lo. For an upper bound of MAX the shift is 2²³
+                    // (f32) and both constants are immediates: add, compare, branch.
+                    let off = top - hi;
+                    (x.wrapping_add(off) as $sbits) > (lo.wrapping_add(off) as $sbits)
+                } else {
+                    // One unsigned range test.
+                    x.wrapping_sub(lo.wrapping_add(1)) < hi.wrapping_sub(lo)
+                }
+            }
         }
     };
 }
@@ -318,6 +345,8 @@ macro_rules! impl_real {
 impl_real!(
     f32,
     f32,
+    u32,
+    i32,
     hw::sqrtf,
     hw::fmaf,
     // Not libm's: no large-argument reduction on the flight code's stack (crate::trig).
@@ -342,6 +371,8 @@ impl_real!(
 impl_real!(
     f64,
     f64,
+    u64,
+    i64,
     libm::sqrt,
     libm::fma,
     libm::sin,
@@ -433,6 +464,7 @@ mod hw {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::Real;
 
     fn generic_identities<T: Real>() {
@@ -452,6 +484,65 @@ mod tests {
         // mul_add is fused: (1+ε)(1−ε) − 1 = −ε² exactly, which the unfused form loses.
         let e = T::EPSILON;
         assert_eq!((T::ONE + e).mul_add(T::ONE - e, -T::ONE), -(e * e));
+    }
+
+    /// `in_open_closed` agrees with `lo < x && x <= hi` on the special values, values next
+    /// to the bounds and a sweep of bit patterns (every sign, NaN payloads, subnormals).
+    #[test]
+    fn in_open_closed_is_the_float_comparison() {
+        let bounds = [
+            (0.0f32, 1.0f32),
+            (0.0, f32::INFINITY),
+            (f32::MIN_POSITIVE, f32::MAX),
+            (f32::MIN_POSITIVE, f32::INFINITY),
+            (1e-3, 2.5),
+        ];
+        let mut xs = std::vec![
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(1),
+            f32::from_bits(0x8000_0001),
+            f32::from_bits(0x7fc0_0001),
+            f32::from_bits(0xffff_ffff),
+        ];
+        for (lo, hi) in bounds {
+            for b in [lo, hi] {
+                xs.extend([b, f32::from_bits(b.to_bits() + 1), -b]);
+                if b.to_bits() > 0 {
+                    xs.push(f32::from_bits(b.to_bits() - 1));
+                }
+            }
+        }
+        let mut k = 0x9e37_79b9u32;
+        for _ in 0..100_000 {
+            k ^= k << 13;
+            k ^= k >> 17;
+            k ^= k << 5;
+            xs.push(f32::from_bits(k));
+        }
+        for (lo, hi) in bounds {
+            for &x in &xs {
+                assert_eq!(
+                    x.in_open_closed(lo, hi),
+                    lo < x && x <= hi,
+                    "{x:e} in ({lo:e}, {hi:e}]"
+                );
+                let (x, lo, hi) = (f64::from(x), f64::from(lo), f64::from(hi));
+                assert_eq!(
+                    x.in_open_closed(lo, hi),
+                    lo < x && x <= hi,
+                    "{x:e} in ({lo:e}, {hi:e}]"
+                );
+            }
+        }
     }
 
     #[test]

@@ -155,7 +155,12 @@ fn complementary() {
     for i in 0..inputs::imu_len() {
         let (g, a) = inputs::imu(i);
         b.call(&mut || {
-            let _ = black_box(update(&mut m, black_box(&g), black_box(&a), black_box(0.001)));
+            let _ = black_box(update(
+                &mut m,
+                black_box(&g),
+                black_box(&a),
+                black_box(0.001),
+            ));
         });
     }
     b.finish(format_args!(""));
@@ -166,7 +171,12 @@ fn complementary() {
     for i in 0..inputs::imu_len() {
         let (g, a) = inputs::imu(i);
         b.call(&mut || {
-            let _ = black_box(update(&mut m, black_box(&g), black_box(&a), black_box(0.001)));
+            let _ = black_box(update(
+                &mut m,
+                black_box(&g),
+                black_box(&a),
+                black_box(0.001),
+            ));
         });
     }
     b.finish(format_args!(""));
