@@ -48,8 +48,9 @@ fn matmul_bench<const N: usize>(c: &mut Criterion) {
     let (va, vb) = (entries(N, 1), entries(N, 2));
     let mut g = c.benchmark_group(format!("matmul_{N}x{N}"));
     let (la, lb) = (lin::<N>(&va), lin::<N>(&vb));
+    // By reference, as nalgebra's row below.
     g.bench_function("linalg", |b| {
-        b.iter(|| black_box(*black_box(&la) * *black_box(&lb)))
+        b.iter(|| black_box(black_box(&la) * black_box(&lb)))
     });
     let (na, nb) = (nal::<N>(&va), nal::<N>(&vb));
     g.bench_function("nalgebra", |b| {

@@ -49,25 +49,21 @@ impl<T: Real, const N: usize> Cholesky<T, N> {
             let s = d.sqrt();
             let r = T::ONE / s;
             inv_diag[k] = r;
-            u.data[k][k] = s;
-            for j in (k + 1)..N {
-                u.data[k][j] *= r;
-            }
-            for j in 0..k {
-                u.data[k][j] = T::ZERO;
-            }
-            // Row k of U with the entries left of and on the diagonal masked to zero, so
-            // the trailing update can run over whole rows: fixed-length loops unroll and
-            // vectorise, variable-length ones (j ≥ i) did not (1.8× slower at 9×9).
+            // Row k of U: right of the diagonal scaled by 1/uₖₖ, left of and on it zero.
+            // The masked row is also the trailing update's multiplier row, so that update
+            // runs over whole rows: fixed-length loops unroll and vectorise,
+            // variable-length ones (j ≥ i) did not (1.8× slower at 9×9), and zeroing
+            // the left part with a variable-length loop became a memset call per row.
             // Updating entries left of the diagonal is harmless: they are never read and
             // are zeroed when their row becomes the pivot row.
-            // (Fixed-length masking loops: variable-length ones became memset calls.)
-            let mut row = u.data[k];
+            let mut row = [T::ZERO; N];
             for j in 0..N {
-                if j <= k {
-                    row[j] = T::ZERO;
+                if j > k {
+                    row[j] = u.data[k][j] * r;
                 }
             }
+            u.data[k] = row;
+            u.data[k][k] = s;
             for i in (k + 1)..N {
                 let f = row[i];
                 for j in 0..N {

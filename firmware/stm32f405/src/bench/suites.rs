@@ -54,8 +54,9 @@ fn linalg_ops() {
     });
     let mut b = Bench::new("linalg/rfr/matmul9");
     for (x, y, _) in &sets {
+        // By reference, as nalgebra's row below.
         b.call(&mut || {
-            black_box(*black_box(x) * *black_box(y));
+            black_box(black_box(x) * black_box(y));
         });
     }
     b.finish(format_args!(""));
