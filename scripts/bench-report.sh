@@ -34,6 +34,9 @@ if [[ "${QUICK:-0}" == 1 ]]; then
 fi
 lscpu | grep -E '^(Model name|CPU\(s\)|Thread|Core)' || true
 uptime
+load0="$(cut -d' ' -f1 /proc/loadavg)"
 cargo bench -p benches --bench '*' -- "${args[@]}"
+# The load is part of the result on a shared machine: the report states it.
+export RFR_BENCH_LOAD="$(nproc) CPUs, load average $load0 when the run started and $(cut -d' ' -f1 /proc/loadavg) when it ended"
 crit="${CARGO_TARGET_DIR:-$root/target}/criterion"
 python3 scripts/bench_report.py write "$run" BENCHMARKS.md --criterion "$crit"
