@@ -49,25 +49,30 @@ impl<T: Real, const N: usize> Cholesky<T, N> {
             let s = d.sqrt();
             let r = T::ONE / s;
             inv_diag[k] = r;
-            // Row k of U: right of the diagonal scaled by 1/uₖₖ, left of and on it zero.
-            // The masked row is also the trailing update's multiplier row, so that update
-            // runs over whole rows: fixed-length loops unroll and vectorise,
-            // variable-length ones (j ≥ i) did not (1.8× slower at 9×9), and zeroing
-            // the left part with a variable-length loop became a memset call per row.
-            // Updating entries left of the diagonal is harmless: they are never read and
-            // are zeroed when their row becomes the pivot row.
-            let mut row = [T::ZERO; N];
-            for j in 0..N {
-                if j > k {
-                    row[j] = u.data[k][j] * r;
-                }
+            // Row k of U right of the diagonal is the pivot row scaled by 1/uₖₖ; it is
+            // also the trailing update's multiplier row, applied over whole rows:
+            // fixed-length loops unroll into straight-line code, variable-length ones
+            // (j ≥ i) did not (1.8× slower at 9×9), and masking the row's left part
+            // cost a branch per entry (and a memset per row on the host). The entries
+            // left of the diagonal that this updates (and those of the scaled row) are
+            // never read: the strict lower triangle is zeroed once at the end.
+            let mut row = u.data[k];
+            for v in row.iter_mut() {
+                *v *= r;
             }
-            u.data[k] = row;
-            u.data[k][k] = s;
             for i in (k + 1)..N {
                 let f = row[i];
                 for j in 0..N {
                     u.data[i][j] -= f * row[j];
+                }
+            }
+            u.data[k] = row;
+            u.data[k][k] = s;
+        }
+        for i in 0..N {
+            for j in 0..N {
+                if j < i {
+                    u.data[i][j] = T::ZERO;
                 }
             }
         }
