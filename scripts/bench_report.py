@@ -95,6 +95,16 @@ FW_PEERS = {
     "estimators/rfr/mekf_position": ("estimators/firmware-c/kalman_position",
                                      "`kalmanCoreUpdateWithPosition`"),
 }
+# Components whose measured function is called out of line from its closure (through a
+# function pointer), so the report can also count the function alone, without the
+# closure's argument handling: the complementary filters and their firmware-C peers
+# (`sensfusion6UpdateQ`, the issue's count of "the function alone").
+ALONE = [
+    "estimators/rfr/mahony",
+    "estimators/rfr/madgwick",
+    "estimators/firmware-c/mahony",
+    "estimators/firmware-c/madgwick",
+]
 # Goals that are met today and therefore checked by `check` (CI's bench-target step):
 # a regression past one of these limits fails. Keys are the goal texts' first words.
 GATED = [
@@ -102,6 +112,7 @@ GATED = [
     "estimator per 10 ms cycle ≤ firmware C",
     "Lee step (full feed-forward) + power distribution ≤ 2,000",
     "Lee step (firmware-compatible) + power ≤ firmware C",
+    "Mahony ≤ 144 instructions",
     "Mahony ≤ its firmware-C peer",
     "Madgwick ≤ its firmware-C peer",
     "full 1 kHz tick ≤ 3,000 instructions on average",
@@ -322,8 +333,9 @@ def parse_run(stdout_path: str, counts_path: str):
     return [(n, fl, r, c) for (n, fl), (r, c) in zip(lines, blocks)]
 
 
-def _price(counts, insns):
-    """(cycles, bound, mix, functions) summed over per-address counts."""
+def _price(counts, insns, skip=None):
+    """(cycles, bound, mix, functions) summed over per-address counts; `skip(function)`
+    leaves out the instructions of the functions it is true for."""
     mix = defaultdict(float)
     cycles = worst = 0.0
     funcs = set()
@@ -334,6 +346,8 @@ def _price(counts, insns):
             worst += e
             continue
         mnem, ops, func = insns.get(a, ("?", "", "?"))
+        if skip is not None and skip(func):
+            continue
         cls, base, br = classify(mnem, ops)
         mix[cls] += e
         c = e * base + (t * P_REFILL if br else 0.0)
@@ -369,7 +383,18 @@ def analyse(run, insns, sizes):
         cycles, worst, mix, funcs = _price(counts, insns)
         per = [r - o_insn for r in regions]
         dwt = fields.get("cycles", "-")
+        alone = None
+        if name in ALONE:
+            # The called function alone: every instruction outside the harness and the
+            # component's closure (its argument loads and the indirect call).
+            def skip(f):
+                return f in harness_funcs or "{{closure}}" in f
+            a_cyc, _, a_mix, _ = _price(counts, insns, skip)
+            if sum(a_mix.values()) > 0:  # nothing out of line: the closure inlined it
+                alone = {"insn": sum(a_mix.values()) / calls, "cycles": a_cyc / calls,
+                         "mix": {k: v / calls for k, v in a_mix.items()}}
         out[name] = {
+            "alone": alone,
             "calls": calls,
             "insn": sum(per) / calls,
             "min": min(per),
@@ -388,6 +413,10 @@ def analyse(run, insns, sizes):
         for r in out.values():
             r["dwt"] -= out["overhead"]["dwt"] if r is not out["overhead"] else 0.0
     return out
+
+
+MIX_CLASSES = ["alu", "load", "store", "load multiple", "store multiple", "branch", "it", "int mul",
+               "int div", "fpu arith", "fpu mac", "fpu div/sqrt", "fpu load/store", "fpu move"]
 
 
 def fmt_int(x: float) -> str:
@@ -417,19 +446,22 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         rows.append(("Lee step (firmware-compatible) + power ≤ firmware C (`controllerLee` + power)",
                      f"{fmt_int(lc['insn'])} vs {fmt_int(c['insn'])}",
                      *verdict(lc["insn"] <= c["insn"], f"{lc['insn'] / c['insn']:.2f}× the C")))
-    m = res.get("estimators/rfr/mahony")
-    if m:
-        rows.append(("Mahony ≤ 144 instructions (the firmware's `sensfusion6UpdateQ` alone; the row "
-                     "includes the harness closure's argument loads)", fmt_int(m["insn"]),
-                     *verdict(m["insn"] <= 144, f"{m['insn'] / 144:.2f}× the limit")))
-        mc = fw("estimators/rfr/mahony")
-        if mc:
-            rows.append(("Mahony ≤ its firmware-C peer (same harness call)", f"{fmt_int(m['insn'])} vs {fmt_int(mc['insn'])}",
+    for n, label, limit in (("estimators/rfr/mahony", "Mahony", 144), ("estimators/rfr/madgwick", "Madgwick", None)):
+        m, mc = res.get(n), fw(n)
+        ma = m and m["alone"]
+        if ma and limit:
+            rows.append((f"{label} ≤ {limit} instructions (the update function alone, as the issue counts the "
+                         "firmware's `sensfusion6UpdateQ` alone)", fmt_int(ma["insn"]),
+                         *verdict(ma["insn"] <= limit, f"{ma['insn'] / limit:.2f}× the limit")))
+        if ma and mc and mc["alone"]:
+            ca = mc["alone"]
+            rows.append((f"{label} ≤ its firmware-C peer, function alone (`update` vs `sensfusion6UpdateQ`, "
+                         "callees included)", f"{fmt_int(ma['insn'])} vs {fmt_int(ca['insn'])}",
+                         *verdict(ma["insn"] <= ca["insn"], f"{ma['insn'] / ca['insn']:.2f}× the C")))
+        if m and mc:
+            rows.append((f"{label} ≤ its firmware-C peer, whole harness call (closure: argument loads + "
+                         "indirect call + function)", f"{fmt_int(m['insn'])} vs {fmt_int(mc['insn'])}",
                          *verdict(m["insn"] <= mc["insn"], f"{m['insn'] / mc['insn']:.2f}× the C")))
-    g, gc = res.get("estimators/rfr/madgwick"), fw("estimators/rfr/madgwick")
-    if g and gc:
-        rows.append(("Madgwick ≤ its firmware-C peer (same harness call)", f"{fmt_int(g['insn'])} vs {fmt_int(gc['insn'])}",
-                     *verdict(g["insn"] <= gc["insn"], f"{g['insn'] / gc['insn']:.2f}× the C")))
     for n in ("estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
               "estimators/rfr/mekf_position"):
         r, c = res.get(n), fw(n)
@@ -555,6 +587,8 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
             o.append(f"| `{a}` | {what} (`{b}`) | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
                      f"{rb['insn'] / ra['insn']:.2f}× | {rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} |")
     f = res.get("estimators/firmware-c/kalman_finalize")
+    alone = [(a, FW_PEERS[a]) for a in ALONE if a in FW_PEERS and a in res and FW_PEERS[a][0] in res
+             and res[a]["alone"] and res[FW_PEERS[a][0]]["alone"]]
     if f:
         o.append(f"| — | `kalmanCoreFinalize` (once per cycle; `estimators/firmware-c/kalman_finalize`) | — | "
                  f"{fmt_int(f['insn'])} | — | — | — / {f['stack']} |")
@@ -564,6 +598,30 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
         o.append(f"| estimator, one 10 ms cycle (predict, flow, ToF) | + noise + finalize | {fmt_int(rr)} | "
                  f"{fmt_int(cc)} | {cc / rr:.2f}× | — | — |")
     o.append("")
+    if alone:
+        o.append("The complementary filters' rows above are whole harness calls: the closure loads the "
+                 "inputs (rfr: two vector pointers and `dt`; C: seven floats into s0–s6) and calls the "
+                 "update through a function pointer. The update functions alone (every instruction "
+                 "executed outside the closure and the harness, callees included: rfr's "
+                 "`Mahony::<f32>::update` / `Madgwick::<f32>::update`, the C's `sensfusion6UpdateQ` "
+                 "with its `invSqrt`):\n")
+        o.append("| rfr function | C function | rfr instructions | C instructions | C / rfr | cycles est. rfr | cycles est. C | C / rfr cycles |")
+        o.append("|---|---|---:|---:|---:|---:|---:|---:|")
+        for a, (b, what) in alone:
+            ra, rb = res[a]["alone"], res[b]["alone"]
+            o.append(f"| `{a}` | {what} | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
+                     f"{rb['insn'] / ra['insn']:.2f}× | {fmt_int(ra['cycles'])} | {fmt_int(rb['cycles'])} | "
+                     f"{rb['cycles'] / ra['cycles']:.2f}× |")
+        o.append("")
+        classes = [c for c in MIX_CLASSES if any(res[x]["alone"]["mix"].get(c, 0.0) >= 0.5
+                                                 for a, (b, _) in alone for x in (a, b))]
+        o.append("Their instruction mix (per call, the function alone):\n")
+        o.append("| function | " + " | ".join(classes) + " |")
+        o.append("|---|" + "---:|" * len(classes))
+        for a, (b, _) in alone:
+            for x in (a, b):
+                o.append(f"| `{x}` | " + " | ".join(fmt_int(res[x]["alone"]["mix"].get(c, 0.0)) for c in classes) + " |")
+        o.append("")
     return o
 
 
@@ -712,8 +770,7 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
         o.append("| " + " | ".join(g) + " |")
     o.append("")
     o.append("### Instruction mix per call (instructions by class)\n")
-    classes = ["alu", "load", "store", "load multiple", "store multiple", "branch", "it", "int mul",
-               "int div", "fpu arith", "fpu mac", "fpu div/sqrt", "fpu load/store", "fpu move"]
+    classes = MIX_CLASSES
     o.append("| component | " + " | ".join(classes) + " |")
     o.append("|---|" + "---:|" * len(classes))
     for name, r in res.items():
@@ -735,6 +792,63 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
     return "\n".join(o)
 
 
+# Host goals (issue 19 §4) on criterion's fastest sample: (label, benchmark, peer or None,
+# limit, kind). kind "ratio": fastest / peer's fastest ≤ limit; "ns": fastest ≤ limit;
+# "rate": 1e3 / fastest (M per second) ≥ limit.
+HOST_GOALS = [
+    ("linalg 9×9 matmul ≤ 1.0× nalgebra", "matmul_9x9/linalg", "matmul_9x9/nalgebra", 1.0, "ratio"),
+    ("linalg 9×9 Cholesky factor + solve ≤ 1.0× nalgebra", "cholesky_solve_9x9/linalg",
+     "cholesky_solve_9x9/nalgebra", 1.0, "ratio"),
+    ("MEKF predict ≤ 300 ns", "estimators_mekf_f32/predict", None, 300.0, "ns"),
+    ("MEKF scalar update (ToF: 1 scalar + reset) ≤ 100 ns",
+     "estimators_mekf_f32/update_tof (1 scalar + reset)", None, 100.0, "ns"),
+    ("MEKF scalar update (yaw: 1 scalar + reset) ≤ 100 ns",
+     "estimators_mekf_f32/update_yaw (1 scalar + reset)", None, 100.0, "ns"),
+    ("Lee step (full feed-forward) + mixer ≤ 100 ns", "control/lee_step+power_full", None, 100.0, "ns"),
+    ("Lee step (firmware-compatible) + mixer ≤ 100 ns", "control/lee_step+power_firmware_compat", None,
+     100.0, "ns"),
+    ("RK4 ≥ 10 M steps/s (f32, logging parameters)", "sim_step_3d_f32/logging_rk4", None, 10.0, "rate"),
+    ("RK4 ≥ 10 M steps/s (f64, logging parameters)", "sim_step_3d_f64/logging_rk4", None, 10.0, "rate"),
+    ("RK4 ≥ 10 M steps/s (f32, every model term)", "sim_step_3d_f32/full_rk4", None, 10.0, "rate"),
+    ("RK4 ≥ 10 M steps/s (f64, every model term)", "sim_step_3d_f64/full_rk4", None, 10.0, "rate"),
+]
+
+
+def fastest_sample(dirpath: str):
+    """Fastest criterion sample (ns per iteration) from new/sample.json, or None."""
+    try:
+        with open(os.path.join(dirpath, "sample.json")) as f:
+            smp = json.load(f)
+        return min(t / i for t, i in zip(smp["times"], smp["iters"]) if i > 0)
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def host_goals_markdown(rows) -> list[str]:
+    fast = {b: fs for b, _, _, fs in rows if fs is not None}
+    o = ["Goals on the fastest sample (the machine is shared, so medians are not comparable; "
+         "the fastest sample is the least disturbed one):\n",
+         "| goal | benchmark | fastest | peer fastest | measured | verdict |",
+         "|---|---|---:|---:|---:|---|"]
+    for label, b, peer, limit, kind in HOST_GOALS:
+        if b not in fast or (peer and peer not in fast):
+            continue
+        v = fast[b]
+        if kind == "ratio":
+            r = v / fast[peer]
+            o.append(f"| {label} | `{b}` | {v:,.1f} ns | {fast[peer]:,.1f} ns | {r:.2f}× | "
+                     f"{'met' if r <= limit else '**missed**'} |")
+        elif kind == "ns":
+            o.append(f"| {label} | `{b}` | {v:,.1f} ns | — | {v:,.1f} ns | "
+                     f"{'met' if v <= limit else '**missed**'} |")
+        else:
+            rate = 1e3 / v
+            o.append(f"| {label} | `{b}` | {v:,.1f} ns | — | {rate:.1f} M/s | "
+                     f"{'met' if rate >= limit else '**missed**'} |")
+    o.append("")
+    return o
+
+
 def criterion_markdown(root: str) -> str:
     rows = []
     for dirpath, _, files in os.walk(root):
@@ -744,22 +858,27 @@ def criterion_markdown(root: str) -> str:
                 continue
             with open(os.path.join(dirpath, "estimates.json")) as f:
                 est = json.load(f)
-            rows.append((bench, est["median"]["point_estimate"], est["mean"]["point_estimate"]))
+            rows.append((bench, est["median"]["point_estimate"], est["mean"]["point_estimate"],
+                         fastest_sample(dirpath)))
     rows.sort()
     newest = max((os.path.getmtime(os.path.join(dp, "estimates.json"))
                   for dp, _, fs in os.walk(root) if "estimates.json" in fs), default=0)
     import time
     when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(newest)) if newest else "?"
+    load = os.environ.get("RFR_BENCH_LOAD", "")
     o = ["## Host: every criterion benchmark (one `cargo bench -p benches` run)\n",
          f"Run finished {when}, "
          + ("with `QUICK=1` (`--warm-up-time 1 --measurement-time 2`)" if os.environ.get("QUICK") == "1"
-            else "with criterion's default warm-up and measurement times") + ".\n",
-         "Regenerated by `bash scripts/bench-report.sh` (criterion's `new/estimates.json` of "
-         "each benchmark; median and mean ns per iteration; the machine is shared, so "
-         "compare rows of one run only). The per-crate sections above explain the peers.\n",
-         "| benchmark | median ns | mean ns |", "|---|---:|---:|"]
-    for b, med, mean in rows:
-        o.append(f"| `{b}` | {med:,.1f} | {mean:,.1f} |")
+            else "with criterion's default warm-up and measurement times")
+         + (f"; {load}" if load else "") + ".\n",
+         "Regenerated by `bash scripts/bench-report.sh` (criterion's `new/estimates.json` and "
+         "`new/sample.json` of each benchmark; median, mean and fastest sample in ns per "
+         "iteration; the machine is shared, so compare rows of one run only). The per-crate "
+         "sections above explain the peers.\n"]
+    o.extend(host_goals_markdown(rows))
+    o += ["| benchmark | median ns | mean ns | fastest sample ns |", "|---|---:|---:|---:|"]
+    for b, med, mean, fs in rows:
+        o.append(f"| `{b}` | {med:,.1f} | {mean:,.1f} | {'—' if fs is None else f'{fs:,.1f}'} |")
     o.append("")
     return "\n".join(o)
 

@@ -49,29 +49,30 @@ impl<T: Real, const N: usize> Cholesky<T, N> {
             let s = d.sqrt();
             let r = T::ONE / s;
             inv_diag[k] = r;
-            u.data[k][k] = s;
-            for j in (k + 1)..N {
-                u.data[k][j] *= r;
-            }
-            for j in 0..k {
-                u.data[k][j] = T::ZERO;
-            }
-            // Row k of U with the entries left of and on the diagonal masked to zero, so
-            // the trailing update can run over whole rows: fixed-length loops unroll and
-            // vectorise, variable-length ones (j ≥ i) did not (1.8× slower at 9×9).
-            // Updating entries left of the diagonal is harmless: they are never read and
-            // are zeroed when their row becomes the pivot row.
-            // (Fixed-length masking loops: variable-length ones became memset calls.)
+            // Row k of U right of the diagonal is the pivot row scaled by 1/uₖₖ; it is
+            // also the trailing update's multiplier row, applied over whole rows:
+            // fixed-length loops unroll into straight-line code, variable-length ones
+            // (j ≥ i) did not (1.8× slower at 9×9), and masking the row's left part
+            // cost a branch per entry (and a memset per row on the host). The entries
+            // left of the diagonal that this updates (and those of the scaled row) are
+            // never read: the strict lower triangle is zeroed once at the end.
             let mut row = u.data[k];
-            for j in 0..N {
-                if j <= k {
-                    row[j] = T::ZERO;
-                }
+            for v in row.iter_mut() {
+                *v *= r;
             }
             for i in (k + 1)..N {
                 let f = row[i];
                 for j in 0..N {
                     u.data[i][j] -= f * row[j];
+                }
+            }
+            u.data[k] = row;
+            u.data[k][k] = s;
+        }
+        for i in 0..N {
+            for j in 0..N {
+                if j < i {
+                    u.data[i][j] = T::ZERO;
                 }
             }
         }
