@@ -54,10 +54,12 @@ REQUIRED = [
     "estimators/rfr/mekf_flow",
     "estimators/rfr/mekf_tof",
     "estimators/rfr/mekf_position",
+    "estimators/rfr/mekf_finalize",
     "estimators/dense/mekf_predict",
     "estimators/dense/mekf_flow",
     "estimators/dense/mekf_tof",
     "estimators/dense/mekf_position",
+    "estimators/dense/mekf_finalize",
     "planning/rfr/eval",
     "planning/rfr/flatness",
     "planning/rfr/eval+flatness",
@@ -93,6 +95,8 @@ FW_PEERS = {
     "estimators/rfr/mekf_tof": ("estimators/firmware-c/kalman_tof", "`kalmanCoreUpdateWithTof`"),
     "estimators/rfr/mekf_position": ("estimators/firmware-c/kalman_position",
                                      "`kalmanCoreUpdateWithPosition`"),
+    "estimators/rfr/mekf_finalize": ("estimators/firmware-c/kalman_finalize",
+                                     "`kalmanCoreFinalize`"),
 }
 # Goals that are met today and therefore checked by `check` (CI's bench-target step):
 # a regression past one of these limits fails. Keys are the goal texts' first words.
@@ -118,9 +122,10 @@ DESCRIPTION = {
     "estimators/rfr/mahony": "Mahony update",
     "estimators/rfr/madgwick": "Madgwick update",
     "estimators/rfr/mekf_predict": "MEKF predict (F P Fᵀ + Q, mean)",
-    "estimators/rfr/mekf_flow": "MEKF flow update (x and y scalars + reset)",
-    "estimators/rfr/mekf_tof": "MEKF ToF update (1 scalar + reset)",
-    "estimators/rfr/mekf_position": "MEKF position update (3 scalars + reset)",
+    "estimators/rfr/mekf_flow": "MEKF flow update (x and y scalars)",
+    "estimators/rfr/mekf_tof": "MEKF ToF update (1 scalar)",
+    "estimators/rfr/mekf_position": "MEKF position update (3 scalars)",
+    "estimators/rfr/mekf_finalize": "MEKF attitude reset (`finalize`, once after a tick's updates)",
     "estimators/rfr/gen_predict_covariance": "↳ part: generated F P Fᵀ + Q alone",
     "estimators/rfr/gen_reset_covariance": "↳ part: generated reset G P Gᵀ alone",
     "estimators/rfr/gen_model_tof": "↳ part: generated ToF model h, H",
@@ -142,6 +147,7 @@ PEERS = {
     "estimators/rfr/mekf_flow": "estimators/dense/mekf_flow",
     "estimators/rfr/mekf_tof": "estimators/dense/mekf_tof",
     "estimators/rfr/mekf_position": "estimators/dense/mekf_position",
+    "estimators/rfr/mekf_finalize": "estimators/dense/mekf_finalize",
     "planning/rfr/qp_slalom_admm": OSQP,
 }
 SCALARS = {"estimators/rfr/mekf_flow": 2, "estimators/rfr/mekf_tof": 1, "estimators/rfr/mekf_position": 3}
@@ -436,7 +442,8 @@ def goals(res) -> list[tuple[str, str, str, str]]:
     cyc = cycle_totals(res)
     if cyc:
         rr, cc = cyc
-        rows.append(("estimator per 10 ms cycle ≤ firmware C (predict + flow + ToF, rfr resets included; "
+        rows.append(("estimator per 10 ms cycle ≤ firmware C (predict + flow + ToF + rfr's resets: "
+                     "`finalize` × its calls per prediction; "
                      "C: predict + noise + flow + ToF + finalize)",
                      f"{fmt_int(rr)} vs {fmt_int(cc)}",
                      *verdict(rr <= cc, f"{cc / rr:.1f}× fewer")))
@@ -463,7 +470,7 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         if r:
             per = r["insn"] / k
             rows.append((f"each scalar update ≤ 600 instructions: {n.split('/')[-1]} "
-                         f"({k} scalar{'s' if k > 1 else ''} + reset, per scalar)",
+                         f"({k} scalar{'s' if k > 1 else ''}, per scalar; the reset is `mekf_finalize`)",
                          f"{fmt_int(per)} per scalar ({fmt_int(r['insn'])} per call)",
                          *verdict(per <= 600, f"{per / 600:.2f}× the limit")))
     # rfr vs dense over the recording (1 s: 100 predictions and the recorded updates).
@@ -475,7 +482,7 @@ def goals(res) -> list[tuple[str, str, str, str]]:
     if tot_r:
         ratio = tot_d / tot_r
         rows.append(("rfr MEKF ≥ 5× fewer instructions than the dense reference "
-                     "(whole recording: predictions + all updates)",
+                     "(whole recording: predictions, all updates and resets)",
                      f"{ratio:.3f}× fewer ({fmt_int(tot_r)} vs {fmt_int(tot_d)} instructions)",
                      *verdict(ratio >= 5.0, f"{ratio / 5.0:.3f}× the target ratio")))
     r, o = res.get("planning/rfr/qp_slalom_admm"), res.get(OSQP)
@@ -508,13 +515,18 @@ def goals(res) -> list[tuple[str, str, str, str]]:
 
 def cycle_totals(res):
     """(rfr, firmware C) instructions of one 10 ms estimator cycle: one prediction, one
-    flow and one ToF update (the issue's cycle), the C's process noise and finalize."""
+    flow and one ToF update (the issue's cycle), rfr's resets (`finalize`'s mean times its
+    calls per prediction over the recording), the C's process noise and finalize."""
     need = ["estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
             "estimators/firmware-c/kalman_predict+noise", "estimators/firmware-c/kalman_flow",
             "estimators/firmware-c/kalman_tof", "estimators/firmware-c/kalman_finalize"]
-    if not all(n in res for n in need):
+    fin = "estimators/rfr/mekf_finalize"
+    if not all(n in res for n in need + [fin]):
         return None
     r = sum(res[n]["insn"] for n in need[:3])
+    # rfr resets after each tick with updates: the recording's resets per prediction.
+    pred = res[need[0]]["calls"]
+    r += res[fin]["insn"] * res[fin]["calls"] / pred
     c = sum(res[n]["insn"] for n in need[3:])
     return r, c
 
@@ -533,8 +545,9 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
              "inputs as the rfr rows (converted to the firmware's units outside the measured "
              "call; a shim loads the firmware's structs beforehand). The firmware's "
              "`controllerLee` has no snap (angular-acceleration) feed-forward: its like-for-like "
-             "rfr row is the firmware-compatible mode. rfr's updates include their attitude reset; "
-             "the C resets once per cycle in `kalmanCoreFinalize` (its own row).\n")
+             "rfr row is the firmware-compatible mode. Both reset the attitude once after a loop's "
+             "updates (rfr's `finalize`, the C's `kalmanCoreFinalize`, each its own row); rfr's "
+             "row is measured after every tick with a measurement, the C's once per prediction.\n")
     o.append(f"Build: {note.removeprefix('firmware C: ')}\n")
     o.append("| rfr | firmware C peer | rfr instructions | C instructions | C / rfr | cycles est. C / rfr | stack rfr / C B |")
     o.append("|---|---|---:|---:|---:|---:|---:|")
@@ -543,14 +556,10 @@ def firmware_c_markdown(res, machine: str) -> list[str]:
             ra, rb = res[a], res[b]
             o.append(f"| `{a}` | {what} (`{b}`) | {fmt_int(ra['insn'])} | {fmt_int(rb['insn'])} | "
                      f"{rb['insn'] / ra['insn']:.2f}× | {rb['cycles'] / ra['cycles']:.2f}× | {ra['stack']} / {rb['stack']} |")
-    f = res.get("estimators/firmware-c/kalman_finalize")
-    if f:
-        o.append(f"| — | `kalmanCoreFinalize` (once per cycle; `estimators/firmware-c/kalman_finalize`) | — | "
-                 f"{fmt_int(f['insn'])} | — | — | — / {f['stack']} |")
     cyc = cycle_totals(res)
     if cyc:
         rr, cc = cyc
-        o.append(f"| estimator, one 10 ms cycle (predict, flow, ToF) | + noise + finalize | {fmt_int(rr)} | "
+        o.append(f"| estimator, one 10 ms cycle (predict, flow, ToF, rfr's resets per cycle) | + noise + finalize | {fmt_int(rr)} | "
                  f"{fmt_int(cc)} | {cc / rr:.2f}× | — | — |")
     o.append("")
     return o
@@ -690,10 +699,11 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
                  f"{fmt_int(pr['insn'])} instructions the generated `F P Fᵀ + Q` takes "
                  f"{fmt_int(gp['insn'])}; the remaining {fmt_int(pr['insn'] - gp['insn'])} are the "
                  "checks, the mean propagation, the rotation matrix and the covariance bound pass. Of "
-                 f"a ToF update's {fmt_int(tf['insn'])}, the model takes {fmt_int(gm['insn'])} and the "
-                 f"reset's `G P Gᵀ` {fmt_int(gr['insn'])}; the remaining "
-                 f"{fmt_int(tf['insn'] - gm['insn'] - gr['insn'])} are the scalar Joseph update, the "
-                 "bounds and the quaternion reset.\n")
+                 f"a ToF update's {fmt_int(tf['insn'])}, the model takes {fmt_int(gm['insn'])}; the "
+                 f"remaining {fmt_int(tf['insn'] - gm['insn'])} are the checks, the scalar Joseph "
+                 "update and its bounds. The reset (`mekf_finalize`, once after a tick's updates) "
+                 f"spends {fmt_int(gr['insn'])} in the generated `G P Gᵀ`, the rest in the "
+                 "quaternion product and normalisation, the rotation matrix and the bounds.\n")
     o.append("### Goals\n")
     o.append("| goal | measured | verdict | measured / limit |")
     o.append("|---|---|---|---|")

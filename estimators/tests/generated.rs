@@ -378,6 +378,7 @@ fn attitude_reversion_only_when_not_flying() {
     // Turn the estimate to yaw ≈ 0.5 rad with precise yaw measurements (prior std 1 rad).
     for _ in 0..20 {
         f.update_yaw(0.5, 1e-3);
+        f.finalize();
     }
     let yaw0 = f.attitude().to_euler().2;
     assert!((yaw0 - 0.5).abs() < tol::YAW_CONVERGED_RAD, "{yaw0}");

@@ -250,6 +250,8 @@ impl HostFlightCode {
                 if let Some((d, std)) = r.tof {
                     let _ = m.update_tof(d as f32, (std as f32).max(1e-3));
                 }
+                // One attitude reset per tick, after its updates (as the firmware).
+                m.finalize();
                 return;
             }
             Estimator::Mahony(m) => f64q(&m.attitude()),

@@ -9,7 +9,8 @@
 //!   symmetrisation and the covariance bounds;
 //! * a scalar update: `PHᵀ = P Hᵀ` (dense), `s = H P Hᵀ + r`, `k = PHᵀ / s`,
 //!   `P ← (k H − I) P (k H − I)ᵀ + k r kᵀ` (two dense 9×9 products), bounds;
-//! * the attitude reset `P ← G P Gᵀ` with the dense 9×9 `G`.
+//! * the attitude reset `P ← G P Gᵀ` with the dense 9×9 `G`, once per estimator cycle
+//!   (called by the user after the cycle's updates, and first thing in a prediction).
 //!
 //! The models (the transition Jacobian `F`, the measurement rows `H`, the mean
 //! propagation) are rfr's generated ones from `estimators`, so the two filters differ
@@ -93,6 +94,8 @@ impl DenseMekf {
     /// Prediction over `dt` with mean rate `omega` (rad/s) and specific force `acc`
     /// (m/s², body): dense `F P Fᵀ + Q`, then the mean.
     pub fn predict(&mut self, omega: &Vector3<f32>, acc: &Vector3<f32>, dt: f32) {
+        // F is derived at δ = 0: a pending reset goes first (as in rfr's filter).
+        self.reset_attitude();
         let v = self.x.fixed_rows::<3, 3>();
         let mut f = Matrix9::zeros();
         mekf_predict::transition_jacobian(&self.r, &v, omega, acc, dt, &mut f);
@@ -137,7 +140,8 @@ impl DenseMekf {
         true
     }
 
-    /// The attitude reset with the dense `G` (the same G as rfr's generated reset).
+    /// The attitude reset with the dense `G` (the same G as rfr's generated reset); once
+    /// per estimator cycle after its updates, as rfr's `Mekf::finalize`.
     pub fn reset_attitude(&mut self) {
         let d = self.x.fixed_rows::<3, 6>();
         if d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0 {
@@ -157,17 +161,16 @@ impl DenseMekf {
         self.x.set_fixed_rows::<3, 6>(&Vector3::zeros());
     }
 
-    /// ToF range (m) along body z: one scalar update and the reset.
+    /// ToF range (m) along body z: one scalar update (the reset is the caller's).
     pub fn update_tof(&mut self, range: f32, std: f32) -> bool {
         let mut h = [0.0; 9];
         let pred = mekf_tof::tof(&self.x, &self.r, &mut h);
         let ok = self.scalar_update(&h, range - pred, std * std);
-        self.reset_attitude();
         ok
     }
 
-    /// Optical flow (model pixels over `dt`, latest gyro `w`): two scalar updates and
-    /// the reset.
+    /// Optical flow (model pixels over `dt`, latest gyro `w`): two scalar updates (the
+    /// reset is the caller's).
     pub fn update_flow(&mut self, dpx: f32, dpy: f32, std: f32, dt: f32, w: &Vector3<f32>) -> bool {
         let mut ok = true;
         for (i, meas) in [dpx, dpy].into_iter().enumerate() {
@@ -180,11 +183,10 @@ impl DenseMekf {
             };
             ok &= self.scalar_update(&h, meas - pred, std * std);
         }
-        self.reset_attitude();
         ok
     }
 
-    /// Position (world, m): three scalar updates and the reset.
+    /// Position (world, m): three scalar updates (the reset is the caller's).
     pub fn update_position(&mut self, pos: &Vector3<f32>, std: f32) -> bool {
         type Model = fn(&Vector9<f32>, &Matrix3<f32>, &mut [f32; 9]) -> f32;
         let fns: [Model; 3] = [
@@ -198,7 +200,6 @@ impl DenseMekf {
             let pred = f(&self.x, &self.r, &mut h);
             ok &= self.scalar_update(&h, pos[i] - pred, std * std);
         }
-        self.reset_attitude();
         ok
     }
 
@@ -304,6 +305,8 @@ mod tests {
         // A small innovation: no gate and no clamp involved.
         assert_eq!(f.update_tof(0.52, 0.01), estimators::UpdateOutcome::Fused);
         assert!(d.update_tof(0.52, 0.01));
+        f.finalize();
+        d.reset_attitude();
         let e = rel_diff(f.covariance(), &d.p);
         assert!(
             e < tolerances::UPDATE_REL,
@@ -319,6 +322,8 @@ mod tests {
         let out = f.update_position(&p, 0.05);
         assert!(out.iter().all(|o| *o == estimators::UpdateOutcome::Fused));
         assert!(d.update_position(&p, 0.05));
+        f.finalize();
+        d.reset_attitude();
         let e = rel_diff(f.covariance(), &d.p);
         assert!(
             e < tolerances::UPDATE_REL,
@@ -336,6 +341,8 @@ mod tests {
         assert!(out.iter().all(|o| *o == estimators::UpdateOutcome::Fused));
         assert_ne!(before, *f.covariance());
         assert!(d.update_flow(0.3, -0.2, 0.2, 0.01, &Vector3::zeros()));
+        f.finalize();
+        d.reset_attitude();
         let e = rel_diff(f.covariance(), &d.p);
         assert!(
             e < tolerances::UPDATE_REL,

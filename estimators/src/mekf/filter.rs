@@ -290,6 +290,8 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_non_finite);
             return Err(FilterError::NonFinite);
         }
+        // F is derived at δ = 0: a reset still pending from the updates goes first.
+        self.reset_attitude();
         let a = if self.flying && self.config.thrust_only_when_flying {
             Vector3::new(T::ZERO, T::ZERO, acc[2])
         } else {

@@ -1,22 +1,22 @@
-//! The expanded Joseph update kernels of `fuse`.
+//! The symmetric Joseph update kernels of `fuse`.
 
 use super::*;
 
-/// The expanded Joseph update of `fuse` over full rows; returns whether every entry is
-/// within `±hi` (false for NaN). Needs a symmetric `p`; keeps it exactly symmetric.
+/// The Joseph update of `fuse`, `P ← P − (k wᵀ + w kᵀ)`, over full rows; returns whether
+/// every entry is within `±hi` (false for NaN). Needs a symmetric `p`; keeps it exactly
+/// symmetric.
 #[inline(always)]
 pub(super) fn joseph_full_rows<T: Real>(
     p: &mut Matrix9<T>,
     k: &[T; 9],
-    ph: &[T; 9],
-    s: T,
+    w: &[T; 9],
     (lo, hi, tiny): (T, T, T),
 ) -> bool {
     let mut in_bounds = true;
     for (i, row) in p.data.iter_mut().enumerate() {
-        let (ki, phi) = (k[i], ph[i]);
-        for ((p, kj), phj) in row.iter_mut().zip(k).zip(ph) {
-            let v = *p - (ki * *phj + phi * *kj) + (ki * *kj) * s;
+        let (ki, wi) = (k[i], w[i]);
+        for ((p, kj), wj) in row.iter_mut().zip(k).zip(w) {
+            let v = *p - (ki * *wj + wi * *kj);
             let a = v.abs();
             // False for NaN too.
             in_bounds &= a <= hi;
@@ -65,14 +65,13 @@ pub(super) use {each_diag9, each_upper9};
 pub(super) fn joseph_upper_mirror<T: Real>(
     p: &mut Matrix9<T>,
     k: &[T; 9],
-    ph: &[T; 9],
-    s: T,
+    w: &[T; 9],
     (lo, hi, tiny): (T, T, T),
 ) -> bool {
     let mut in_bounds = true;
     each_diag9!(|i| {
-        let (ki, phi) = (k[i], ph[i]);
-        let d = p.data[i][i] - (ki * ph[i] + phi * k[i]) + (ki * k[i]) * s;
+        let (ki, wi) = (k[i], w[i]);
+        let d = p.data[i][i] - (ki * wi + wi * ki);
         in_bounds &= d.abs() <= hi;
         p.data[i][i] = bound_diag(if d.abs() < tiny { T::ZERO } else { d }, lo, hi);
     });
@@ -81,7 +80,7 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     // fail it); only when the sum exceeds hi are the entries checked one by one.
     let mut sum = T::ZERO;
     each_upper9!(|i, j| {
-        let v = p.data[i][j] - (k[i] * ph[j] + ph[i] * k[j]) + (k[i] * k[j]) * s;
+        let v = p.data[i][j] - (k[i] * w[j] + w[i] * k[j]);
         let a = v.abs();
         sum += a;
         let v = if a < tiny { T::ZERO } else { v };

@@ -12,10 +12,10 @@
 //!   firmware: `(σ_acc dt² + σ_vel dt + σ_pos)²` on position, `(σ_acc dt + σ_vel)²` on
 //!   velocity, `(σ_gyro dt + σ_att)²` on attitude, added after `F P Fᵀ`.
 //! * **Updates** are scalar, Joseph form `P ← (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ`,
-//!   evaluated as `P − (k phᵀ + ph kᵀ) + s k kᵀ` (`ph = P h`, `s = hᵀ P h + r`; the
-//!   exact expansion for any gain, no 9×9 temporary). Each entry rounds identically to
-//!   its mirror, so P stays exactly symmetric (the firmware's symmetrisation is a no-op
-//!   here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
+//!   evaluated as `P − (k wᵀ + w kᵀ)` with `w = ph − (s/2) k` (`ph = P h`,
+//!   `s = hᵀ P h + r`; the exact expansion for any gain, two products per entry, no 9×9
+//!   temporary). Each entry rounds identically to its mirror, so P stays exactly
+//!   symmetric (the firmware's symmetrisation is a no-op here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
 //!   [1e-6, 100] after every scalar and every reset; off-diagonals below `cov_min · ε²`
 //!   are flushed to zero (against subnormals, slow on most FPUs) and checked against
 //!   `±cov_max` in the same pass; only if one is out of range or NaN does the full pass
@@ -23,7 +23,10 @@
 //!   entry. The full pass also runs after every prediction. Scalars
 //!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
-//!   error not yet reset. After each measurement the attitude error is moved into `q`
+//!   error not yet reset, and so does the innovation of every later measurement until
+//!   the reset. The reset runs once per estimator cycle, after its updates, as the
+//!   firmware's `kalmanCoreFinalize` ([`Mekf::finalize`]; every prediction calls it
+//!   first): the attitude error is moved into `q`
 //!   (`q ← q ⊗ exp(δ)`) and `P ← G P Gᵀ` with the right Jacobian of SO(3)
 //!   `G = I − ½[δ]× + ⅙[δ]×²` (Mueller, Hehn, D'Andrea 2015, JGCD, "Covariance correction
 //!   step for Kalman filtering with an attitude"; Solà 2017, Eq. 143). The firmware uses

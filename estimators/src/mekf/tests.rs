@@ -185,8 +185,9 @@ fn joseph_paths_are_bit_identical() {
             a.data[8][1] = f64::NAN;
             b = a;
         }
-        let ra = joseph_full_rows(&mut a, &k, &ph, s, bounds);
-        let rb = joseph_upper_mirror(&mut b, &k, &ph, s, bounds);
+        let w: [f64; 9] = core::array::from_fn(|i| ph[i] - s * 0.5 * k[i]);
+        let ra = joseph_full_rows(&mut a, &k, &w, bounds);
+        let rb = joseph_upper_mirror(&mut b, &k, &w, bounds);
         assert_eq!(ra, rb, "case {case}: in-bounds flags differ");
         for i in 0..9 {
             for j in 0..9 {
@@ -334,6 +335,7 @@ fn attitude_measurement_pulls_the_attitude() {
     for _ in 0..20 {
         let out = f.update_attitude(&qm, 0.01);
         assert_eq!(out, [UpdateOutcome::Fused; 3]);
+        f.finalize();
     }
     let e = f.attitude().conjugate() * qm;
     let err = 2.0 * linalg::Real::acos(e.w.abs().min(1.0));
@@ -344,6 +346,7 @@ fn attitude_measurement_pulls_the_attitude() {
     // q and −q are the same attitude: no jump.
     let before = f.attitude();
     f.update_attitude(&(-qm), 0.01);
+    f.finalize();
     assert!(f.attitude().dot(&before).abs() > 1.0 - 1e-9);
 }
 

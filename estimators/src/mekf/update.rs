@@ -1,10 +1,11 @@
-//! Measurement updates: checks, gating, the scalar fusion and the attitude reset.
+//! Measurement updates: checks, gating, the scalar fusion and the attitude reset
+//! ([`Mekf::finalize`], once per estimator cycle).
 
 use super::*;
 
 impl<T: Real> Mekf<T> {
     /// Motion-capture position (world, m) with standard deviation `std` (m): three
-    /// scalar updates, then the attitude reset.
+    /// scalar updates (the attitude reset is left to [`Self::finalize`]).
     pub fn update_position(&mut self, pos: &Vector3<T>, std: T) -> [UpdateOutcome; 3] {
         if let Some(reason) = self.check_position(pos, std) {
             return [UpdateOutcome::Rejected(reason); 3];
@@ -21,7 +22,6 @@ impl<T: Real> Mekf<T> {
             let y = pos[i] - pred - self.pending_attitude(&h);
             out[i] = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         if out.contains(&UpdateOutcome::Gated) {
             bump(&mut self.position_gated_run);
             let n = self.config.supervisor_gated_positions;
@@ -84,7 +84,6 @@ impl<T: Real> Mekf<T> {
         self.bound_covariance();
         self.x += dx;
         self.stats.fused = self.stats.fused.saturating_add(3);
-        self.reset_attitude();
         UpdateOutcome::Fused
     }
 
@@ -139,7 +138,6 @@ impl<T: Real> Mekf<T> {
             }
             UpdateOutcome::Rejected(_) => {}
         }
-        self.reset_attitude();
         out
     }
 
@@ -158,7 +156,7 @@ impl<T: Real> Mekf<T> {
 
     /// Optical flow: `dpx`, `dpy` model pixels (body axes, see [`crate::units`]) over
     /// `dt` seconds, standard deviation `std` (pixels); uses the latest gyro sample.
-    /// Two scalar updates (x then y), then the attitude reset.
+    /// Two scalar updates (x then y).
     pub fn update_flow(&mut self, dpx: T, dpy: T, std: T, dt: T) -> [UpdateOutcome; 2] {
         if !dpx.is_finite() || !dpy.is_finite() || !std.is_finite() || !(std > T::ZERO) {
             bump(&mut self.stats.rejected_non_finite);
@@ -195,13 +193,12 @@ impl<T: Real> Mekf<T> {
             let y = meas - pred - self.pending_attitude(&h);
             out[i] = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         out
     }
 
     /// Absolute height (world z, m) with standard deviation `std` (m): one scalar
     /// update of the position's z (the firmware's `MeasurementTypeAbsoluteHeight`,
-    /// `kalmanCoreUpdateWithAbsoluteHeight`), then the attitude reset. Refused (counted)
+    /// `kalmanCoreUpdateWithAbsoluteHeight`). Refused (counted)
     /// when non-finite, `std` ≤ 0, or |z| beyond `max_abs_position`.
     pub fn update_height(&mut self, z: T, std: T) -> UpdateOutcome {
         if let Some(reason) = self.check_position(&Vector3::new(T::ZERO, T::ZERO, z), std) {
@@ -211,7 +208,6 @@ impl<T: Real> Mekf<T> {
         let pred = mekf_position::position_z(&self.x, &self.r, &mut h);
         let y = z - pred - self.pending_attitude(&h);
         let out = self.fuse(&h, y, std * std);
-        self.reset_attitude();
         out
     }
 
@@ -222,8 +218,8 @@ impl<T: Real> Mekf<T> {
     /// for the shorter rotation), becomes the rotation vector `δ_m` (exact log map, so
     /// large errors are not distorted; the firmware's `kalmanCoreUpdateWithPose` uses
     /// the small-angle `2·v/w`, a world-frame residual and the same `stdDevQuat`
-    /// semantics); then three scalar updates with `h = e_δi`, innovation `δ_m,i − δ_i`,
-    /// and one attitude reset.
+    /// semantics); then three scalar updates with `h = e_δi`, innovation `δ_m,i − δ_i`
+    /// (the reset is left to [`Self::finalize`]).
     ///
     /// Refused (counted, nothing fused): a non-finite quaternion or `std`, `std` ≤ 0
     /// (non-finite), a quaternion whose norm differs from 1 by more than
@@ -266,7 +262,6 @@ impl<T: Real> Mekf<T> {
             let y = k * v[i] - self.pending_attitude(&h);
             *o = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         if out.contains(&UpdateOutcome::Gated) {
             bump(&mut self.att_gated_run);
             if self.att_gated_run >= ATTITUDE_REACQUIRE_AFTER {
@@ -322,7 +317,6 @@ impl<T: Real> Mekf<T> {
         }
         let y = y - self.pending_attitude(&h);
         let out = self.fuse(&h, y, std * std);
-        self.reset_attitude();
         out
     }
 
@@ -389,22 +383,26 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_numeric);
             return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
-        // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ, expanded with P h = ph and
-        // hᵀ P h + r = s: P ← P − (k phᵀ + ph kᵀ) + s k kᵀ. The expansion holds for any
-        // gain k (it is not the short form P − k phᵀ, which needs k = ph / s exactly),
-        // and each entry is written so that (i, j) and (j, i) round identically
-        // (k_i ph_j + ph_i k_j and k_i k_j are symmetric under the swap): P stays
-        // exactly symmetric without a mirror pass, and full 9-wide rows vectorise.
+        // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ with P h = ph and hᵀ P h + r = s:
+        // P − (k phᵀ + ph kᵀ) + s k kᵀ = P − (k wᵀ + w kᵀ), w = ph − (s/2) k. The identity
+        // holds for any gain k (it is not the short form P − k phᵀ, which needs
+        // k = ph / s exactly), and (i, j) and (j, i) round identically (k_i w_j + w_i k_j
+        // is symmetric under the swap): P stays exactly symmetric without a mirror pass.
         // Bounds in the same pass: the subnormal flush as a select, the ±cov_max/NaN
         // check as a flag (the full pass runs if it fails), the diagonal rule after.
+        let half_s = s * T::HALF;
+        let mut w = [T::ZERO; 9];
+        for i in 0..9 {
+            w[i] = ph[i] - half_s * k[i];
+        }
         let (lo, hi, tiny) = self.bounds();
         // Same entries, bit for bit, either way (`joseph_paths_are_bit_identical`): full
         // rows vectorise on the host; the Cortex-M4 has no SIMD for f32, so there the
         // upper triangle and a mirror store do 45 entries' arithmetic instead of 81.
         let in_bounds = if cfg!(target_arch = "arm") {
-            joseph_upper_mirror(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+            joseph_upper_mirror(&mut self.p, &k, &w, (lo, hi, tiny))
         } else {
-            joseph_full_rows(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+            joseph_full_rows(&mut self.p, &k, &w, (lo, hi, tiny))
         };
         if !in_bounds {
             self.bound_covariance();
@@ -414,6 +412,15 @@ impl<T: Real> Mekf<T> {
         }
         bump(&mut self.stats.fused);
         UpdateOutcome::Fused
+    }
+
+    /// The attitude reset, once per estimator cycle after its measurement updates (the
+    /// firmware's `kalmanCoreFinalize`): moves the attitude error δ that the updates
+    /// left pending into the quaternion, `q ← q ⊗ exp(δ)`, and maps the covariance,
+    /// `P ← G P Gᵀ`. Until then [`Self::attitude`] and [`Self::rotation`] are the
+    /// nominal attitude, without δ; every prediction calls it first. No-op for δ = 0.
+    pub fn finalize(&mut self) {
+        self.reset_attitude();
     }
 
     /// Moves δ into the quaternion and corrects the covariance (no-op for δ = 0).

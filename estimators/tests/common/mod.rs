@@ -332,6 +332,8 @@ pub fn run_sim_with(
                 f.update_position(&m.position, MOCAP_STD);
             }
         }
+        // One attitude reset per 1 kHz tick, after its updates (as the firmware).
+        f.finalize();
         if k % 10 == 0 {
             let e = error_state(&f, &tr_k);
             pr.add(e.fixed_rows::<3, 0>().norm_squared());

@@ -412,8 +412,8 @@ pub(super) fn state_finite(s: &RfrState) -> bool {
         && convert::finite(&v(&s.acc))
 }
 
-/// `estimatorOutOfTree`: writes the estimate (firmware units) into `state`. Before
-/// init `state` is left untouched.
+/// `estimatorOutOfTree`: finalizes the tick's updates (one attitude reset) and writes the
+/// estimate (firmware units) into `state`. Before init `state` is left untouched.
 pub fn estimator_step(state: &mut RfrState, tick: u32) {
     let p = params();
     if p.est_reset != 0 {
@@ -426,7 +426,9 @@ pub fn estimator_step(state: &mut RfrState, tick: u32) {
         if !e.ready {
             return None;
         }
-        let m = &e.mekf;
+        let m = &mut e.mekf;
+        // The attitude reset of this tick's updates, once (`kalmanCoreFinalize`).
+        m.finalize();
         let q = m.attitude();
         let s = RfrState {
             attitude: convert::legacy_euler_deg(&q, tick),

@@ -10,8 +10,9 @@
 //! * Estimator: each gyro + accelerometer pair pushed is one IMU sample of
 //!   [`IMU_DT`]; the MEKF accumulates them and predicts at its configured rate (100 Hz);
 //!   flow, ToF, position, full pose (position + attitude), yaw-error and absolute-height
-//!   entries are fused when pushed. `estimator_step` only writes
-//!   `state_t`.
+//!   entries are fused when pushed. `estimator_step` runs the attitude reset of the
+//!   tick's updates once (`Mekf::finalize`, the firmware's `kalmanCoreFinalize`) and
+//!   writes `state_t`.
 //! * Bad input: non-finite values are never fused and are counted ([`RfrLog`]); IMU
 //!   entries beyond the BMI088's range are refused like non-finite ones, and setpoint
 //!   angles beyond ±10⁶° are refused by the controller ([`convert::angle_rad`]); the

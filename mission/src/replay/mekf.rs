@@ -311,7 +311,9 @@ fn cols3<'a>(e: &'a Event, names: [&str; 3]) -> Result<[&'a [f64]; 3], LogError>
     Ok([e.get(names[0])?, e.get(names[1])?, e.get(names[2])?])
 }
 
-fn row(f: &Mekf<f64>, t: f64, r: (Vector3<f64>, Vector3<f64>, Quaternion<f64>)) -> Row {
+/// The estimate at `t` against the reference `r`, after the pending attitude reset.
+fn row(f: &mut Mekf<f64>, t: f64, r: (Vector3<f64>, Vector3<f64>, Quaternion<f64>)) -> Row {
+    f.finalize();
     Row {
         t,
         p: f.position(),
@@ -349,6 +351,9 @@ fn feed_imu_scaled(
     (g, a, i): (&[&[f64]; 3], &[&[f64]; 3], usize),
     scale: [f64; 3],
 ) {
+    // One attitude reset for the updates since the last IMU sample, as the firmware's
+    // estimator loop (one iteration per IMU sample) finalizes once after its updates.
+    f.finalize();
     if let Some(tp) = *last_imu {
         let w = gyro_from_deg_s([g[0][i] * scale[0], g[1][i] * scale[1], g[2][i] * scale[2]]);
         let s = acc_from_g([a[0][i], a[1][i], a[2][i]]);
@@ -388,7 +393,8 @@ pub fn replay_flow_tof(
     let mut clocks = (None::<u64>, None::<u64>);
     for (t, kind, i) in ev.items(&st.timestamps) {
         if !ev.feed(&mut f, &mut out, &mut clocks, mapping, (t, kind, i)) {
-            out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
+            out.vs_onboard
+                .push(row(&mut f, micros(t, t0), onboard.at(i)));
         }
     }
     out.stats = *f.stats();
@@ -549,7 +555,7 @@ pub fn replay_flow_tof_vs_mocap(
         if i > 0 && t != last_pose {
             let (p, q) = mocap(i);
             let v = mocap_vel(i).unwrap_or(Vector3::new(f64::NAN, f64::NAN, f64::NAN));
-            out.vs_mocap.push(row(&f, micros(t, t0), (p, v, q)));
+            out.vs_mocap.push(row(&mut f, micros(t, t0), (p, v, q)));
         }
         last_pose = t;
     }
@@ -641,7 +647,7 @@ pub fn replay_mocap_settings(
             let (p, q) = mocap(i);
             if i > 0 && t != last_pose_t {
                 let ob = onboard.at(before(t));
-                out.vs_mocap.push(row(&f, micros(t, t0), (p, ob.1, q)));
+                out.vs_mocap.push(row(&mut f, micros(t, t0), (p, ob.1, q)));
                 out.onboard_vs_mocap.push(Row {
                     t: micros(t, t0),
                     p: ob.0,
@@ -666,7 +672,8 @@ pub fn replay_mocap_settings(
                 (&g, &a, i),
                 settings.gyro_scale,
             );
-            out.vs_onboard.push(row(&f, micros(t, t0), onboard.at(i)));
+            out.vs_onboard
+                .push(row(&mut f, micros(t, t0), onboard.at(i)));
         }
     }
     out.stats = *f.stats();

@@ -174,6 +174,8 @@ enum Part {
     Flow,
     Tof,
     Position,
+    /// The attitude reset after a tick's updates.
+    Finalize,
 }
 
 /// The filter a replay starts from: the recording's first position, level.
@@ -192,13 +194,15 @@ fn rfr_filter() -> Option<Mekf<f32>> {
 type PredictFn<'a> = dyn FnMut(&Vector3<f32>, &Vector3<f32>, f32) + 'a;
 
 /// Replays the recording through `step_predict` (every 10 IMU samples, their mean over
-/// 10 ms — the firmware's 100 Hz prediction) and `step_meas` (each measurement at its
-/// tick); only the calls of `part` are measured.
+/// 10 ms — the firmware's 100 Hz prediction), `step_meas` (each measurement at its
+/// tick) and `finalize` (once after the measurements of a tick that had any, as the
+/// firmware's estimator loop); only the calls of `part` are measured.
 fn replay(
     part: Part,
     b: &mut Bench,
     predict: &mut PredictFn,
     meas: &mut dyn FnMut(Meas, &Vector3<f32>),
+    finalize: &mut dyn FnMut(),
 ) {
     let (mut gs, mut as_) = (Vector3::zeros(), Vector3::zeros());
     for i in 0..inputs::imu_len() {
@@ -216,7 +220,9 @@ fn replay(
             gs = Vector3::zeros();
             as_ = Vector3::zeros();
         }
+        let mut any = false;
         inputs::measurements(i as u32 + 1, &mut |m| {
+            any = true;
             let mine = matches!(
                 (part, m),
                 (Part::Flow, Meas::Flow(..))
@@ -229,10 +235,17 @@ fn replay(
                 meas(m, &latest);
             }
         });
+        if any {
+            if part == Part::Finalize {
+                b.call(&mut || finalize());
+            } else {
+                finalize();
+            }
+        }
     }
 }
 
-const PARTS: [(Part, &str, &str); 4] = [
+const PARTS: [(Part, &str, &str); 5] = [
     (
         Part::Predict,
         "estimators/rfr/mekf_predict",
@@ -252,6 +265,11 @@ const PARTS: [(Part, &str, &str); 4] = [
         Part::Position,
         "estimators/rfr/mekf_position",
         "estimators/dense/mekf_position",
+    ),
+    (
+        Part::Finalize,
+        "estimators/rfr/mekf_finalize",
+        "estimators/dense/mekf_finalize",
     ),
 ];
 
@@ -285,6 +303,7 @@ fn mekf_rfr() -> bool {
                     }
                 }
             },
+            &mut || fr.borrow_mut().finalize(),
         );
         let st = *f.stats();
         ok &= f.position().is_finite();
@@ -328,6 +347,7 @@ fn mekf_parts() {
                     }
                 }
             },
+            &mut || fr.borrow_mut().finalize(),
         );
     }
     let (x, r, p0) = (*f.state(), *f.rotation(), *f.covariance());
@@ -433,6 +453,7 @@ fn mekf_dense() {
                     }
                 }
             },
+            &mut || dr.borrow_mut().reset_attitude(),
         );
         b.finish(format_args!(""));
     }
