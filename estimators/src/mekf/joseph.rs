@@ -2,25 +2,25 @@
 
 use super::*;
 
-/// The Joseph update of `fuse`, `P ← P − (k wᵀ + w kᵀ)`, over full rows; returns whether
-/// every entry is within `±hi` (false for NaN). Needs a symmetric `p`; keeps it exactly
-/// symmetric.
+/// The Joseph update of `fuse`, `P ← P − (k wᵀ + w kᵀ)`, over full rows, the diagonal
+/// then bounded to `[lo, hi]`; returns whether every entry was within `±hi` before
+/// (false for NaN). Needs a symmetric `p`; keeps it exactly symmetric. Tiny entries are
+/// not flushed here: the bound pass of the next prediction does it.
 #[inline(always)]
 pub(super) fn joseph_full_rows<T: Real>(
     p: &mut Matrix9<T>,
     k: &[T; 9],
     w: &[T; 9],
-    (lo, hi, tiny): (T, T, T),
+    (lo, hi): (T, T),
 ) -> bool {
     let mut in_bounds = true;
     for (i, row) in p.data.iter_mut().enumerate() {
         let (ki, wi) = (k[i], w[i]);
         for ((p, kj), wj) in row.iter_mut().zip(k).zip(w) {
             let v = *p - (ki * *wj + wi * *kj);
-            let a = v.abs();
             // False for NaN too.
-            in_bounds &= a <= hi;
-            *p = if a < tiny { T::ZERO } else { v };
+            in_bounds &= v.abs() <= hi;
+            *p = v;
         }
         row[i] = bound_diag(row[i], lo, hi);
     }
@@ -66,33 +66,48 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     p: &mut Matrix9<T>,
     k: &[T; 9],
     w: &[T; 9],
-    (lo, hi, tiny): (T, T, T),
+    (lo, hi): (T, T),
 ) -> bool {
-    let mut in_bounds = true;
+    // The diagonal: two comparisons each; only if one is outside `[lo, hi]` (or NaN) does
+    // the cold pass bound it, entry by entry as `joseph_full_rows`.
+    let mut diag_in = true;
     each_diag9!(|i| {
-        let (ki, wi) = (k[i], w[i]);
-        let d = p.data[i][i] - (ki * wi + wi * ki);
-        in_bounds &= d.abs() <= hi;
-        p.data[i][i] = bound_diag(if d.abs() < tiny { T::ZERO } else { d }, lo, hi);
+        let d = p.data[i][i] - (k[i] * w[i] + w[i] * k[i]);
+        p.data[i][i] = d;
+        diag_in &= (d >= lo) & (d <= hi);
     });
+    let in_bounds = diag_in || bound_diagonal(p, lo, hi);
     // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
     // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
     // fail it); only when the sum exceeds hi are the entries checked one by one.
     let mut sum = T::ZERO;
     each_upper9!(|i, j| {
         let v = p.data[i][j] - (k[i] * w[j] + w[i] * k[j]);
-        let a = v.abs();
-        sum += a;
-        let v = if a < tiny { T::ZERO } else { v };
+        sum += v.abs();
         p.data[i][j] = v;
         p.data[j][i] = v;
     });
     in_bounds && (sum <= hi || all_within(p, hi))
 }
 
+/// The diagonal bounded to `[lo, hi]` (NaN → `hi`); returns whether every diagonal entry
+/// was within `±hi` before (false for NaN). Cold: a normal update leaves the diagonal in
+/// range.
+#[cold]
+#[inline(never)]
+pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) -> bool {
+    let mut in_bounds = true;
+    for i in 0..9 {
+        let d = p.data[i][i];
+        in_bounds &= d.abs() <= hi;
+        p.data[i][i] = bound_diag(d, lo, hi);
+    }
+    in_bounds
+}
+
 /// Whether every entry of `p` is within `±hi` (false for NaN): after the Joseph pass the
 /// same answer as for its strict upper triangle (the diagonal is bounded, the lower
-/// triangle its mirror; flushed entries were below `hi` before). Cold and compact.
+/// triangle its mirror). Cold and compact.
 #[cold]
 #[inline(never)]
 pub(super) fn all_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {

@@ -16,11 +16,13 @@
 //!   `s = hᵀ P h + r`; the exact expansion for any gain, two products per entry, no 9×9
 //!   temporary). Each entry rounds identically to its mirror, so P stays exactly
 //!   symmetric (the firmware's symmetrisation is a no-op here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
-//!   [1e-6, 100] after every scalar and every reset; off-diagonals below `cov_min · ε²`
-//!   are flushed to zero (against subnormals, slow on most FPUs) and checked against
-//!   `±cov_max` in the same pass; only if one is out of range or NaN does the full pass
-//!   run (NaN → `cov_max`, clamp to `±cov_max`) — the same result as bounding every
-//!   entry. The full pass also runs after every prediction. Scalars
+//!   [1e-6, 100] and the off-diagonals checked against `±cov_max` after every scalar and
+//!   every reset; only if one is out of range or NaN does the full pass run (NaN →
+//!   `cov_max`, clamp to `±cov_max`) — the same result as bounding every entry. After
+//!   every prediction the whole matrix is bounded and off-diagonals below
+//!   `cov_min · ε²` are flushed to zero (against subnormals, slow on most FPUs: a
+//!   prediction's products can shrink a correlation towards them, an update subtracts
+//!   and a reset rotates). Scalars
 //!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
 //!   error not yet reset, and so does the innovation of every later measurement until

@@ -165,7 +165,7 @@ fn joseph_paths_are_bit_identical() {
             ph[i] = next() * 3.0;
         }
         let s = 0.1 + next().abs();
-        let bounds = (1e-6, 100.0, 1e-6 * f64::EPSILON * f64::EPSILON);
+        let bounds = (1e-6, 100.0);
         let (mut a, mut b) = (base, base);
         if case % 7 == 0 {
             a.data[2][5] = 1e3; // out of range: both must report it

@@ -388,21 +388,23 @@ impl<T: Real> Mekf<T> {
         // holds for any gain k (it is not the short form P − k phᵀ, which needs
         // k = ph / s exactly), and (i, j) and (j, i) round identically (k_i w_j + w_i k_j
         // is symmetric under the swap): P stays exactly symmetric without a mirror pass.
-        // Bounds in the same pass: the subnormal flush as a select, the ±cov_max/NaN
-        // check as a flag (the full pass runs if it fails), the diagonal rule after.
+        // Bounds in the same pass: the ±cov_max/NaN check as a flag (the full pass runs if
+        // it fails) and the diagonal rule. Entries below `tiny` are left to the next
+        // prediction's bound pass (they cannot decay into subnormals by a few updates:
+        // an update subtracts products of k and w, it does not scale P).
         let half_s = s * T::HALF;
         let mut w = [T::ZERO; 9];
         for i in 0..9 {
             w[i] = ph[i] - half_s * k[i];
         }
-        let (lo, hi, tiny) = self.bounds();
+        let (lo, hi, _) = self.bounds();
         // Same entries, bit for bit, either way (`joseph_paths_are_bit_identical`): full
         // rows vectorise on the host; the Cortex-M4 has no SIMD for f32, so there the
         // upper triangle and a mirror store do 45 entries' arithmetic instead of 81.
         let in_bounds = if cfg!(target_arch = "arm") {
-            joseph_upper_mirror(&mut self.p, &k, &w, (lo, hi, tiny))
+            joseph_upper_mirror(&mut self.p, &k, &w, (lo, hi))
         } else {
-            joseph_full_rows(&mut self.p, &k, &w, (lo, hi, tiny))
+            joseph_full_rows(&mut self.p, &k, &w, (lo, hi))
         };
         if !in_bounds {
             self.bound_covariance();
@@ -433,20 +435,24 @@ impl<T: Real> Mekf<T> {
         self.r = self.q.to_rotation_matrix();
         mekf_reset::reset_covariance(&d, &mut self.p);
         // Only the attitude columns (upper triangle, j ≥ 6) changed: mirror those and
-        // bound them as in `fuse`.
-        // The `±hi` check as one sum, as in `joseph_upper_mirror`.
-        let (lo, hi, tiny) = self.bounds();
+        // check them as in `fuse` (the `±hi` check as one sum, the diagonal by two
+        // comparisons, bounded only if out of range; no flush, as in `fuse`).
+        let (lo, hi, _) = self.bounds();
         let mut sum = T::ZERO;
+        let mut diag_in = true;
         for j in 6..9 {
             for i in 0..j {
                 let v = self.p.data[i][j];
-                let a = v.abs();
-                sum += a;
-                let v = if a < tiny { T::ZERO } else { v };
-                self.p.data[i][j] = v;
+                sum += v.abs();
                 self.p.data[j][i] = v;
             }
-            self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
+            let d = self.p.data[j][j];
+            diag_in &= (d >= lo) & (d <= hi);
+        }
+        if !diag_in {
+            for j in 6..9 {
+                self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
+            }
         }
         if !(sum <= hi || attitude_columns_within(&self.p, hi)) {
             self.bound_covariance();
@@ -456,7 +462,7 @@ impl<T: Real> Mekf<T> {
 }
 
 /// Whether every entry above the diagonal in the attitude columns (j ≥ 6) is within
-/// `±hi` (false for NaN; flushed entries were below `hi` before).
+/// `±hi` (false for NaN).
 #[cold]
 #[inline(never)]
 fn attitude_columns_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
