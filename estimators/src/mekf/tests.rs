@@ -185,6 +185,14 @@ fn joseph_paths_are_bit_identical() {
             a.data[8][1] = f64::NAN;
             b = a;
         }
+        if case % 7 == 6 {
+            // Diagonal entries below −hi, NaN and above hi: the inline floor and the
+            // cold pass of the unrolled kernel must bound them as `bound_diag` does.
+            a.data[4][4] = -1e3;
+            a.data[7][7] = f64::NAN;
+            a.data[2][2] = 1e3;
+            b = a;
+        }
         let w: [f64; 9] = core::array::from_fn(|i| ph[i] - s * 0.5 * k[i]);
         let ra = joseph_full_rows(&mut a, &k, &w, bounds);
         let rb = joseph_upper_mirror(&mut b, &k, &w, bounds);
