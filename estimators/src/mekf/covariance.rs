@@ -43,17 +43,13 @@ impl<T: Real> Mekf<T> {
         let p = &self.p.data;
         let mut ok = true;
         each_diag9!(|i| {
-            ok &= (p[i][i] >= lo) & (p[i][i] <= hi);
+            ok &= p[i][i] >= lo && p[i][i] <= hi;
         });
-        // `|P_ij| ≤ hi` as one sum, as in the scalar update (entry by entry only when the
-        // sum exceeds hi); the correlation test is false for NaN too.
-        let mut sum = T::ZERO;
         each_upper9!(|i, j| {
             let a = p[i][j].abs();
-            sum += a;
-            ok &= a * a <= p[i][i] * p[j][j];
+            // False for NaN too.
+            ok &= (a <= hi) & (a * a <= p[i][i] * p[j][j]);
         });
-        ok &= sum <= hi || upper_within(&self.p, hi);
         if ok {
             flush_and_mirror(&mut self.p, tiny);
         }
@@ -97,13 +93,6 @@ impl<T: Real> Mekf<T> {
             }
         }
     }
-}
-
-/// Whether every entry of the strict upper triangle is within `±hi` (false for NaN).
-#[cold]
-#[inline(never)]
-fn upper_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
-    (0..9).all(|i| p.data[i][i + 1..].iter().all(|v| v.abs() <= hi))
 }
 
 /// Off-diagonal entries below `tiny` in magnitude set to zero, the upper triangle

@@ -68,18 +68,15 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     w: &[T; 9],
     (lo, hi): (T, T),
 ) -> bool {
-    // The diagonal: raised to `lo` inline (a variance at the floor is common, e.g. a
-    // millimetre position fix); `|d| ≤ hi` as a flag (false for NaN). Only when it fails
-    // does the cold pass bound the rest (above `hi`, NaN), as `bound_diag` would.
-    let mut in_bounds = true;
+    // The diagonal: two comparisons each; only if one is outside `[lo, hi]` (or NaN) does
+    // the cold pass bound it, entry by entry as `joseph_full_rows`.
+    let mut diag_in = true;
     each_diag9!(|i| {
         let d = p.data[i][i] - (k[i] * w[i] + w[i] * k[i]);
-        in_bounds &= d.abs() <= hi;
-        p.data[i][i] = if d < lo { lo } else { d };
+        p.data[i][i] = d;
+        diag_in &= (d >= lo) & (d <= hi);
     });
-    if !in_bounds {
-        bound_diagonal(p, lo, hi);
-    }
+    let in_bounds = diag_in || bound_diagonal(p, lo, hi);
     // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
     // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
     // fail it); only when the sum exceeds hi are the entries checked one by one.
@@ -93,14 +90,19 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     in_bounds && (sum <= hi || all_within(p, hi))
 }
 
-/// The diagonal bounded to `[lo, hi]` (NaN → `hi`). Cold: a normal update leaves the
-/// diagonal below `hi`.
+/// The diagonal bounded to `[lo, hi]` (NaN → `hi`); returns whether every diagonal entry
+/// was within `±hi` before (false for NaN). Cold: a normal update leaves the diagonal in
+/// range.
 #[cold]
 #[inline(never)]
-pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) {
+pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) -> bool {
+    let mut in_bounds = true;
     for i in 0..9 {
-        p.data[i][i] = bound_diag(p.data[i][i], lo, hi);
+        let d = p.data[i][i];
+        in_bounds &= d.abs() <= hi;
+        p.data[i][i] = bound_diag(d, lo, hi);
     }
+    in_bounds
 }
 
 /// Whether every entry of `p` is within `±hi` (false for NaN): after the Joseph pass the

@@ -447,8 +447,7 @@ impl<T: Real> Mekf<T> {
                 self.p.data[j][i] = v;
             }
             let d = self.p.data[j][j];
-            diag_in &= d <= hi;
-            self.p.data[j][j] = if d < lo { lo } else { d };
+            diag_in &= (d >= lo) & (d <= hi);
         }
         if !diag_in {
             for j in 6..9 {
