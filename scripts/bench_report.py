@@ -108,6 +108,7 @@ GATED = [
     "Mahony ≤ its firmware-C peer",
     "Madgwick ≤ its firmware-C peer",
     "full 1 kHz tick ≤ 3,000 instructions on average",
+    "heaviest 1 kHz tick ≤ 12,000 instructions",
     "rfr MEKF ≥ 5× fewer instructions than the dense reference",
 ]
 
