@@ -165,8 +165,7 @@ impl DenseMekf {
     pub fn update_tof(&mut self, range: f32, std: f32) -> bool {
         let mut h = [0.0; 9];
         let pred = mekf_tof::tof(&self.x, &self.r, &mut h);
-        let ok = self.scalar_update(&h, range - pred, std * std);
-        ok
+        self.scalar_update(&h, range - pred, std * std)
     }
 
     /// Optical flow (model pixels over `dt`, latest gyro `w`): two scalar updates (the

@@ -91,16 +91,18 @@ pub(super) fn joseph_upper_mirror<T: Real>(
 }
 
 /// The diagonal bounded to `[lo, hi]` (NaN → `hi`); returns whether every diagonal entry
-/// was within `±hi` before (false for NaN). Cold: a normal update leaves the diagonal in
-/// range.
-#[cold]
+/// was within `±hi` before (false for NaN). Out of line: taken when an update leaves a
+/// variance at the floor (common with millimetre fixes), so the common path stays short.
 #[inline(never)]
 pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) -> bool {
     let mut in_bounds = true;
     for i in 0..9 {
         let d = p.data[i][i];
         in_bounds &= d.abs() <= hi;
-        p.data[i][i] = bound_diag(d, lo, hi);
+        // `bound_diag`, with the in-range case (most entries here) first.
+        if !((d >= lo) & (d <= hi)) {
+            p.data[i][i] = if d < lo { lo } else { hi };
+        }
     }
     in_bounds
 }

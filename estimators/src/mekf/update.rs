@@ -207,8 +207,7 @@ impl<T: Real> Mekf<T> {
         let mut h = [T::ZERO; 9];
         let pred = mekf_position::position_z(&self.x, &self.r, &mut h);
         let y = z - pred - self.pending_attitude(&h);
-        let out = self.fuse(&h, y, std * std);
-        out
+        self.fuse(&h, y, std * std)
     }
 
     /// Measured attitude `q_meas` (body → world, e.g. motion capture's full pose) with
@@ -316,8 +315,7 @@ impl<T: Real> Mekf<T> {
             y += T::TAU;
         }
         let y = y - self.pending_attitude(&h);
-        let out = self.fuse(&h, y, std * std);
-        out
+        self.fuse(&h, y, std * std)
     }
 
     pub(super) fn check_position(&mut self, pos: &Vector3<T>, std: T) -> Option<RejectReason> {
