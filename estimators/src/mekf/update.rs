@@ -370,12 +370,14 @@ impl<T: Real> Mekf<T> {
         let mut k = [T::ZERO; 9];
         let mut dx = [T::ZERO; 9];
         // `x · 0` is ±0 for every finite x and NaN for ±∞ and NaN, so the sum is zero
-        // exactly when every gain and increment is finite: one test instead of 18.
+        // exactly when every increment is finite: one test instead of 18. A non-finite
+        // gain makes its increment non-finite too (y is finite: ∞ · y is ±∞, ∞ · 0 and
+        // NaN · y are NaN), so the gains need no test of their own.
         let mut nan_if_not_finite = T::ZERO;
         for i in 0..9 {
             k[i] = ph[i] * inv;
             dx[i] = k[i] * y;
-            nan_if_not_finite += k[i] * T::ZERO + dx[i] * T::ZERO;
+            nan_if_not_finite += dx[i] * T::ZERO;
         }
         if nan_if_not_finite != T::ZERO {
             bump(&mut self.stats.rejected_numeric);
