@@ -22,31 +22,53 @@ fn mekf(c: &mut Criterion) {
     });
     let mut f = filter();
     g.bench_function("update_tof (1 scalar + reset)", |b| {
+        b.iter(|| {
+            let o = f.update_tof(black_box(1.0), black_box(0.0025));
+            f.finalize();
+            o
+        })
+    });
+    let mut f = filter();
+    g.bench_function("update_tof (1 scalar, reset left pending)", |b| {
         b.iter(|| f.update_tof(black_box(1.0), black_box(0.0025)))
     });
     let mut f = filter();
     g.bench_function("update_flow (2 scalars + reset)", |b| {
         b.iter(|| {
-            f.update_flow(
+            let o = f.update_flow(
                 black_box(0.1),
                 black_box(-0.1),
                 black_box(0.2),
                 black_box(0.01),
-            )
+            );
+            f.finalize();
+            o
         })
     });
     let mut f = filter();
     let p = POSITION;
     g.bench_function("update_position (3 scalars + reset)", |b| {
-        b.iter(|| f.update_position(black_box(&p), black_box(0.01)))
+        b.iter(|| {
+            let o = f.update_position(black_box(&p), black_box(0.01));
+            f.finalize();
+            o
+        })
     });
     let mut f = filter();
     g.bench_function("update_position_vector (Cholesky, 3-vector)", |b| {
-        b.iter(|| f.update_position_vector(black_box(&p), black_box(0.01)))
+        b.iter(|| {
+            let o = f.update_position_vector(black_box(&p), black_box(0.01));
+            f.finalize();
+            o
+        })
     });
     let mut f = filter();
     g.bench_function("update_yaw (1 scalar + reset)", |b| {
-        b.iter(|| f.update_yaw(black_box(0.4), black_box(0.01)))
+        b.iter(|| {
+            let o = f.update_yaw(black_box(0.4), black_box(0.01));
+            f.finalize();
+            o
+        })
     });
     let mut f = filter();
     g.bench_function("add_imu (accumulate; predicts every 10th)", |b| {

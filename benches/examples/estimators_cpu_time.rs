@@ -39,6 +39,7 @@ fn main() {
     let mut f = filter();
     run("update_tof (1 scalar + reset)", || {
         black_box(f.update_tof(black_box(1.0), black_box(0.0025)));
+        f.finalize();
     });
     let mut f = filter();
     run("update_flow (2 scalars + reset)", || {
@@ -48,18 +49,22 @@ fn main() {
             black_box(0.2),
             black_box(0.01),
         ));
+        f.finalize();
     });
     let mut f = filter();
     run("update_position (3 scalars + reset)", || {
         black_box(f.update_position(black_box(&p), black_box(0.01)));
+        f.finalize();
     });
     let mut f = filter();
     run("update_position_vector (Cholesky)", || {
         black_box(f.update_position_vector(black_box(&p), black_box(0.01)));
+        f.finalize();
     });
     let mut f = filter();
     run("update_yaw (1 scalar + reset)", || {
         black_box(f.update_yaw(black_box(0.4), black_box(0.01)));
+        f.finalize();
     });
     let mut m = Mahony::<f32>::default();
     run("Mahony", || {

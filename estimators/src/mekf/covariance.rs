@@ -24,6 +24,7 @@ impl<T: Real> Mekf<T> {
     /// `|P_ij| ≤ √(P_ii P_jj)` (a correlation of at most 1). Both are no-ops on the
     /// covariance of a normal flight.
     pub(super) fn bound_covariance(&mut self) {
+        self.unflushed = 0;
         if !self.bound_covariance_in_range() {
             self.bound_covariance_full();
         }

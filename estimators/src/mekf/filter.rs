@@ -60,6 +60,7 @@ impl<T: Real> Mekf<T> {
             position_gated_run: 0,
             tof_reloss_run: 0,
             att_gated_run: 0,
+            unflushed: 0,
             stats: MekfStats {
                 predictions: 0,
                 fused: 0,
@@ -106,6 +107,7 @@ impl<T: Real> Mekf<T> {
             position_gated_run: 0,
             tof_reloss_run: 0,
             att_gated_run: 0,
+            unflushed: 0,
             stats: MekfStats::default(),
         };
         f.reinit(&config, position, attitude)?;
@@ -169,6 +171,7 @@ impl<T: Real> Mekf<T> {
         self.position_gated_run = 0;
         self.tof_reloss_run = 0;
         self.att_gated_run = 0;
+        self.unflushed = 0;
         self.stats = MekfStats::default();
         self.bound_covariance();
         Ok(())

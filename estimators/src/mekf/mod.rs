@@ -19,10 +19,10 @@
 //!   [1e-6, 100] and the off-diagonals checked against `±cov_max` after every scalar and
 //!   every reset; only if one is out of range or NaN does the full pass run (NaN →
 //!   `cov_max`, clamp to `±cov_max`) — the same result as bounding every entry. After
-//!   every prediction the whole matrix is bounded and off-diagonals below
-//!   `cov_min · ε²` are flushed to zero (against subnormals, slow on most FPUs: a
-//!   prediction's products can shrink a correlation towards them, an update subtracts
-//!   and a reset rotates). Scalars
+//!   every prediction (and after 16 updates in a row without one) the whole matrix is
+//!   bounded and off-diagonals below `cov_min · ε²` are flushed to zero (against
+//!   subnormals, slow on most FPUs; an update shrinks a correlation by about half, so a
+//!   long update-only stream would reach them). Scalars
 //!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
 //!   error not yet reset, and so does the innovation of every later measurement until
@@ -124,6 +124,12 @@ pub const ATTITUDE_UNIT_TOLERANCE: f64 = 0.01;
 /// re-acquired from the measurement (8: 80 ms of 100 Hz motion capture).
 pub const ATTITUDE_REACQUIRE_AFTER: u32 = 8;
 
+/// Scalar updates without a prediction after which `fuse` runs the bound pass (its
+/// flush of tiny entries): a flight predicts every ≤ 9 updates and never reaches it;
+/// an update-only stream (IMU lost, a benchmark loop) shrinks a correlation by about
+/// half per update and would reach subnormals after ≈60 updates below `cov_min · ε²`.
+const UPDATES_PER_FLUSH: u32 = 16;
+
 /// Gravity used by the prediction (m/s², the firmware's value; matches the generator).
 const GRAVITY: f64 = 9.81;
 
@@ -200,6 +206,8 @@ pub struct Mekf<T> {
     tof_reloss_run: u32,
     /// Consecutive attitude measurements with a gated scalar.
     att_gated_run: u32,
+    /// Scalar updates since the last bound pass (which flushes tiny entries).
+    unflushed: u32,
     stats: MekfStats,
 }
 

@@ -390,8 +390,8 @@ impl<T: Real> Mekf<T> {
         // is symmetric under the swap): P stays exactly symmetric without a mirror pass.
         // Bounds in the same pass: the ±cov_max/NaN check as a flag (the full pass runs if
         // it fails) and the diagonal rule. Entries below `tiny` are left to the next
-        // prediction's bound pass (they cannot decay into subnormals by a few updates:
-        // an update subtracts products of k and w, it does not scale P).
+        // bound pass: every prediction's, or every `UPDATES_PER_FLUSH`th update's when
+        // no prediction comes (a correlation shrinks by about half per update).
         let half_s = s * T::HALF;
         let mut w = [T::ZERO; 9];
         for i in 0..9 {
@@ -406,7 +406,8 @@ impl<T: Real> Mekf<T> {
         } else {
             joseph_full_rows(&mut self.p, &k, &w, (lo, hi))
         };
-        if !in_bounds {
+        self.unflushed = self.unflushed.saturating_add(1);
+        if !in_bounds || self.unflushed >= UPDATES_PER_FLUSH {
             self.bound_covariance();
         }
         for i in 0..9 {
