@@ -60,6 +60,7 @@ impl<T: Real> Mekf<T> {
             position_gated_run: 0,
             tof_reloss_run: 0,
             att_gated_run: 0,
+            unflushed: 0,
             stats: MekfStats {
                 predictions: 0,
                 fused: 0,
@@ -106,6 +107,7 @@ impl<T: Real> Mekf<T> {
             position_gated_run: 0,
             tof_reloss_run: 0,
             att_gated_run: 0,
+            unflushed: 0,
             stats: MekfStats::default(),
         };
         f.reinit(&config, position, attitude)?;
@@ -169,6 +171,7 @@ impl<T: Real> Mekf<T> {
         self.position_gated_run = 0;
         self.tof_reloss_run = 0;
         self.att_gated_run = 0;
+        self.unflushed = 0;
         self.stats = MekfStats::default();
         self.bound_covariance();
         Ok(())
@@ -290,6 +293,8 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_non_finite);
             return Err(FilterError::NonFinite);
         }
+        // F is derived at δ = 0: a reset still pending from the updates goes first.
+        self.reset_attitude();
         let a = if self.flying && self.config.thrust_only_when_flying {
             Vector3::new(T::ZERO, T::ZERO, acc[2])
         } else {

@@ -1,10 +1,11 @@
-//! Measurement updates: checks, gating, the scalar fusion and the attitude reset.
+//! Measurement updates: checks, gating, the scalar fusion and the attitude reset
+//! ([`Mekf::finalize`], once per estimator cycle).
 
 use super::*;
 
 impl<T: Real> Mekf<T> {
     /// Motion-capture position (world, m) with standard deviation `std` (m): three
-    /// scalar updates, then the attitude reset.
+    /// scalar updates (the attitude reset is left to [`Self::finalize`]).
     pub fn update_position(&mut self, pos: &Vector3<T>, std: T) -> [UpdateOutcome; 3] {
         if let Some(reason) = self.check_position(pos, std) {
             return [UpdateOutcome::Rejected(reason); 3];
@@ -21,7 +22,6 @@ impl<T: Real> Mekf<T> {
             let y = pos[i] - pred - self.pending_attitude(&h);
             out[i] = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         if out.contains(&UpdateOutcome::Gated) {
             bump(&mut self.position_gated_run);
             let n = self.config.supervisor_gated_positions;
@@ -84,7 +84,6 @@ impl<T: Real> Mekf<T> {
         self.bound_covariance();
         self.x += dx;
         self.stats.fused = self.stats.fused.saturating_add(3);
-        self.reset_attitude();
         UpdateOutcome::Fused
     }
 
@@ -139,7 +138,6 @@ impl<T: Real> Mekf<T> {
             }
             UpdateOutcome::Rejected(_) => {}
         }
-        self.reset_attitude();
         out
     }
 
@@ -158,7 +156,7 @@ impl<T: Real> Mekf<T> {
 
     /// Optical flow: `dpx`, `dpy` model pixels (body axes, see [`crate::units`]) over
     /// `dt` seconds, standard deviation `std` (pixels); uses the latest gyro sample.
-    /// Two scalar updates (x then y), then the attitude reset.
+    /// Two scalar updates (x then y).
     pub fn update_flow(&mut self, dpx: T, dpy: T, std: T, dt: T) -> [UpdateOutcome; 2] {
         if !dpx.is_finite() || !dpy.is_finite() || !std.is_finite() || !(std > T::ZERO) {
             bump(&mut self.stats.rejected_non_finite);
@@ -195,13 +193,12 @@ impl<T: Real> Mekf<T> {
             let y = meas - pred - self.pending_attitude(&h);
             out[i] = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         out
     }
 
     /// Absolute height (world z, m) with standard deviation `std` (m): one scalar
     /// update of the position's z (the firmware's `MeasurementTypeAbsoluteHeight`,
-    /// `kalmanCoreUpdateWithAbsoluteHeight`), then the attitude reset. Refused (counted)
+    /// `kalmanCoreUpdateWithAbsoluteHeight`). Refused (counted)
     /// when non-finite, `std` ≤ 0, or |z| beyond `max_abs_position`.
     pub fn update_height(&mut self, z: T, std: T) -> UpdateOutcome {
         if let Some(reason) = self.check_position(&Vector3::new(T::ZERO, T::ZERO, z), std) {
@@ -210,9 +207,7 @@ impl<T: Real> Mekf<T> {
         let mut h = [T::ZERO; 9];
         let pred = mekf_position::position_z(&self.x, &self.r, &mut h);
         let y = z - pred - self.pending_attitude(&h);
-        let out = self.fuse(&h, y, std * std);
-        self.reset_attitude();
-        out
+        self.fuse(&h, y, std * std)
     }
 
     /// Measured attitude `q_meas` (body → world, e.g. motion capture's full pose) with
@@ -222,8 +217,8 @@ impl<T: Real> Mekf<T> {
     /// for the shorter rotation), becomes the rotation vector `δ_m` (exact log map, so
     /// large errors are not distorted; the firmware's `kalmanCoreUpdateWithPose` uses
     /// the small-angle `2·v/w`, a world-frame residual and the same `stdDevQuat`
-    /// semantics); then three scalar updates with `h = e_δi`, innovation `δ_m,i − δ_i`,
-    /// and one attitude reset.
+    /// semantics); then three scalar updates with `h = e_δi`, innovation `δ_m,i − δ_i`
+    /// (the reset is left to [`Self::finalize`]).
     ///
     /// Refused (counted, nothing fused): a non-finite quaternion or `std`, `std` ≤ 0
     /// (non-finite), a quaternion whose norm differs from 1 by more than
@@ -266,7 +261,6 @@ impl<T: Real> Mekf<T> {
             let y = k * v[i] - self.pending_attitude(&h);
             *o = self.fuse(&h, y, std * std);
         }
-        self.reset_attitude();
         if out.contains(&UpdateOutcome::Gated) {
             bump(&mut self.att_gated_run);
             if self.att_gated_run >= ATTITUDE_REACQUIRE_AFTER {
@@ -321,9 +315,7 @@ impl<T: Real> Mekf<T> {
             y += T::TAU;
         }
         let y = y - self.pending_attitude(&h);
-        let out = self.fuse(&h, y, std * std);
-        self.reset_attitude();
-        out
+        self.fuse(&h, y, std * std)
     }
 
     pub(super) fn check_position(&mut self, pos: &Vector3<T>, std: T) -> Option<RejectReason> {
@@ -378,35 +370,44 @@ impl<T: Real> Mekf<T> {
         let mut k = [T::ZERO; 9];
         let mut dx = [T::ZERO; 9];
         // `x · 0` is ±0 for every finite x and NaN for ±∞ and NaN, so the sum is zero
-        // exactly when every gain and increment is finite: one test instead of 18.
+        // exactly when every increment is finite: one test instead of 18. A non-finite
+        // gain makes its increment non-finite too (y is finite: ∞ · y is ±∞, ∞ · 0 and
+        // NaN · y are NaN), so the gains need no test of their own.
         let mut nan_if_not_finite = T::ZERO;
         for i in 0..9 {
             k[i] = ph[i] * inv;
             dx[i] = k[i] * y;
-            nan_if_not_finite += k[i] * T::ZERO + dx[i] * T::ZERO;
+            nan_if_not_finite += dx[i] * T::ZERO;
         }
         if nan_if_not_finite != T::ZERO {
             bump(&mut self.stats.rejected_numeric);
             return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
-        // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ, expanded with P h = ph and
-        // hᵀ P h + r = s: P ← P − (k phᵀ + ph kᵀ) + s k kᵀ. The expansion holds for any
-        // gain k (it is not the short form P − k phᵀ, which needs k = ph / s exactly),
-        // and each entry is written so that (i, j) and (j, i) round identically
-        // (k_i ph_j + ph_i k_j and k_i k_j are symmetric under the swap): P stays
-        // exactly symmetric without a mirror pass, and full 9-wide rows vectorise.
-        // Bounds in the same pass: the subnormal flush as a select, the ±cov_max/NaN
-        // check as a flag (the full pass runs if it fails), the diagonal rule after.
-        let (lo, hi, tiny) = self.bounds();
+        // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ with P h = ph and hᵀ P h + r = s:
+        // P − (k phᵀ + ph kᵀ) + s k kᵀ = P − (k wᵀ + w kᵀ), w = ph − (s/2) k. The identity
+        // holds for any gain k (it is not the short form P − k phᵀ, which needs
+        // k = ph / s exactly), and (i, j) and (j, i) round identically (k_i w_j + w_i k_j
+        // is symmetric under the swap): P stays exactly symmetric without a mirror pass.
+        // Bounds in the same pass: the ±cov_max/NaN check as a flag (the full pass runs if
+        // it fails) and the diagonal rule. Entries below `tiny` are left to the next
+        // bound pass: every prediction's, or every `UPDATES_PER_FLUSH`th update's when
+        // no prediction comes (a correlation shrinks by about half per update).
+        let half_s = s * T::HALF;
+        let mut w = [T::ZERO; 9];
+        for i in 0..9 {
+            w[i] = ph[i] - half_s * k[i];
+        }
+        let (lo, hi, _) = self.bounds();
         // Same entries, bit for bit, either way (`joseph_paths_are_bit_identical`): full
         // rows vectorise on the host; the Cortex-M4 has no SIMD for f32, so there the
         // upper triangle and a mirror store do 45 entries' arithmetic instead of 81.
         let in_bounds = if cfg!(target_arch = "arm") {
-            joseph_upper_mirror(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+            joseph_upper_mirror(&mut self.p, &k, &w, (lo, hi))
         } else {
-            joseph_full_rows(&mut self.p, &k, &ph, s, (lo, hi, tiny))
+            joseph_full_rows(&mut self.p, &k, &w, (lo, hi))
         };
-        if !in_bounds {
+        self.unflushed = self.unflushed.saturating_add(1);
+        if !in_bounds || self.unflushed >= UPDATES_PER_FLUSH {
             self.bound_covariance();
         }
         for i in 0..9 {
@@ -414,6 +415,15 @@ impl<T: Real> Mekf<T> {
         }
         bump(&mut self.stats.fused);
         UpdateOutcome::Fused
+    }
+
+    /// The attitude reset, once per estimator cycle after its measurement updates (the
+    /// firmware's `kalmanCoreFinalize`): moves the attitude error δ that the updates
+    /// left pending into the quaternion, `q ← q ⊗ exp(δ)`, and maps the covariance,
+    /// `P ← G P Gᵀ`. Until then [`Self::attitude`] and [`Self::rotation`] are the
+    /// nominal attitude, without δ; every prediction calls it first. No-op for δ = 0.
+    pub fn finalize(&mut self) {
+        self.reset_attitude();
     }
 
     /// Moves δ into the quaternion and corrects the covariance (no-op for δ = 0).
@@ -426,20 +436,24 @@ impl<T: Real> Mekf<T> {
         self.r = self.q.to_rotation_matrix();
         mekf_reset::reset_covariance(&d, &mut self.p);
         // Only the attitude columns (upper triangle, j ≥ 6) changed: mirror those and
-        // bound them as in `fuse`.
-        // The `±hi` check as one sum, as in `joseph_upper_mirror`.
-        let (lo, hi, tiny) = self.bounds();
+        // check them as in `fuse` (the `±hi` check as one sum, the diagonal by two
+        // comparisons, bounded only if out of range; no flush, as in `fuse`).
+        let (lo, hi, _) = self.bounds();
         let mut sum = T::ZERO;
+        let mut diag_in = true;
         for j in 6..9 {
             for i in 0..j {
                 let v = self.p.data[i][j];
-                let a = v.abs();
-                sum += a;
-                let v = if a < tiny { T::ZERO } else { v };
-                self.p.data[i][j] = v;
+                sum += v.abs();
                 self.p.data[j][i] = v;
             }
-            self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
+            let d = self.p.data[j][j];
+            diag_in &= (d >= lo) & (d <= hi);
+        }
+        if !diag_in {
+            for j in 6..9 {
+                self.p.data[j][j] = bound_diag(self.p.data[j][j], lo, hi);
+            }
         }
         if !(sum <= hi || attitude_columns_within(&self.p, hi)) {
             self.bound_covariance();
@@ -449,7 +463,7 @@ impl<T: Real> Mekf<T> {
 }
 
 /// Whether every entry above the diagonal in the attitude columns (j ≥ 6) is within
-/// `±hi` (false for NaN; flushed entries were below `hi` before).
+/// `±hi` (false for NaN).
 #[cold]
 #[inline(never)]
 fn attitude_columns_within<T: Real>(p: &Matrix9<T>, hi: T) -> bool {
