@@ -104,7 +104,8 @@ fn pose_fusion_attitude_within_a_degree_and_no_worse_than_on_board() {
 fn calibrated_pose_fusion_position_pooled_no_worse_than_on_board() {
     // Over all poses of the five flights: the leave-one-flight-out accelerometer
     // calibration brings the replay's position error below the on-board filter's, where
-    // the uncalibrated replay is above it (see the ignored per-flight goal below).
+    // the uncalibrated replay is above it (per flight, jana10 still misses with this
+    // calibration; the per-flight goal below uses the start calibration).
     let Some(rs) = replays(MocapFusion::Pose, Calib::Loo) else {
         return;
     };

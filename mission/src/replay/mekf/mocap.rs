@@ -100,14 +100,15 @@ struct MocapWindow<'a> {
 
 impl MocapWindow<'_> {
     /// Pose at `t`, interpolated between the two bracketing records when they are at
-    /// most [`MOCAP_MAX_GAP_US`] apart.
-    fn at(&self, t: u64) -> Option<(Vector3<f64>, Quaternion<f64>)> {
+    /// most [`MOCAP_MAX_GAP_US`] apart and the later one is before `end` (so no record
+    /// from the end of a calibration window on, the first judged pose included, enters it).
+    fn at(&self, t: u64, end: u64) -> Option<(Vector3<f64>, Quaternion<f64>)> {
         let k = self.t.partition_point(|&x| x <= t);
         if k == 0 || k >= self.t.len() {
             return None;
         }
         let (ta, tb) = (self.t[k - 1], self.t[k]);
-        if tb - ta > MOCAP_MAX_GAP_US {
+        if tb - ta > MOCAP_MAX_GAP_US || tb >= end {
             return None;
         }
         let s = (t - ta) as f64 / (tb - ta) as f64;
@@ -132,8 +133,8 @@ const ACC_BIAS_DIFF_US: u64 = 50_000;
 /// \[rad/s\]): the mean of the accelerometer minus the specific force motion capture
 /// implies, `q⁻¹ (p̈ + g e_z)`, and of the gyro (times `scale`) minus the body rate of
 /// the mocap attitude, `log(q(t−h)⁻¹ q(t+h)) / 2h`, both central differences that use
-/// no record after `to`. At rest this is the calibration a lab makes before take-off;
-/// hovering, the accelerometer's part also holds the rotor drag of the (small) body
+/// no record at or after `to` (the first judged pose). At rest this is the calibration a
+/// lab makes before take-off; hovering, the accelerometer's part also holds the rotor drag of the (small) body
 /// velocity. `None` without any usable sample.
 fn start_calibration(
     imu_t: &[u64],
@@ -150,7 +151,7 @@ fn start_calibration(
             continue;
         }
         let (Some((pm, qm)), Some((p0, q)), Some((pp, qp))) =
-            (mocap.at(t - h), mocap.at(t), mocap.at(t + h))
+            (mocap.at(t - h, to), mocap.at(t, to), mocap.at(t + h, to))
         else {
             continue;
         };
