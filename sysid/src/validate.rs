@@ -279,21 +279,29 @@ fn run_trimmed(
 
 /// The largest ratio, model over constant velocity, of the validation goals on one
 /// flight: angular velocity at k = 10, rotation at k = [`tol::K_MAX`], velocity at every
-/// k ≥ 2 (below 1 meets them all). NaN where a curve has no samples.
+/// k ≥ 2 (below 1 meets them all). NaN where any of these curves has no samples (a
+/// goal that cannot be judged is not met).
 pub fn goal_ratio(model: &Curve, constant_velocity: &Curve) -> f64 {
     let (m, c) = (model, constant_velocity);
     let k = tol::K_MAX - 1;
-    let mut r = (m[9].omega_rms() / c[9].omega_rms()).max(m[k].rot_rms() / c[k].rot_rms());
-    for k in 1..tol::K_MAX {
-        r = r.max(m[k].vel_rms() / c[k].vel_rms());
-    }
-    r
+    let mut ratios = vec![
+        m[9].omega_rms() / c[9].omega_rms(),
+        m[k].rot_rms() / c[k].rot_rms(),
+    ];
+    ratios.extend((1..tol::K_MAX).map(|k| m[k].vel_rms() / c[k].vel_rms()));
+    // `f64::max` would drop a NaN component
+    ratios
+        .into_iter()
+        .try_fold(f64::NEG_INFINITY, |r, x| (!x.is_nan()).then(|| r.max(x)))
+        .unwrap_or(f64::NAN)
 }
 
 /// Chooses the causal trim window on training flights only: the candidate of
-/// [`tol::TRIM_WINDOWS`] that meets the validation goals on every flight of `train` with
-/// the largest margin — the smallest [`goal_ratio`], worst training flight first, with
-/// `params`. The flight being validated is never among `train`. Each flight counts once,
+/// [`tol::TRIM_WINDOWS`] with the smallest [`goal_ratio`] on its worst training flight
+/// (the largest margin to the goals where one meets them; below 1 is not guaranteed),
+/// with `params`. A training flight without trim start samples is left out; one whose
+/// ratio cannot be judged (NaN) counts as failing. The flight being validated is never
+/// among `train`. Each flight counts once,
 /// whatever its length: pooling the samples instead lets the longest flight (the
 /// continuously yawing one, half of all samples) choose for the others.
 ///
@@ -325,15 +333,17 @@ pub fn select_trim_window(
         };
         let mut worst = f64::NEG_INFINITY;
         for (f, (trim, starts, cv)) in train.iter().zip(&prepared) {
-            let r = goal_ratio(&run_trimmed(f, &pred, starts, Some(trim))?, cv);
-            if r.is_finite() {
-                worst = worst.max(r);
+            if starts.is_empty() {
+                continue;
             }
+            let r = goal_ratio(&run_trimmed(f, &pred, starts, Some(trim))?, cv);
+            worst = worst.max(if r.is_nan() { f64::INFINITY } else { r });
         }
         if worst.is_finite() && best.is_none_or(|(b, _)| worst < b) {
             best = Some((worst, w));
         }
     }
-    best.map(|(_, w)| w)
-        .ok_or_else(|| SysidError::Data("no training flight has trim start samples".into()))
+    best.map(|(_, w)| w).ok_or_else(|| {
+        SysidError::Data("no trim window can be judged on the training flights".into())
+    })
 }

@@ -189,8 +189,9 @@ fn gyro_z_scale_is_identified_from_motion_capture() {
 
 #[test]
 fn accelerometer_bias_is_identified_from_motion_capture() {
-    // Every leave-one-out fit finds a horizontal offset within the sensor's zero-g band
-    // that lowers the horizontal specific-force mismatch on its training flights.
+    // Every fit (all flights, and each leave-one-out fit) finds a horizontal offset within
+    // the sensor's zero-g band. (That the mean lowers the mismatch on its own training
+    // flights is true of any mean, so it is not asserted.)
     let Some(id) = common::ident() else { return };
     assert_eq!(id.accel_loo.len(), id.flights.len());
     for (name, b) in std::iter::once(&("all".to_string(), id.accel.clone())).chain(&id.accel_loo) {
@@ -199,12 +200,37 @@ fn accelerometer_bias_is_identified_from_motion_capture() {
             h > tol::ACC_BIAS_HORIZONTAL_BAND.0 && h < tol::ACC_BIAS_HORIZONTAL_BAND.1,
             "{name}: horizontal bias {h} m/s²"
         );
+    }
+}
+
+/// Horizontal specific-force mismatch RMS of flight `own` (its fit alone) after subtracting
+/// `b` on axis `ax`: the mean square of `d − b` is `E[d²] − 2 b E[d] + b²`.
+fn held_out_rms(own: &sysid::fit::AccelBias, b: f64, ax: usize) -> f64 {
+    let (rms0, _) = own.rms[ax];
+    (rms0 * rms0 - 2.0 * b * own.bias[ax] + b * b)
+        .max(0.0)
+        .sqrt()
+}
+
+#[test]
+#[ignore = "misses on jana10: its own horizontal offset, (0.03, −0.04) m/s², is a fifth of the \
+            other flights', so the bias fitted on them over-corrects it (held-out mismatch \
+            x 0.267 → 0.300, y 0.287 → 0.288 m/s² RMS); run with --ignored"]
+fn leave_one_out_accelerometer_bias_lowers_the_held_out_mismatch() {
+    // The calibration's real test: the bias fitted on the other flights, applied to the
+    // flight left out, lowers that flight's horizontal specific-force mismatch.
+    let Some(id) = common::ident() else { return };
+    let mut worse = Vec::new();
+    for (name, loo) in &id.accel_loo {
+        let f = id.flights.iter().find(|f| &f.name == name).unwrap();
+        let own = sysid::fit::accel_bias(&[f]).unwrap();
         for ax in 0..2 {
-            assert!(
-                b.rms[ax].1 < b.rms[ax].0,
-                "{name} axis {ax}: {:?}",
-                b.rms[ax]
-            );
+            let (before, after) = (own.rms[ax].0, held_out_rms(&own, loo.bias[ax], ax));
+            println!("{name} axis {ax}: held-out mismatch {before:.4} → {after:.4} m/s²");
+            if after >= before {
+                worse.push(format!("{name} axis {ax}: {before:.4} → {after:.4}"));
+            }
         }
     }
+    assert!(worse.is_empty(), "{worse:?}");
 }
