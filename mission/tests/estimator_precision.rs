@@ -93,6 +93,10 @@ fn f32_tracks_f64_over_a_minute() {
             b.update_yaw(yaw as f32, 0.01);
         }
         if k % 10 == 0 {
+            // the estimate with this step's attitude error applied (the next prediction
+            // would apply it first, so the run itself is unchanged)
+            a.finalize();
+            b.finalize();
             let (pa, pb) = (a.position(), b.position());
             let d = (0..3)
                 .map(|i| (pa[i] - pb[i] as f64).abs())

@@ -215,15 +215,17 @@ impl<T: Real> Mekf<T> {
     pub fn velocity_body(&self) -> Vector3<T> {
         self.x.fixed_rows::<3, 3>()
     }
-    /// Velocity (world, m/s).
+    /// Velocity (world, m/s), rotated by the nominal attitude (see [`Self::attitude`]).
     pub fn velocity_world(&self) -> Vector3<T> {
         self.r * self.velocity_body()
     }
-    /// Attitude (body → world).
+    /// Attitude (body → world): the nominal one, without an attitude error that
+    /// measurement updates left pending; call [`Self::finalize`] after the updates of a
+    /// cycle before reading it (every prediction does so first).
     pub fn attitude(&self) -> Quaternion<T> {
         self.q
     }
-    /// Rotation matrix of the attitude.
+    /// Rotation matrix of the nominal attitude (see [`Self::attitude`]).
     pub fn rotation(&self) -> &Matrix3<T> {
         &self.r
     }

@@ -15,13 +15,16 @@
 //!   evaluated as `P − (k wᵀ + w kᵀ)` with `w = ph − (s/2) k` (`ph = P h`,
 //!   `s = hᵀ P h + r`; the exact expansion for any gain, two products per entry, no 9×9
 //!   temporary). Each entry rounds identically to its mirror, so P stays exactly
-//!   symmetric (the firmware's symmetrisation is a no-op here). Bounds (firmware values): the diagonal to `[cov_min, cov_max]` =
-//!   [1e-6, 100] and the off-diagonals checked against `±cov_max` after every scalar and
-//!   every reset; only if one is out of range or NaN does the full pass run (NaN →
-//!   `cov_max`, clamp to `±cov_max`) — the same result as bounding every entry. After
-//!   every prediction (and after 16 updates in a row without one) the whole matrix is
-//!   bounded and off-diagonals below `cov_min · ε²` are flushed to zero (against
-//!   subnormals, slow on most FPUs; an update shrinks a correlation by about half, so a
+//!   symmetric (the firmware's symmetrisation is a no-op here). The expansion is exact in
+//!   real arithmetic but, unlike the textbook Joseph sum, not a sum of positive
+//!   semi-definite terms in floating point: the bounds keep P usable. Bounds (firmware
+//!   values): the diagonal to `[cov_min, cov_max]` = [1e-6, 100] and the off-diagonals
+//!   checked against `±cov_max` after every scalar and every reset; only if one is out of
+//!   range or NaN does the full pass run (NaN → `cov_max`, clamp to `±cov_max`, and
+//!   correlations above 1 rescaled). After every prediction (and after 16 updates in a row
+//!   without one) that full pass runs on the whole matrix and off-diagonals below
+//!   `cov_min · ε²` are flushed to zero (against subnormals, slow on most FPUs; an update
+//!   shrinks a correlation by about half, so a
 //!   long update-only stream would reach them). Scalars
 //!   of one measurement are fused one after the other; the
 //!   innovation of a later scalar includes the first-order effect `H_δ δ` of the attitude
