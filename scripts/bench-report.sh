@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates BENCHMARKS.md from measurements (issue 9):
+# Regenerates BENCHMARKS.md from measurements:
 #
 #   bash scripts/bench-report.sh                # target benchmarks + every host criterion bench
 #   bash scripts/bench-report.sh --target-only  # target section only (about a minute)

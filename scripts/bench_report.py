@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The on-target benchmark report (issue 9) from the output of scripts/bench-target.sh.
+"""The on-target benchmark report from the output of scripts/bench-target.sh.
 
     bench_report.py check  <run dir>                 # harness works: every component, 2 runs equal
     bench_report.py table  <run dir>                 # print the Markdown of the target section
@@ -102,7 +102,7 @@ FW_PEERS = {
 # Components whose measured function is called out of line from its closure (through a
 # function pointer), so the report can also count the function alone, without the
 # closure's argument handling: the complementary filters and their firmware-C peers
-# (`sensfusion6UpdateQ`, the issue's count of "the function alone").
+# (`sensfusion6UpdateQ`, the usual count of "the function alone").
 ALONE = [
     "estimators/rfr/mahony",
     "estimators/rfr/madgwick",
@@ -457,8 +457,8 @@ def goals(res) -> list[tuple[str, str, str, str]]:
         m, mc = res.get(n), fw(n)
         ma = m and m["alone"]
         if ma and limit:
-            rows.append((f"{label} ≤ {limit} instructions (the update function alone, as the issue counts the "
-                         "firmware's `sensfusion6UpdateQ` alone)", fmt_int(ma["insn"]),
+            rows.append((f"{label} ≤ {limit} instructions (the update function alone, counted like the "
+                         "firmware's `sensfusion6UpdateQ` alone; the whole harness call is the peer row)", fmt_int(ma["insn"]),
                          *verdict(ma["insn"] <= limit, f"{ma['insn'] / limit:.2f}× the limit")))
         if ma and mc and mc["alone"]:
             ca = mc["alone"]
@@ -559,7 +559,7 @@ def goals(res) -> list[tuple[str, str, str, str]]:
 
 def cycle_totals(res):
     """(rfr, firmware C) instructions of one 10 ms estimator cycle: one prediction, one
-    flow and one ToF update (the issue's cycle), rfr's resets (`finalize`'s mean times its
+    flow and one ToF update (one 10 ms cycle), rfr's resets (`finalize`'s mean times its
     calls per prediction over the recording), the C's process noise and finalize."""
     need = ["estimators/rfr/mekf_predict", "estimators/rfr/mekf_flow", "estimators/rfr/mekf_tof",
             "estimators/firmware-c/kalman_predict+noise", "estimators/firmware-c/kalman_flow",
@@ -803,7 +803,7 @@ def target_markdown(res, machine: str, repeat: str, mem: str = "") -> str:
     return "\n".join(o)
 
 
-# Host goals (issue 19 §4) on criterion's fastest sample: (label, benchmark, peer or None,
+# Host goals on criterion's fastest sample: (label, benchmark, peer or None,
 # limit, kind). kind "ratio": fastest / peer's fastest ≤ limit; "ns": fastest ≤ limit;
 # "rate": 1e3 / fastest (M per second) ≥ limit.
 HOST_GOALS = [
