@@ -148,6 +148,7 @@ def predict_functions() -> list[Function]:
         inputs={**ins, **pin, **qin},
         outputs=stores,
         pre=outs,
+        lazy=True,
     )
     return [fj, cov]
 

@@ -18,6 +18,7 @@ Everything is sorted by stable names so the output is deterministic.
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import sympy as sp
 
@@ -197,6 +198,10 @@ class Function:
     returns: str = ""  # Rust return type, "" for none
     # Intermediates (symbol, expression) evaluated before the outputs, which may use them.
     pre: list[tuple[sp.Symbol, sp.Expr]] = dataclasses.field(default_factory=list)
+    # Emit every intermediate just before the first store that needs it (stores in their
+    # given order) instead of all intermediates first: the same expressions, so the same
+    # results, but fewer values live at once (fewer register spills on small FPUs).
+    lazy: bool = False
     ops: Ops = dataclasses.field(default_factory=Ops)
 
     def render(self) -> str:
@@ -241,11 +246,43 @@ class Function:
         lines.append(f"/// Operation count (after CSE): {self.ops}.")
         lines.append("#[inline]")
         lines.append(f"pub fn {self.name}<T: Real>({self.signature}){ret_ty} {{")
+        if self.lazy:
+            lets, stores = _lazy_order(lets, stores), []
         lines += consts + body + lets + stores
         if ret is not None:
             lines.append(f"    {ret}")
         lines.append("}")
         return "\n".join(lines) + "\n"
+
+
+_LET = re.compile(r"^    let (\w+): T = ")
+_NAME = re.compile(r"\b[a-z]\w*\b")
+
+
+def _lazy_order(lets: list[str], stores: list[str]) -> list[str]:
+    """The stores in order, each preceded by the `let`s it needs (transitively) that are
+    not emitted yet, in their original relative order."""
+    defs = {}
+    for i, line in enumerate(lets):
+        defs[_LET.match(line).group(1)] = i
+    deps = [[defs[n] for n in _NAME.findall(line.split(" = ", 1)[1]) if n in defs]
+            for line in lets]
+    done: set[int] = set()
+    out: list[str] = []
+
+    def need(i: int) -> None:
+        if i in done:
+            return
+        done.add(i)
+        for d in sorted(set(deps[i])):
+            need(d)
+        out.append(lets[i])
+
+    for st in stores:
+        for d in sorted({defs[n] for n in _NAME.findall(st.split(" = ", 1)[1]) if n in defs}):
+            need(d)
+        out.append(st)
+    return out
 
 
 def render_file(generator: str, title: str, inputs: list[str], outputs: list[str],
