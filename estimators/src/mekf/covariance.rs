@@ -38,18 +38,25 @@ impl<T: Real> Mekf<T> {
     /// Checks first, writes after in a separate function: interleaved, or with the writes
     /// inlined, the optimiser kept every value in a register for the other pass and
     /// spilled them (a 184–328 B frame on the stabilizer task's deepest path).
+    ///
+    /// An off-diagonal entry needs no `|P_ij| ≤ cov_max` test of its own when `cov_max²`
+    /// is a normal number: with both variances in range, `P_ii P_jj ≤ cov_max²`, and any
+    /// `|P_ij| > cov_max` has `fl(P_ij²) > fl(cov_max²)` (the next float above `cov_max`
+    /// squares at least one rounding step higher), so the correlation test already fails.
+    /// Other bounds (`cov_max²` overflowing or subnormal) take the full pass.
     #[inline(always)]
     pub(super) fn bound_covariance_in_range(&mut self) -> bool {
         let (lo, hi, tiny) = self.bounds();
+        let hi2 = hi * hi;
         let p = &self.p.data;
-        let mut ok = true;
+        let mut ok = hi2 >= T::MIN_POSITIVE && hi2 < T::INFINITY;
         each_diag9!(|i| {
             ok &= p[i][i] >= lo && p[i][i] <= hi;
         });
         each_upper9!(|i, j| {
-            let a = p[i][j].abs();
+            let v = p[i][j];
             // False for NaN too.
-            ok &= (a <= hi) & (a * a <= p[i][i] * p[j][j]);
+            ok &= v * v <= p[i][i] * p[j][j];
         });
         if ok {
             flush_and_mirror(&mut self.p, tiny);

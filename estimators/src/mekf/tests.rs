@@ -435,3 +435,93 @@ fn far_attitude_is_reacquired_not_locked_out() {
     // From now on it is tracked: the next measurement fuses.
     assert_eq!(f.update_attitude(&qm, 0.01), [UpdateOutcome::Fused; 3]);
 }
+
+/// The bound pass's fast check as it was, with its own `|P_ij| ≤ cov_max` test.
+fn in_range_with_abs_test<T: Real>(p: &Matrix9<T>, lo: T, hi: T) -> bool {
+    let mut ok = true;
+    for i in 0..9 {
+        ok &= p.data[i][i] >= lo && p.data[i][i] <= hi;
+    }
+    for i in 0..9 {
+        for j in (i + 1)..9 {
+            let a = p.data[i][j].abs();
+            ok &= (a <= hi) & (a * a <= p.data[i][i] * p.data[j][j]);
+        }
+    }
+    ok
+}
+
+#[test]
+fn fast_bound_check_needs_no_abs_test() {
+    // Variances at cov_max and entries one float step either side of it, for many
+    // bounds (normal squares), in both precisions; NaN and ±∞ entries too.
+    let mut rng = testkit::XorShift::new(0x9e37_79b9_7f4a_7c15);
+    for n in 0..4000 {
+        let e = 60.0 * rng.uniform() - 30.0;
+        let hi64 = 10f64.powf(e);
+        let hi32 = hi64 as f32;
+        let lo64 = hi64 * 1e-8;
+        let lo32 = hi32 * 1e-8;
+        let k = n % 9;
+        let (i, j) = (k.min(8 - k), 8 - k.min(8 - k));
+        let (i, j) = if i == j { (0, 8) } else { (i, j) };
+        let entries64 = [
+            hi64,
+            f64::from_bits(hi64.to_bits() + 1),
+            f64::from_bits(hi64.to_bits() - 1),
+            -f64::from_bits(hi64.to_bits() + 1),
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (m, v) in entries64.iter().enumerate() {
+            let mut f = Mekf::new(
+                MekfConfig::<f64> {
+                    cov_min: lo64,
+                    cov_max: hi64,
+                    ..MekfConfig::default()
+                },
+                Vector3::zeros(),
+                Quaternion::identity(),
+            )
+            .unwrap();
+            let mut p = Matrix9::<f64>::identity() * hi64;
+            if m % 2 == 0 {
+                p.data[j][j] = hi64 * 0.5 + hi64 * 0.5 * rng.uniform();
+            }
+            p.data[i][j] = *v;
+            let want = in_range_with_abs_test(&p, lo64, hi64);
+            f.p = p;
+            assert_eq!(
+                f.bound_covariance_in_range(),
+                want,
+                "f64 hi {hi64:e} v {v:e}"
+            );
+        }
+        let entries32 = [
+            hi32,
+            f32::from_bits(hi32.to_bits() + 1),
+            f32::from_bits(hi32.to_bits() - 1),
+            -f32::from_bits(hi32.to_bits() + 1),
+        ];
+        for v in entries32 {
+            let cfg = MekfConfig::<f32> {
+                cov_min: lo32,
+                cov_max: hi32,
+                ..MekfConfig::default()
+            };
+            let Ok(mut f) = Mekf::new(cfg, Vector3::zeros(), Quaternion::identity()) else {
+                continue;
+            };
+            let mut p = Matrix9::<f32>::identity() * hi32;
+            p.data[i][j] = v;
+            let want = (hi32 * hi32).is_normal() && in_range_with_abs_test(&p, lo32, hi32);
+            f.p = p;
+            assert_eq!(
+                f.bound_covariance_in_range(),
+                want,
+                "f32 hi {hi32:e} v {v:e}"
+            );
+        }
+    }
+}
