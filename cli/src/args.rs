@@ -100,10 +100,14 @@ pub(crate) struct FlyArgs {
     /// Estimator feeding the controller.
     #[arg(long, value_enum, default_value_t = EstimatorKind::Mekf)]
     pub(crate) estimator: EstimatorKind,
-    /// Flight code: the stack built for the host (SI calls) or the firmware's C ABI run
-    /// on the host (its queue, units and rates; MEKF only).
+    /// Flight code: the stack built for the host (SI calls), the firmware's C ABI run
+    /// on the host (its queue, units and rates; MEKF only), or the same ABI calls run by
+    /// the STM32F405 image under QEMU (sil; image: RFR_SIL_IMAGE or the release build).
     #[arg(long, value_enum, default_value_t = FlightCodeKind::Host)]
     pub(crate) flight_code: FlightCodeKind,
+    /// Software-in-the-loop: the same as `--flight-code sil`.
+    #[arg(long, conflicts_with = "flight_code")]
+    pub(crate) sil: bool,
     /// Vehicle parameter file (TOML, as written by `rfr sysid`); default: Crazyflie 2.1 stock.
     #[arg(long)]
     pub(crate) params: Option<PathBuf>,

@@ -28,7 +28,12 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         gains: gains(a.gains),
         faults: a.faults.faults(),
     };
-    let flight = flight::fly_on(&m, &cfg, a.flight_code)?;
+    let kind = if a.sil {
+        flight::FlightCodeKind::Sil
+    } else {
+        a.flight_code
+    };
+    let flight = flight::fly_on(&m, &cfg, kind)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;

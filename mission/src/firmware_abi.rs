@@ -46,7 +46,7 @@ static ABI: Mutex<()> = Mutex::new(());
 const LAUNCH_POSE_STD: (f32, f32) = (0.01, 0.01);
 
 /// Largest number of queue entries one mission tick produces (gyro, acc, flow, ToF).
-const QUEUE: usize = 4;
+pub(crate) const QUEUE: usize = 4;
 
 /// The firmware's C ABI as the flight code of a mission (module docs).
 #[derive(Debug)]
@@ -79,7 +79,7 @@ fn push(m: &RfrMeasurement) -> bool {
     unsafe { rfr_estimator_push_measurement(m) }
 }
 
-fn axis(v: &Vector3<f64>, scale: f64) -> RfrAxis3 {
+pub(crate) fn axis(v: &Vector3<f64>, scale: f64) -> RfrAxis3 {
     RfrAxis3 {
         x: (v[0] * scale) as f32,
         y: (v[1] * scale) as f32,
@@ -104,7 +104,7 @@ fn entry(kind: u8, f: impl FnOnce(&mut RfrMeasurementData)) -> RfrMeasurement {
 
 /// The firmware's queue entries of one mission tick, in its enqueue order (the IMU
 /// driver's gyro and accelerometer entries, then flow and ToF).
-fn queue(r: &Readings, tick: u32) -> ([RfrMeasurement; QUEUE], usize) {
+pub(crate) fn queue(r: &Readings, tick: u32) -> ([RfrMeasurement; QUEUE], usize) {
     let mut out = [RfrMeasurement::zeroed(0); QUEUE];
     let mut n = 0;
     let mut add = |m| {
@@ -151,7 +151,7 @@ fn queue(r: &Readings, tick: u32) -> ([RfrMeasurement; QUEUE], usize) {
 /// `setpoint_t` of the reference: absolute position (with velocity, acceleration and
 /// jerk feed-forward) and absolute yaw \[deg\], as the commander writes a full-state
 /// setpoint.
-fn setpoint(f: &planning::FlatOutput<f64>, tick: u32) -> RfrSetpoint {
+pub(crate) fn setpoint(f: &planning::FlatOutput<f64>, tick: u32) -> RfrSetpoint {
     RfrSetpoint {
         timestamp: tick,
         attitude: RfrAttitude {
@@ -172,6 +172,39 @@ fn setpoint(f: &planning::FlatOutput<f64>, tick: u32) -> RfrSetpoint {
         },
         ..RfrSetpoint::default()
     }
+}
+
+/// The queue entry that tells the estimator the launch pose `x0`.
+pub(crate) fn launch_pose(x0: &QuadrotorState<f64>) -> RfrMeasurement {
+    let q = x0.attitude;
+    let (sp, sq) = LAUNCH_POSE_STD;
+    entry(MEAS_POSE, |d| {
+        d.pose = RfrPose {
+            x: x0.position[0] as f32,
+            y: x0.position[1] as f32,
+            z: x0.position[2] as f32,
+            quat: RfrQuaternion {
+                x: q.x as f32,
+                y: q.y as f32,
+                z: q.z as f32,
+                w: q.w as f32,
+            },
+            std_dev_pos: sp,
+            std_dev_quat: sq,
+        }
+    })
+}
+
+/// The parameter block an [`AbiFlightCode`] for `config` writes after
+/// `rfr_estimator_init` (checked by starting one on the host).
+///
+/// # Errors
+/// As [`AbiFlightCode::new`].
+pub(crate) fn flight_params(config: &FlightConfig, x0: &QuadrotorState<f64>) -> Result<RfrParams> {
+    let code = AbiFlightCode::new(config, x0)?;
+    let p = params();
+    drop(code);
+    Ok(p)
 }
 
 impl AbiFlightCode {
@@ -210,24 +243,7 @@ impl AbiFlightCode {
         if log().param_rejects != 0 {
             bail!("the firmware refused the flight's gains or mass");
         }
-        let q = x0.attitude;
-        let (sp, sq) = LAUNCH_POSE_STD;
-        let pose = entry(MEAS_POSE, |d| {
-            d.pose = RfrPose {
-                x: x0.position[0] as f32,
-                y: x0.position[1] as f32,
-                z: x0.position[2] as f32,
-                quat: RfrQuaternion {
-                    x: q.x as f32,
-                    y: q.y as f32,
-                    z: q.z as f32,
-                    w: q.w as f32,
-                },
-                std_dev_pos: sp,
-                std_dev_quat: sq,
-            }
-        });
-        if !push(&pose) {
+        if !push(&launch_pose(x0)) {
             bail!("the firmware's estimator refused the launch pose");
         }
         Ok(Self {

@@ -251,6 +251,9 @@ pub enum FlightCodeKind {
     /// The firmware's C ABI on the host: its queue, units, rates and parameters
     /// ([`crate::firmware_abi::AbiFlightCode`]; MEKF only).
     Abi,
+    /// The same C ABI calls run by the STM32F405 image under QEMU, one tick per request
+    /// ([`crate::sil::SilFlightCode`]; MEKF only).
+    Sil,
 }
 
 /// Flies `mission` with `config` and the host flight code ([`HostFlightCode`]); never
@@ -268,6 +271,9 @@ pub fn fly_on(mission: &Mission, config: &FlightConfig, kind: FlightCodeKind) ->
         FlightCodeKind::Host => fly_with(mission, config, |x0| HostFlightCode::new(config, x0)),
         FlightCodeKind::Abi => fly_with(mission, config, |x0| {
             crate::firmware_abi::AbiFlightCode::new(config, x0)
+        }),
+        FlightCodeKind::Sil => fly_with(mission, config, |x0| {
+            crate::sil::SilFlightCode::new(config, x0, &crate::sil::SilOptions::from_env())
         }),
     }
 }
@@ -319,6 +325,9 @@ pub fn fly_with<F: FlightCode>(
         let readings = sensors.read(k, t, &x, sf, plant.gravity());
         let rf = mission.reference(t);
         let act = code.step(&readings, &rf);
+        if let Some(e) = code.failure() {
+            bail!("{e}");
+        }
         if k % 10 == 0 {
             match code.nees(&x) {
                 Some(Some(v)) => {

@@ -94,6 +94,12 @@ pub trait FlightCode {
 
     /// The counters at the end of a flight.
     fn stats(&self) -> FlightCodeStats;
+
+    /// Why the flight code cannot go on (it then ends the flight with this error); `None`
+    /// while it runs.
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }
 
 enum Estimator {

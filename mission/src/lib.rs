@@ -33,6 +33,7 @@ pub mod plan;
 pub mod recording;
 pub mod replay;
 pub mod scenario;
+pub mod sil;
 pub mod summary;
 pub mod sweep;
 #[doc(hidden)]

@@ -1,0 +1,213 @@
+//! Software-in-the-loop image: the firmware crate's C ABI flown in closed loop by the
+//! host simulator (`mission::sil::SilFlightCode`), one stabilizer tick per request.
+//!
+//! The link is two host files opened through semihosting (QEMU `target=native` opens
+//! them relative to its working directory): requests are read from `sil-req`, responses
+//! written to `sil-resp` (named pipes created by the host), both in the word frames of
+//! `firmware::sil`. Every request is applied through the exported functions in the
+//! order of `mission::firmware_abi::AbiFlightCode`: init (reset, `rfr_estimator_init`,
+//! the parameter block, `rfr_controller_init`, the test hooks, the launch pose), then per
+//! tick the queue entries, `rfr_estimator_set_flying`, `rfr_estimator_step`,
+//! `rfr_controller_step`, and on controller ticks the Crazyflie mixer
+//! (`control::Mixer`). The image exits (status 0) when the host closes `sil-req`;
+//! a panic exits with status 1 after printing its message (`panic-semihosting`).
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hio, nr, syscall};
+use firmware::abi::{RfrControl, RfrSensorData, RfrState};
+use firmware::ffi::*;
+use firmware::sil::{self, Request, Response};
+use panic_semihosting as _;
+
+/// Opens the host file `name` (NUL-terminated) in semihosting `mode`.
+fn open(name: &str, mode: usize) -> Option<usize> {
+    let b = name.as_bytes();
+    // SAFETY: SYS_OPEN reads `len` bytes of the NUL-terminated name.
+    match unsafe { syscall!(OPEN, b.as_ptr(), mode, b.len() - 1) } as isize {
+        -1 => None,
+        fd => Some(fd as usize),
+    }
+}
+
+/// Fills `buf` from `fd`; false at end of file or on an error.
+fn read_exact(fd: usize, buf: &mut [u8]) -> bool {
+    let mut at = 0;
+    while at < buf.len() {
+        let want = buf.len() - at;
+        // SAFETY: SYS_READ writes at most `want` bytes at the pointer; it returns the
+        // number of bytes NOT read.
+        let left = unsafe { syscall!(READ, fd, buf[at..].as_mut_ptr(), want) };
+        if left >= want {
+            return false;
+        }
+        at += want - left;
+    }
+    true
+}
+
+/// Writes all of `buf` to `fd`.
+fn write_all(fd: usize, buf: &[u8]) -> bool {
+    let mut at = 0;
+    while at < buf.len() {
+        let want = buf.len() - at;
+        // SAFETY: SYS_WRITE reads `want` bytes at the pointer; it returns the number of
+        // bytes NOT written.
+        let left = unsafe { syscall!(WRITE, fd, buf[at..].as_ptr(), want) };
+        if left >= want {
+            return false;
+        }
+        at += want - left;
+    }
+    true
+}
+
+fn exit(ok: bool) -> ! {
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
+
+fn say(msg: &str) {
+    if let Ok(mut out) = hio::hstdout() {
+        let _ = out.write_all(msg.as_bytes());
+    }
+}
+
+/// The flight code's state between requests.
+struct Session {
+    state: RfrState,
+    control: RfrControl,
+    sensors: RfrSensorData,
+    mixer: control::Mixer<f32>,
+}
+
+impl Session {
+    fn log_counters() -> [u32; 3] {
+        // SAFETY: the exported log static; plain old data, single-threaded.
+        Response::counters_of(&unsafe { rfr_log_ptr().read_volatile() })
+    }
+
+    fn apply(&mut self, req: &Request) -> Response {
+        match req {
+            Request::Init { params, pose } => {
+                firmware::app::reset_all();
+                rfr_estimator_init();
+                // SAFETY: the exported parameter static; plain old data.
+                unsafe { rfr_params_ptr().write_volatile(*params) };
+                rfr_controller_init();
+                let status = if !(rfr_estimator_test() && rfr_controller_test()) {
+                    sil::STATUS_INIT_FAILED
+                } else if unsafe { rfr_log_ptr().read_volatile() }.param_rejects != 0 {
+                    sil::STATUS_PARAMS_REFUSED
+                // SAFETY: a valid, aligned reference.
+                } else if !unsafe { rfr_estimator_push_measurement(pose) } {
+                    sil::STATUS_POSE_REFUSED
+                } else {
+                    sil::STATUS_OK
+                };
+                *self = Self::new();
+                Response {
+                    status,
+                    counters: Self::log_counters(),
+                    ..Response::default()
+                }
+            }
+            Request::Tick(t) => {
+                for m in &t.queue[..t.n] {
+                    // SAFETY: a valid, aligned reference.
+                    unsafe { rfr_estimator_push_measurement(m) };
+                }
+                let g = &t.gyro_acc;
+                // The host holds the last IMU sample between samples, as the flight code
+                // does with `sensorData_t`.
+                self.sensors.gyro.x = g[0];
+                self.sensors.gyro.y = g[1];
+                self.sensors.gyro.z = g[2];
+                self.sensors.acc.x = g[3];
+                self.sensors.acc.y = g[4];
+                self.sensors.acc.z = g[5];
+                rfr_estimator_set_flying(true);
+                // SAFETY: valid, aligned references.
+                unsafe {
+                    rfr_estimator_step(&mut self.state, t.tick);
+                    rfr_controller_step(
+                        &mut self.control,
+                        &t.setpoint,
+                        &self.sensors,
+                        &self.state,
+                        t.tick,
+                    );
+                }
+                let mut resp = Response {
+                    tick: t.tick,
+                    status: sil::STATUS_OK,
+                    state: self.state,
+                    control: self.control,
+                    counters: Self::log_counters(),
+                    ..Response::default()
+                };
+                if t.tick % firmware::app::CONTROL_DIVIDER == 0 {
+                    let c = &self.control;
+                    let torque = linalg::Vector3::new(c.torque[0], c.torque[1], c.torque[2]);
+                    let cmd = self.mixer.distribute(c.thrust_si, &torque, None);
+                    resp.pwm = cmd.pwm;
+                    resp.saturated = cmd.saturated;
+                    resp.finite = cmd.forces.iter().all(|f| f.is_finite());
+                }
+                resp
+            }
+        }
+    }
+
+    fn new() -> Self {
+        Self {
+            state: RfrState::default(),
+            control: RfrControl::default(),
+            sensors: RfrSensorData::default(),
+            mixer: control::Mixer::<f32>::crazyflie(),
+        }
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let (Some(req), Some(resp)) = (
+        open("sil-req\0", nr::open::R_BINARY),
+        open("sil-resp\0", nr::open::W_TRUNC_BINARY),
+    ) else {
+        say("sil: cannot open sil-req / sil-resp\n");
+        exit(false)
+    };
+    let mut session = Session::new();
+    let mut inb = [0u8; sil::REQ_WORDS * 4];
+    let mut words = [0u32; sil::REQ_WORDS];
+    loop {
+        if !read_exact(req, &mut inb) {
+            exit(true); // the host closed the link
+        }
+        for (w, b) in words.iter_mut().zip(inb.chunks_exact(4)) {
+            *w = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        let out = match sil::decode_request(&words) {
+            Some(r) => session.apply(&r),
+            None => Response {
+                tick: words[1],
+                status: sil::STATUS_BAD_REQUEST,
+                ..Response::default()
+            },
+        };
+        let mut outb = [0u8; sil::RESP_WORDS * 4];
+        for (b, w) in outb.chunks_exact_mut(4).zip(sil::encode_response(&out)) {
+            b.copy_from_slice(&w.to_le_bytes());
+        }
+        if !write_all(resp, &outb) {
+            exit(false);
+        }
+    }
+}
