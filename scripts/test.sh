@@ -274,7 +274,13 @@ check_qemu() {
         rc=1
     fi
     rm -f "$log"
-    return "$rc"
+    [ "$rc" -eq 0 ] || return "$rc"
+    # Software-in-the-loop: the SIL image flies a 4 s figure-8 (MEKF on flow + ToF) in
+    # closed loop with the host simulator and must equal the host ABI flight bit for bit;
+    # bad guests must end the flight with an error naming the tick.
+    (cd "$FW" && cargo build --release --bin sil)
+    RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
+        cargo test -p mission --test sil_flight -- --include-ignored --nocapture
 }
 
 check_bench_target() {

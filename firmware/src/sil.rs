@@ -231,6 +231,8 @@ fn get_setpoint(r: &mut R<'_>) -> RfrSetpoint {
 
 /// A decoded request.
 #[derive(Clone, Copy, Debug)]
+// One request at a time, on the stack; no heap to box the tick variant into.
+#[allow(clippy::large_enum_variant)]
 pub enum Request {
     /// Start of a session: the parameter block written after `rfr_estimator_init`, and
     /// the launch pose pushed before the first tick.
