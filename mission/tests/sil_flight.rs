@@ -74,21 +74,18 @@ fn bits(f: &Flight) -> Vec<u64> {
         .collect()
 }
 
-#[test]
-#[ignore = "needs QEMU and the SIL image; run by scripts/test.sh qemu"]
-fn sil_flight_equals_the_abi_flight_bit_for_bit() {
-    let opts = SilOptions::from_env();
-    if !ready(&opts) {
-        return;
-    }
-    let m = scenario::build(&Scenario::Figure8, 1.0, Some(4.0)).unwrap();
+/// Flies `scenario` for 4 s on the ABI and on the SIL image; panics at the first
+/// differing word.
+fn sil_equals_abi(scenario: Scenario, opts: &SilOptions) {
+    let m = scenario::build(&scenario, 1.0, Some(4.0)).unwrap();
     let cfg = config();
     let abi = flight::fly_on(&m, &cfg, FlightCodeKind::Abi).unwrap();
     let start = Instant::now();
-    let sil = flight::fly_with(&m, &cfg, |x0| SilFlightCode::new(&cfg, x0, &opts)).unwrap();
+    let sil = flight::fly_with(&m, &cfg, |x0| SilFlightCode::new(&cfg, x0, opts)).unwrap();
     let wall = start.elapsed();
     println!(
-        "SIL figure-8, MEKF on flow + ToF, {} controller ticks over {:.1} s simulated: {:.2} s wall",
+        "SIL {scenario:?}, MEKF on flow + ToF, {} controller ticks over {:.1} s simulated: \
+         {:.2} s wall, bit-identical to the ABI flight",
         sil.samples.len(),
         m.duration,
         wall.as_secs_f64()
@@ -100,7 +97,8 @@ fn sil_flight_equals_the_abi_flight_bit_for_bit() {
     if let Some(i) = a.iter().zip(&b).position(|(x, y)| x != y) {
         let per = a.len() / abi.samples.len();
         panic!(
-            "SIL differs from the ABI flight first at controller sample {} (t = {} s), word {}",
+            "SIL {scenario:?} differs from the ABI flight first at controller sample {} \
+             (t = {} s), word {}",
             i / per,
             abi.samples[i / per].t,
             i % per
@@ -112,6 +110,17 @@ fn sil_flight_equals_the_abi_flight_bit_for_bit() {
         sil.summary.estimator_rejections,
         abi.summary.estimator_rejections
     );
+}
+
+#[test]
+#[ignore = "needs QEMU and the SIL image; run by scripts/test.sh qemu"]
+fn sil_flight_equals_the_abi_flight_bit_for_bit() {
+    let opts = SilOptions::from_env();
+    if !ready(&opts) {
+        return;
+    }
+    sil_equals_abi(Scenario::Figure8, &opts);
+    sil_equals_abi(Scenario::Gates, &opts);
 }
 
 /// A stand-in for `qemu-system-arm` running `body` (a shell script) in the link's
