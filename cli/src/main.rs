@@ -33,7 +33,21 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     } else {
         a.flight_code
     };
-    let flight = flight::fly_on(&m, &cfg, kind)?;
+    let mut sil = None;
+    let flight = if kind == flight::FlightCodeKind::Sil {
+        let opts = mission::sil::SilOptions::from_env();
+        flight::fly_with(&m, &cfg, |x0| {
+            Ok(sil.insert(mission::sil::SilFlightCode::new(&cfg, x0, &opts)?))
+        })?
+    } else {
+        flight::fly_on(&m, &cfg, kind)?
+    };
+    if let Some(code) = sil.take() {
+        println!(
+            "SIL: STM32F405 image under QEMU, stack high-water {} B",
+            code.stack_high_water()
+        );
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;

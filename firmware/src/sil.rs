@@ -280,6 +280,8 @@ pub struct Response {
     pub finite: bool,
     /// `ctrl_faults`, `est_gated`, `est_rejected` of `rfr_log`.
     pub counters: [u32; 3],
+    /// Deepest stack use below the request loop's frame so far (bytes; 0 unmeasured).
+    pub stack: u32,
 }
 
 impl Response {
@@ -390,7 +392,7 @@ pub fn encode_response(resp: &Response) -> [u32; RESP_WORDS] {
     }
     w.u(u32::from(resp.saturated));
     w.u(u32::from(resp.finite));
-    w.u(0);
+    w.u(resp.stack);
     for v in resp.counters {
         w.u(v);
     }
@@ -420,7 +422,7 @@ pub fn decode_response(buf: &[u32; RESP_WORDS]) -> Option<Response> {
     let pwm = [r.u() as u16, r.u() as u16, r.u() as u16, r.u() as u16];
     let saturated = r.u() != 0;
     let finite = r.u() != 0;
-    let _ = r.u();
+    let stack = r.u();
     Some(Response {
         tick,
         status,
@@ -430,6 +432,7 @@ pub fn decode_response(buf: &[u32; RESP_WORDS]) -> Option<Response> {
         saturated,
         finite,
         counters: [r.u(), r.u(), r.u()],
+        stack,
     })
 }
 
@@ -472,6 +475,7 @@ mod tests {
             saturated: true,
             finite: true,
             counters: [4, 5, 6],
+            stack: 1234,
             control: RfrControl {
                 thrust_si: 0.3,
                 torque: [1e-3, -2e-3, 3e-4],

@@ -102,6 +102,29 @@ pub trait FlightCode {
     }
 }
 
+/// A borrowed flight code flies as the flight code itself (its owner reads it afterwards).
+impl<T: FlightCode + ?Sized> FlightCode for &mut T {
+    fn step(
+        &mut self,
+        readings: &Readings,
+        reference: &planning::FlatOutput<f64>,
+    ) -> Option<Actuation> {
+        (**self).step(readings, reference)
+    }
+
+    fn nees(&self, truth: &QuadrotorState<f64>) -> Option<Option<f64>> {
+        (**self).nees(truth)
+    }
+
+    fn stats(&self) -> FlightCodeStats {
+        (**self).stats()
+    }
+
+    fn failure(&self) -> Option<String> {
+        (**self).failure()
+    }
+}
+
 enum Estimator {
     Truth,
     Mahony(Mahony<f32>),

@@ -92,6 +92,7 @@ pub struct SilFlightCode {
     reader: Option<std::thread::JoinHandle<()>>,
     sensors: [f32; 6],
     counters: [u32; 3],
+    stack: u32,
     failure: Option<String>,
     tick_timeout: Duration,
 }
@@ -211,6 +212,7 @@ impl SilFlightCode {
             reader: Some(reader),
             sensors: [0.0; 6],
             counters: [0; 3],
+            stack: 0,
             failure: None,
             tick_timeout: opts.tick_timeout,
         };
@@ -229,6 +231,12 @@ impl SilFlightCode {
         }
         code.counters = r.counters;
         Ok(code)
+    }
+
+    /// Deepest stack use of the guest's flight code so far, below the request loop's
+    /// frame (bytes; 0 when the image could not measure it).
+    pub fn stack_high_water(&self) -> u32 {
+        self.stack
     }
 
     /// The guest's output so far (after it stopped), last line only.
@@ -329,6 +337,7 @@ impl FlightCode for SilFlightCode {
             }
         };
         self.counters = resp.counters;
+        self.stack = self.stack.max(resp.stack);
         if resp.tick % firmware::app::CONTROL_DIVIDER != 0 {
             return None;
         }

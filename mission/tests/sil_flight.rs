@@ -81,15 +81,22 @@ fn sil_equals_abi(scenario: Scenario, opts: &SilOptions) {
     let cfg = config();
     let abi = flight::fly_on(&m, &cfg, FlightCodeKind::Abi).unwrap();
     let start = Instant::now();
-    let sil = flight::fly_with(&m, &cfg, |x0| SilFlightCode::new(&cfg, x0, opts)).unwrap();
+    let mut code = None;
+    let sil = flight::fly_with(&m, &cfg, |x0| {
+        Ok(code.insert(SilFlightCode::new(&cfg, x0, opts)?))
+    })
+    .unwrap();
     let wall = start.elapsed();
+    let stack = code.as_ref().unwrap().stack_high_water();
+    drop(code);
     println!(
         "SIL {scenario:?}, MEKF on flow + ToF, {} controller ticks over {:.1} s simulated: \
-         {:.2} s wall, bit-identical to the ABI flight",
+         {:.2} s wall, stack high-water {stack} B, bit-identical to the ABI flight",
         sil.samples.len(),
         m.duration,
         wall.as_secs_f64()
     );
+    assert!(stack > 0, "the image measured no stack use");
     assert_eq!(sil.summary.crash, None);
     assert_eq!(sil.samples.len(), abi.samples.len());
     assert!(sil.samples.len() >= 1900, "{} samples", sil.samples.len());

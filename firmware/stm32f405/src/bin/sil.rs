@@ -11,6 +11,10 @@
 //! `rfr_controller_step`, and on controller ticks the Crazyflie mixer
 //! (`control::Mixer`). The image exits (status 0) when the host closes `sil-req`;
 //! a panic exits with status 1 after printing its message (`panic-semihosting`).
+//!
+//! Stack: 8 KB below the request loop's frame are painted at start; each response
+//! carries the deepest overwritten word so far (the high-water mark of the flight,
+//! frame decoding and encoding included). Cannot: count instructions per tick.
 #![no_std]
 #![no_main]
 
@@ -77,6 +81,48 @@ fn say(msg: &str) {
     if let Ok(mut out) = hio::hstdout() {
         let _ = out.write_all(msg.as_bytes());
     }
+}
+
+/// Words painted below the request loop's stack pointer (8 KB).
+const PAINT_WORDS: usize = 2048;
+const PATTERN: u32 = 0xA5C3_5A3C;
+
+extern "C" {
+    /// End of .bss/.uninit: the lowest address the stack may reach (cortex-m-rt).
+    static __sheap: u32;
+}
+
+/// Paints `PAINT_WORDS` words below the current stack pointer; returns that pointer
+/// (0 when they would reach the statics).
+#[inline(always)]
+fn paint() -> usize {
+    let sp = cortex_m::register::msp::read() as usize;
+    let heap = core::ptr::addr_of!(__sheap) as usize;
+    let lo = sp - 4 * PAINT_WORDS;
+    if lo <= heap {
+        return 0;
+    }
+    for i in 1..=PAINT_WORDS {
+        // SAFETY: the words below the stack pointer down to `lo` are free RAM above .bss
+        // (checked against `__sheap`) and no interrupt is enabled that could use them.
+        unsafe { core::ptr::write_volatile((sp - 4 * i) as *mut u32, PATTERN) };
+    }
+    sp
+}
+
+/// Depth (bytes below `sp`) of the deepest word that no longer holds the pattern.
+fn scan(sp: usize) -> u32 {
+    if sp == 0 {
+        return 0;
+    }
+    for i in (1..=PAINT_WORDS).rev() {
+        // SAFETY: the same words `paint` wrote.
+        let w = unsafe { core::ptr::read_volatile((sp - 4 * i) as *const u32) };
+        if w != PATTERN {
+            return (4 * i) as u32;
+        }
+    }
+    0
 }
 
 /// The flight code's state between requests.
@@ -184,6 +230,7 @@ fn main() -> ! {
         say("sil: cannot open sil-req / sil-resp\n");
         exit(false)
     };
+    let sp = paint();
     let mut session = Session::new();
     let mut inb = [0u8; sil::REQ_WORDS * 4];
     let mut words = [0u32; sil::REQ_WORDS];
@@ -201,6 +248,10 @@ fn main() -> ! {
                 status: sil::STATUS_BAD_REQUEST,
                 ..Response::default()
             },
+        };
+        let out = Response {
+            stack: scan(sp),
+            ..out
         };
         let mut outb = [0u8; sil::RESP_WORDS * 4];
         for (b, w) in outb.chunks_exact_mut(4).zip(sil::encode_response(&out)) {
