@@ -25,6 +25,7 @@ pub mod abi;
 pub mod app;
 pub mod convert;
 pub mod ffi;
+/// cbindgen:ignore
 pub mod sil;
 #[doc(hidden)]
 pub mod tolerances;
