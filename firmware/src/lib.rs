@@ -25,6 +25,8 @@ pub mod abi;
 pub mod app;
 pub mod convert;
 pub mod ffi;
+/// Software-in-the-loop frames between the host simulator and the STM32F405 image.
+///
 /// cbindgen:ignore
 pub mod sil;
 #[doc(hidden)]

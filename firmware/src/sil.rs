@@ -3,11 +3,12 @@
 //! words, every ABI field written in declaration order (`f32` as its bits, `u8` widened),
 //! so a frame means the same on the host and on the target whatever the struct padding.
 //!
-//! A session is one [`MAGIC_INIT`] request (the parameter block and the launch pose),
-//! then one [`MAGIC_TICK`] request per 1 kHz stabilizer tick (the tick's queue entries,
-//! the IMU sample for `sensorData_t`, the setpoint); each request gets one response
-//! ([`MAGIC_RESP`]) with the state estimate, the controller's command, the mixer's PWM
-//! and the counters. Cannot: carry more than [`QUEUE`] queue entries per tick.
+//! A session is one [`MAGIC_INIT`](crate::sil::MAGIC_INIT) request (the parameter block
+//! and the launch pose), then one [`MAGIC_TICK`](crate::sil::MAGIC_TICK) request per 1 kHz
+//! stabilizer tick (the tick's queue entries, the IMU sample for `sensorData_t`, the
+//! setpoint); each request gets one response ([`MAGIC_RESP`](crate::sil::MAGIC_RESP)) with
+//! the state estimate, the controller's command, the mixer's PWM and the counters.
+//! Cannot: carry more than [`QUEUE`](crate::sil::QUEUE) queue entries per tick.
 
 use crate::abi::*;
 use crate::app::{RfrLog, RfrParams};
