@@ -128,14 +128,15 @@ fn check_mutated(orig: &[u8], clean: &Log, m: &Mutation) {
             if i >= orig.len() - 4 {
                 assert!(matches!(e, LogError::CrcMismatch { .. }), "{e}");
             } else if i >= header {
-                // A flipped record id byte is an unknown id (ids 0xFFFF and 1..=3 are
-                // all at Hamming-distance ≥ 1 in one byte from each other only when the
-                // other byte matches, so also accept a CRC mismatch then).
+                // A flipped record id byte is an unknown id at that record, unless the
+                // flip makes another valid id (1 ↔ 3 differ in one bit): then the record
+                // is read with the wrong layout and the damage surfaces at a later record
+                // (an unknown id there), at the end (truncated) or in the CRC.
                 let recs = record_offsets(orig, clean);
                 let rec = recs.iter().rev().find(|(o, _)| *o <= i).unwrap();
                 if i < rec.0 + 2 {
                     assert!(
-                        matches!(e, LogError::UnknownEventId { offset, .. } if offset == rec.0)
+                        matches!(e, LogError::UnknownEventId { offset, .. } if offset >= rec.0)
                             || matches!(
                                 e,
                                 LogError::Truncated { .. } | LogError::CrcMismatch { .. }
