@@ -145,6 +145,10 @@ pub trait Real:
     /// comparisons cost six instructions and a constant on the Cortex-M4 (compare,
     /// flag transfer and branch each); with constant bounds this is three or four.
     fn in_open_closed(self, lo: Self, hi: Self) -> bool;
+    /// `+0` if `|self| < tiny`, else `self` (NaN kept), for `tiny ≥ +0` and not NaN: one
+    /// integer comparison of the bit patterns with the sign shifted out, where the float
+    /// form costs an abs, a compare, a flag transfer and a float move.
+    fn flush_below(self, tiny: Self) -> Self;
 
     /// The smaller of two values; if one is NaN the other is returned.
     #[inline]
@@ -316,6 +320,19 @@ macro_rules! impl_real {
             #[inline(always)]
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
+            }
+            #[inline(always)]
+            fn flush_below(self, tiny: Self) -> Self {
+                // Without the sign bit, non-negative floats are ordered as their bits and
+                // every NaN lies above ∞, so this is `|self| < tiny` for such `tiny`.
+                // Selected as bits: a float select keeps the value in the FPU and moves
+                // it to a core register for the compare.
+                let x = self.to_bits();
+                $t::from_bits(if (x << 1) < (tiny.to_bits() << 1) {
+                    0
+                } else {
+                    x
+                })
             }
             #[inline(always)]
             fn in_open_closed(self, lo: Self, hi: Self) -> bool {

@@ -107,9 +107,10 @@ impl<T: Real> Mekf<T> {
 /// mirrored into the lower one.
 #[inline(never)]
 fn flush_and_mirror<T: Real>(p: &mut Matrix9<T>, tiny: T) {
+    // `flush_below` needs `tiny ≥ +0`, not NaN; any other `tiny` flushes nothing, as +0 does.
+    let tiny = tiny.max(T::ZERO);
     each_upper9!(|i, j| {
-        let v = p.data[i][j];
-        let v = if v.abs() < tiny { T::ZERO } else { v };
+        let v = p.data[i][j].flush_below(tiny);
         p.data[i][j] = v;
         p.data[j][i] = v;
     });
