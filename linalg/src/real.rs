@@ -328,7 +328,7 @@ macro_rules! impl_real {
                 // Selected as bits: a float select keeps the value in the FPU and moves
                 // it to a core register for the compare.
                 let x = self.to_bits();
-                $t::from_bits(if (x << 1) < (tiny.to_bits() << 1) {
+                $t::from_bits(if (tiny.to_bits() << 1) > (x << 1) {
                     0
                 } else {
                     x
@@ -557,6 +557,63 @@ mod tests {
                     x.in_open_closed(lo, hi),
                     lo < x && x <= hi,
                     "{x:e} in ({lo:e}, {hi:e}]"
+                );
+            }
+        }
+    }
+
+    /// `flush_below` agrees bit for bit with `if x.abs() < tiny { +0 } else { x }` on
+    /// the special values, values next to the thresholds and a sweep of bit patterns.
+    #[test]
+    fn flush_below_is_the_float_select() {
+        let tinies = [
+            0.0f32,
+            -0.0,
+            f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1e-18,
+            1.0,
+            f32::INFINITY,
+        ];
+        let mut xs = std::vec![
+            0.0f32,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY
+        ];
+        for t in tinies {
+            let t = t.abs();
+            xs.extend([t, -t, f32::from_bits(t.to_bits() + 1)]);
+            if t.to_bits() > 0 {
+                xs.extend([
+                    f32::from_bits(t.to_bits() - 1),
+                    -f32::from_bits(t.to_bits() - 1),
+                ]);
+            }
+        }
+        let mut k = 0x9e37_79b9u32;
+        for _ in 0..100_000 {
+            k ^= k << 13;
+            k ^= k >> 17;
+            k ^= k << 5;
+            xs.push(f32::from_bits(k));
+        }
+        for t in &tinies {
+            for &x in &xs {
+                let want = if x.abs() < *t { 0.0 } else { x };
+                assert_eq!(
+                    x.flush_below(*t).to_bits(),
+                    want.to_bits(),
+                    "{x:e} below {t:e}"
+                );
+                let (x, t) = (f64::from(x), f64::from(*t));
+                let want = if x.abs() < t { 0.0 } else { x };
+                assert_eq!(
+                    x.flush_below(t).to_bits(),
+                    want.to_bits(),
+                    "{x:e} below {t:e}"
                 );
             }
         }
