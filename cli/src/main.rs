@@ -42,17 +42,21 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     } else {
         flight::fly_on(&m, &cfg, kind)?
     };
-    if let Some(code) = sil.take() {
-        println!(
-            "SIL: STM32F405 image under QEMU, stack high-water {} B",
-            code.stack_high_water()
-        );
-    }
+    let sil_rows = match sil.as_mut() {
+        Some(code) => {
+            let rows = code.finish()?.rows();
+            println!("SIL: STM32F405 image under QEMU");
+            rows
+        }
+        None => Vec::new(),
+    };
+    drop(sil);
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;
     let s = &flight.summary;
-    let table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
+    let mut table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
+    table.extend(sil_rows);
     let plots = report::flight_plots(&flight)?;
     if let Some(n) = publish(&a.out, "rfr fly", &table, &plots, a.png)? {
         println!("wrote {n} PNG plots");

@@ -112,6 +112,22 @@ pub struct RfrSetpointMode {
     pub quat: u8,
 }
 
+impl RfrSetpointMode {
+    /// Absolute x, y, z and yaw, the rest disabled: the mode of a full-state setpoint
+    /// (position with feed-forward, absolute yaw).
+    pub const fn position_yaw() -> Self {
+        Self {
+            x: MODE_ABS,
+            y: MODE_ABS,
+            z: MODE_ABS,
+            roll: MODE_DISABLE,
+            pitch: MODE_DISABLE,
+            yaw: MODE_ABS,
+            quat: MODE_DISABLE,
+        }
+    }
+}
+
 /// `stab_mode_t` value: axis not controlled.
 pub const MODE_DISABLE: u8 = 0;
 /// `stab_mode_t` value: absolute (position / angle).

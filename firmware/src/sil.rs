@@ -8,6 +8,8 @@
 //! stabilizer tick (the tick's queue entries, the IMU sample for `sensorData_t`, the
 //! setpoint); each request gets one response ([`MAGIC_RESP`](crate::sil::MAGIC_RESP)) with
 //! the state estimate, the controller's command, the mixer's PWM and the counters.
+//! A [`MAGIC_FAULT`](crate::sil::MAGIC_FAULT) request, sent by tests in place of a tick,
+//! makes the guest panic, hang or answer garbage at that tick.
 //! Cannot: carry more than [`QUEUE`](crate::sil::QUEUE) queue entries per tick.
 
 use crate::abi::*;
@@ -17,6 +19,8 @@ use crate::app::{RfrLog, RfrParams};
 pub const MAGIC_INIT: u32 = 0x5249_4e49;
 /// First word of a tick request.
 pub const MAGIC_TICK: u32 = 0x5249_4b54;
+/// First word of a fault request (tests only: the guest misbehaves on purpose).
+pub const MAGIC_FAULT: u32 = 0x5249_4654;
 /// First word of a response.
 pub const MAGIC_RESP: u32 = 0x5249_5352;
 /// Queue entries per tick request.
@@ -31,6 +35,13 @@ pub const PARAMS_WORDS: usize = 17;
 pub const REQ_WORDS: usize = 3 + QUEUE * MEAS_WORDS + 6 + SETPOINT_WORDS;
 /// Words of a response frame.
 pub const RESP_WORDS: usize = 3 + 20 + 5 + 4 + 3 + 3;
+
+/// Fault request: the guest panics.
+pub const FAULT_PANIC: u32 = 1;
+/// Fault request: the guest stops answering (spins).
+pub const FAULT_HANG: u32 = 2;
+/// Fault request: the guest answers with a frame of the wrong magic.
+pub const FAULT_MALFORMED: u32 = 3;
 
 /// Response status: the request was applied.
 pub const STATUS_OK: u32 = 0;
@@ -144,24 +155,10 @@ fn get_meas(r: &mut R<'_>) -> RfrMeasurement {
 }
 
 fn put_params(w: &mut W<'_>, p: &RfrParams) {
-    for v in [
-        p.kp_xy,
-        p.kp_z,
-        p.kd_xy,
-        p.kd_z,
-        p.ki_xy,
-        p.ki_z,
-        p.kr_xy,
-        p.kr_z,
-        p.kw_xy,
-        p.kw_z,
-        p.ki_att_xy,
-        p.ki_att_z,
-        p.mass,
-        p.est_acc_xy,
-        p.est_acc_z,
-        p.est_gyro,
-    ] {
+    for v in p.gains() {
+        w.f(v);
+    }
+    for v in [p.mass, p.est_acc_xy, p.est_acc_z, p.est_gyro] {
         w.f(v);
     }
     w.u(u32::from(p.est_reset));
@@ -245,6 +242,14 @@ pub enum Request {
     },
     /// One stabilizer tick.
     Tick(TickRequest),
+    /// In place of a tick: misbehave as `kind` (one of the `FAULT_*` values), so tests
+    /// can check how the host ends a flight on a bad guest.
+    Fault {
+        /// The tick the request stands for.
+        tick: u32,
+        /// What to do.
+        kind: u32,
+    },
 }
 
 /// The inputs of one stabilizer tick.
@@ -333,6 +338,15 @@ pub fn encode_tick(
     buf
 }
 
+/// Encodes a fault request standing for `tick`.
+pub fn encode_fault(tick: u32, kind: u32) -> [u32; REQ_WORDS] {
+    let mut buf = [0; REQ_WORDS];
+    buf[0] = MAGIC_FAULT;
+    buf[1] = tick;
+    buf[2] = kind;
+    buf
+}
+
 /// Decodes a request; `None` when the magic or the entry count is wrong.
 pub fn decode_request(buf: &[u32; REQ_WORDS]) -> Option<Request> {
     let mut r = R { buf, at: 0 };
@@ -362,6 +376,10 @@ pub fn decode_request(buf: &[u32; REQ_WORDS]) -> Option<Request> {
                 setpoint: get_setpoint(&mut r),
             }))
         }
+        MAGIC_FAULT => Some(Request::Fault {
+            tick,
+            kind: n as u32,
+        }),
         _ => None,
     }
 }
@@ -485,6 +503,10 @@ mod tests {
             ..Response::default()
         };
         assert_eq!(decode_response(&encode_response(&resp)), Some(resp));
+        match decode_request(&encode_fault(9, FAULT_HANG)) {
+            Some(Request::Fault { tick: 9, kind }) => assert_eq!(kind, FAULT_HANG),
+            r => panic!("{r:?}"),
+        }
         let mut bad = encode_response(&resp);
         bad[0] ^= 1;
         assert_eq!(decode_response(&bad), None);

@@ -163,13 +163,7 @@ pub(crate) fn setpoint(f: &planning::FlatOutput<f64>, tick: u32) -> RfrSetpoint 
         velocity: vec3(&f.vel, tick),
         acceleration: vec3(&f.acc, tick),
         jerk: vec3(&f.jerk, tick),
-        mode: RfrSetpointMode {
-            x: MODE_ABS,
-            y: MODE_ABS,
-            z: MODE_ABS,
-            yaw: MODE_ABS,
-            ..RfrSetpointMode::default()
-        },
+        mode: RfrSetpointMode::position_yaw(),
         ..RfrSetpoint::default()
     }
 }

@@ -13,8 +13,16 @@
 //! process-wide lock to be free for a moment).
 //!
 //! A guest that answers no tick within [`SilOptions::tick_timeout`], exits (a panic) or
-//! answers with a malformed frame ends the flight with an error naming the tick. Unix
-//! only (named pipes). Cannot: the MEKF's covariance (no NEES), other estimators.
+//! answers with a malformed frame ends the flight with an error naming the tick
+//! ([`SilOptions::fault`] asks the real image for each of these at a chosen tick).
+//!
+//! Cost while flying: with [`SilOptions::count`] QEMU runs the benchmark harness's
+//! instruction-counting plugin (`scripts/bench-target/insncount.c`, compiled with `cc`
+//! into the link's directory) on the image's tick markers; [`SilFlightCode::finish`]
+//! reads one count per tick (and per mixer call) once QEMU has exited, and returns them
+//! with the stack high-water mark ([`SilReport`]). The plugin only observes: the guest's
+//! results are the same with and without it. Unix only (named pipes). Cannot: the MEKF's
+//! covariance (no NEES), other estimators, counts before the flight has ended.
 
 use crate::firmware_abi::{axis, flight_params, launch_pose, queue, setpoint, QUEUE};
 use crate::flight::{EstimatorKind, FlightConfig};
@@ -31,6 +39,17 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
+/// A misbehaviour asked of the guest (tests of the host's error path).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SilFault {
+    /// The guest panics (exits with status 1).
+    Panic,
+    /// The guest stops answering.
+    Hang,
+    /// The guest answers with a frame of the wrong magic.
+    Malformed,
+}
+
 /// Where the SIL image is and how long the guest may take.
 #[derive(Clone, Debug)]
 pub struct SilOptions {
@@ -42,6 +61,10 @@ pub struct SilOptions {
     pub run_timeout: Duration,
     /// The emulator to run (`qemu-system-arm`, found on `PATH`).
     pub qemu: PathBuf,
+    /// Count the instructions of every tick (QEMU plugin, built with `cc`).
+    pub count: bool,
+    /// Instead of this tick's request, ask the guest for this fault.
+    pub fault: Option<(u32, SilFault)>,
 }
 
 /// Build command of the SIL image, for error messages.
@@ -52,7 +75,7 @@ impl SilOptions {
     /// The image at `RFR_SIL_IMAGE`, else the release build of this checkout; the tick
     /// timeout from `RFR_SIL_TICK_TIMEOUT` (seconds, default 10), the run's bound from
     /// `RFR_SIL_TIMEOUT` (seconds, default 1800), the emulator from `RFR_SIL_QEMU`
-    /// (default `qemu-system-arm`).
+    /// (default `qemu-system-arm`); instruction counting on unless `RFR_SIL_COUNT=0`.
     pub fn from_env() -> Self {
         let secs = |var: &str, default: f64| {
             std::env::var(var)
@@ -74,6 +97,8 @@ impl SilOptions {
             run_timeout: secs("RFR_SIL_TIMEOUT", 1800.0),
             qemu: std::env::var_os("RFR_SIL_QEMU")
                 .map_or_else(|| PathBuf::from("qemu-system-arm"), PathBuf::from),
+            count: std::env::var("RFR_SIL_COUNT").map_or(true, |v| v != "0"),
+            fault: None,
         }
     }
 }
@@ -95,6 +120,209 @@ pub struct SilFlightCode {
     stack: u32,
     failure: Option<String>,
     tick_timeout: Duration,
+    fault: Option<(u32, SilFault)>,
+    /// The plugin's output file, when counting.
+    counts: Option<PathBuf>,
+    /// Ticks answered, in order (one counted region each, then one for the mixer on
+    /// controller ticks).
+    ticks: Vec<u32>,
+}
+
+/// Instructions of one kind of counted call over a flight.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CallCounts {
+    /// `(tick, instructions)` of every call, in flight order.
+    pub calls: Vec<(u32, u64)>,
+}
+
+impl CallCounts {
+    /// Mean instructions per call (0 without calls).
+    pub fn mean(&self) -> f64 {
+        if self.calls.is_empty() {
+            return 0.0;
+        }
+        self.calls.iter().map(|c| c.1 as f64).sum::<f64>() / self.calls.len() as f64
+    }
+
+    /// The `q`-quantile (0..=1, nearest rank) of the instructions per call.
+    pub fn quantile(&self, q: f64) -> u64 {
+        let mut v: Vec<u64> = self.calls.iter().map(|c| c.1).collect();
+        v.sort_unstable();
+        if v.is_empty() {
+            return 0;
+        }
+        let rank = (q.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
+        v[rank.clamp(1, v.len()) - 1]
+    }
+
+    /// The heaviest call: `(tick, instructions)`, the first of equals.
+    pub fn heaviest(&self) -> (u32, u64) {
+        self.calls
+            .iter()
+            .copied()
+            .fold((0, 0), |m, c| if c.1 > m.1 { c } else { m })
+    }
+
+    /// The lightest call's instructions.
+    pub fn lightest(&self) -> u64 {
+        self.calls.iter().map(|c| c.1).min().unwrap_or(0)
+    }
+}
+
+/// What a SIL flight measured on the guest ([`SilFlightCode::finish`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SilReport {
+    /// Deepest stack use below the request loop's frame (bytes; 0 unmeasured).
+    pub stack: u32,
+    /// Per tick, the flight code (queue entries, estimator step, controller step);
+    /// `None` without counting.
+    pub tick: Option<CallCounts>,
+    /// Per controller tick, the mixer; `None` without counting.
+    pub mixer: Option<CallCounts>,
+}
+
+impl SilReport {
+    /// Summary rows (name, value) for the flight's table.
+    pub fn rows(&self) -> Vec<(String, String)> {
+        let mut rows = Vec::new();
+        if let (Some(t), Some(m)) = (&self.tick, &self.mixer) {
+            let (at, max) = t.heaviest();
+            rows.push((
+                "SIL instructions / tick".to_string(),
+                format!(
+                    "mean {}, p50 {}, p99 {}, min {}, heaviest {} (tick {at}) over {} ticks",
+                    group(t.mean().round() as u64),
+                    group(t.quantile(0.5)),
+                    group(t.quantile(0.99)),
+                    group(t.lightest()),
+                    group(max),
+                    t.calls.len()
+                ),
+            ));
+            rows.push((
+                "SIL instructions / mixer".to_string(),
+                format!(
+                    "mean {}, heaviest {} over {} calls",
+                    group(m.mean().round() as u64),
+                    group(m.heaviest().1),
+                    m.calls.len()
+                ),
+            ));
+        }
+        rows.push((
+            "SIL stack high-water".to_string(),
+            format!("{} B", self.stack),
+        ));
+        rows
+    }
+}
+
+/// `n` with thousands separators (`11,462`).
+fn group(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Addresses of the named symbols in a 32-bit little-endian ELF (its `.symtab`).
+fn elf_symbols(elf: &[u8], names: &[&str]) -> Result<Vec<u64>> {
+    let u16_at = |o: usize| -> Option<usize> {
+        Some(u16::from_le_bytes(elf.get(o..o + 2)?.try_into().ok()?) as usize)
+    };
+    let u32_at = |o: usize| -> Option<usize> {
+        Some(u32::from_le_bytes(elf.get(o..o + 4)?.try_into().ok()?) as usize)
+    };
+    let not_elf = || anyhow::anyhow!("not a 32-bit little-endian ELF");
+    if elf.get(..6) != Some(&[0x7f, b'E', b'L', b'F', 1, 1][..]) {
+        return Err(not_elf());
+    }
+    let (shoff, shentsize, shnum) = (
+        u32_at(0x20).ok_or_else(not_elf)?,
+        u16_at(0x2e).ok_or_else(not_elf)?,
+        u16_at(0x30).ok_or_else(not_elf)?,
+    );
+    let mut found = vec![None; names.len()];
+    for i in 0..shnum {
+        let sh = shoff + i * shentsize;
+        if u32_at(sh + 4) != Some(2) {
+            continue; // not SHT_SYMTAB
+        }
+        let (off, size, link) = (
+            u32_at(sh + 0x10).ok_or_else(not_elf)?,
+            u32_at(sh + 0x14).ok_or_else(not_elf)?,
+            u32_at(sh + 0x18).ok_or_else(not_elf)?,
+        );
+        let str_off = u32_at(shoff + link * shentsize + 0x10).ok_or_else(not_elf)?;
+        for sym in (off..off + size).step_by(16) {
+            let name = str_off + u32_at(sym).ok_or_else(not_elf)?;
+            let Some(tail) = elf.get(name..) else {
+                continue;
+            };
+            let end = tail.iter().position(|b| *b == 0).unwrap_or(tail.len());
+            if let Some(k) = names.iter().position(|n| n.as_bytes() == &tail[..end]) {
+                found[k] = u32_at(sym + 4).map(|v| v as u64);
+            }
+        }
+    }
+    names
+        .iter()
+        .zip(found)
+        .map(|(n, a)| a.ok_or_else(|| anyhow::anyhow!("symbol {n} not found")))
+        .collect()
+}
+
+/// The counting plugin's source (the benchmark harness's).
+const PLUGIN_C: &str = include_str!("../../scripts/bench-target/insncount.c");
+
+/// Builds the plugin into `dir` and returns QEMU's `-plugin` argument for `image`.
+fn plugin_arg(dir: &std::path::Path, image: &std::path::Path) -> Result<(String, PathBuf)> {
+    let elf = std::fs::read(image).with_context(|| format!("cannot read {}", image.display()))?;
+    let a = elf_symbols(
+        &elf,
+        &["rfr_bench_begin", "rfr_bench_end", "rfr_bench_flush"],
+    )
+    .with_context(|| {
+        format!(
+            "{} has no tick markers to count instructions at (rebuild it with {BUILD_HINT}, \
+                 or RFR_SIL_COUNT=0)",
+            image.display()
+        )
+    })?;
+    let src = dir.join("insncount.c");
+    let so = dir.join("libinsncount.so");
+    std::fs::write(&src, PLUGIN_C)?;
+    let built = Command::new("cc")
+        .args(["-O2", "-shared", "-fPIC", "-o"])
+        .arg(&so)
+        .arg(&src)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !built {
+        bail!(
+            "cannot build the instruction-counting plugin with cc (install a C compiler, \
+             or set RFR_SIL_COUNT=0 to fly without counting)"
+        );
+    }
+    let out = dir.join("counts");
+    Ok((
+        format!(
+            "{},begin={:#x},end={:#x},flush={:#x},out={}",
+            so.display(),
+            a[0],
+            a[1],
+            a[2],
+            out.display()
+        ),
+        out,
+    ))
 }
 
 fn make_fifo(path: &std::path::Path) -> Result<()> {
@@ -176,12 +404,19 @@ impl SilFlightCode {
         let resp = rw("sil-resp")?;
         let resp_wake = resp.try_clone()?;
 
+        let (plugin, counts) = if opts.count {
+            let (arg, out) = plugin_arg(&dir, &image)?;
+            (vec!["-plugin".to_string(), arg], Some(out))
+        } else {
+            (Vec::new(), None)
+        };
         let child = Command::new("timeout")
             .arg(format!("{}", opts.run_timeout.as_secs().max(1)))
             .arg(&opts.qemu)
             .args(["-M", "netduinoplus2", "-nographic", "-monitor", "none"])
             .args(["-serial", "none"])
             .args(["-semihosting-config", "enable=on,target=native"])
+            .args(&plugin)
             .arg("-kernel")
             .arg(&image)
             .current_dir(&dir)
@@ -215,6 +450,9 @@ impl SilFlightCode {
             stack: 0,
             failure: None,
             tick_timeout: opts.tick_timeout,
+            fault: opts.fault,
+            counts,
+            ticks: Vec::new(),
         };
         let init = sil::encode_init(&params, &launch_pose(x0));
         let r = code.exchange(&to_bytes(&init), 0, "init")?;
@@ -237,6 +475,82 @@ impl SilFlightCode {
     /// frame (bytes; 0 when the image could not measure it).
     pub fn stack_high_water(&self) -> u32 {
         self.stack
+    }
+
+    /// Ends the flight: closes the link, waits for QEMU to exit and reads the counts of
+    /// every answered tick (with [`SilOptions::count`]) and the stack high-water mark.
+    ///
+    /// # Errors
+    /// QEMU not exiting cleanly within the tick timeout, or counts missing or not one
+    /// per counted call.
+    pub fn finish(&mut self) -> Result<SilReport> {
+        drop(self.req.take());
+        let start = Instant::now();
+        let status = loop {
+            if let Some(s) = self.child.try_wait()? {
+                break s;
+            }
+            if start.elapsed() > self.tick_timeout {
+                bail!(
+                    "SIL guest did not exit within {:.1} s of the end of the flight",
+                    self.tick_timeout.as_secs_f64()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        if !status.success() {
+            let out = self.guest_output();
+            bail!("SIL guest ended the flight with {status}: {out}");
+        }
+        let mut report = SilReport {
+            stack: self.stack,
+            tick: None,
+            mixer: None,
+        };
+        let Some(path) = &self.counts else {
+            return Ok(report);
+        };
+        let text = std::fs::read_to_string(path).with_context(|| {
+            format!("no instruction counts from the plugin ({})", path.display())
+        })?;
+        if !text.lines().any(|l| l.starts_with("exit ")) {
+            bail!("the counting plugin did not close its output (QEMU killed?)");
+        }
+        let mut regions = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("r "))
+            .map(|v| v.parse::<u64>());
+        let (mut tick, mut mixer) = (Vec::new(), Vec::new());
+        let mut missing = false;
+        for &t in &self.ticks {
+            match regions.next() {
+                Some(Ok(n)) => tick.push((t, n)),
+                _ => missing = true,
+            }
+            if t % firmware::app::CONTROL_DIVIDER == 0 {
+                match regions.next() {
+                    Some(Ok(n)) => mixer.push((t, n)),
+                    _ => missing = true,
+                }
+            }
+        }
+        let extra = regions.count();
+        if missing || extra > 0 {
+            bail!(
+                "the plugin counted {} regions, {} expected for {} ticks",
+                tick.len() + mixer.len() + extra,
+                self.ticks.len()
+                    + self
+                        .ticks
+                        .iter()
+                        .filter(|t| *t % firmware::app::CONTROL_DIVIDER == 0)
+                        .count(),
+                self.ticks.len()
+            );
+        }
+        report.tick = Some(CallCounts { calls: tick });
+        report.mixer = Some(CallCounts { calls: mixer });
+        Ok(report)
     }
 
     /// The guest's output so far (after it stopped), last line only.
@@ -314,13 +628,25 @@ impl SilFlightCode {
             } = a;
             self.sensors = [x, y, z, ax, ay, az];
         }
-        let req = sil::encode_tick(
-            tick,
-            &entries[..n],
-            self.sensors,
-            &setpoint(reference, tick),
-        );
-        self.exchange(&to_bytes(&req), tick, "a tick")
+        let req = match self.fault {
+            Some((at, f)) if at == tick => sil::encode_fault(
+                tick,
+                match f {
+                    SilFault::Panic => sil::FAULT_PANIC,
+                    SilFault::Hang => sil::FAULT_HANG,
+                    SilFault::Malformed => sil::FAULT_MALFORMED,
+                },
+            ),
+            _ => sil::encode_tick(
+                tick,
+                &entries[..n],
+                self.sensors,
+                &setpoint(reference, tick),
+            ),
+        };
+        let resp = self.exchange(&to_bytes(&req), tick, "a tick")?;
+        self.ticks.push(tick);
+        Ok(resp)
     }
 }
 

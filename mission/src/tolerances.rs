@@ -67,3 +67,10 @@ pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
 /// track such references within a few cm; 5 cm says the recording is a flight along the
 /// figure-8, not a crash (measured: 1.8 cm, printed by the test).
 pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;
+/// SIL flight vs the on-target benchmark's tick (`firmware/rfr/tick_1khz`): the mean
+/// and the heaviest tick's instructions agree within this factor. The benchmark replays
+/// recorded figure-8 inputs that include motion-capture positions (its heaviest tick,
+/// 11,462, fuses one); the SIL flight fuses flow and ToF only, from the closed loop.
+/// Measured: mean 2,500 vs 2,713 (0.92×), heaviest 6,369 vs 11,462 (0.56×). A tick no
+/// longer counted, or counting the host link's frame handling, is off by far more.
+pub const SIL_VS_BENCH_TICK: f64 = 2.0;

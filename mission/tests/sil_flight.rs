@@ -2,7 +2,9 @@
 //! STM32F405 image under QEMU gives, bit for bit, the motor commands, estimates and
 //! trajectory of the same ABI flown on the host ([`FlightCodeKind::Abi`]); and a guest
 //! that exits, hangs or sends a malformed frame ends the flight with an error naming the
-//! tick (a stand-in emulator script plays the bad guest).
+//! tick (a stand-in emulator script plays the bad guest before the first tick, the real
+//! image asked by a fault request mid-flight). The flights count instructions per tick
+//! (QEMU's plugin) and check the counts against the on-target benchmark's tick.
 //!
 //! Needs `qemu-system-arm` and the image (`scripts/test.sh qemu` builds it and runs these
 //! tests with `--ignored`). Without QEMU the tests say so and pass, unless `CI` is set.
@@ -10,7 +12,7 @@
 
 use mission::flight::{self, EstimatorKind, Faults, Flight, FlightCodeKind, FlightConfig};
 use mission::scenario::{self, Scenario};
-use mission::sil::{SilFlightCode, SilOptions};
+use mission::sil::{SilFault, SilFlightCode, SilOptions};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -87,8 +89,9 @@ fn sil_equals_abi(scenario: Scenario, opts: &SilOptions) {
     })
     .unwrap();
     let wall = start.elapsed();
-    let stack = code.as_ref().unwrap().stack_high_water();
+    let report = code.as_mut().unwrap().finish().unwrap();
     drop(code);
+    let stack = report.stack;
     println!(
         "SIL {scenario:?}, MEKF on flow + ToF, {} controller ticks over {:.1} s simulated: \
          {:.2} s wall, stack high-water {stack} B, bit-identical to the ABI flight",
@@ -96,7 +99,13 @@ fn sil_equals_abi(scenario: Scenario, opts: &SilOptions) {
         m.duration,
         wall.as_secs_f64()
     );
+    for (k, v) in report.rows() {
+        println!("  {k}: {v}");
+    }
     assert!(stack > 0, "the image measured no stack use");
+    if opts.count {
+        plausible_counts(&report, m.duration);
+    }
     assert_eq!(sil.summary.crash, None);
     assert_eq!(sil.samples.len(), abi.samples.len());
     assert!(sil.samples.len() >= 1900, "{} samples", sil.samples.len());
@@ -119,6 +128,51 @@ fn sil_equals_abi(scenario: Scenario, opts: &SilOptions) {
     );
 }
 
+/// The mean and the heaviest tick of the on-target benchmark (`firmware/rfr/tick_1khz`,
+/// recorded figure-8 inputs), from the committed BENCHMARKS.md.
+fn bench_tick() -> (f64, f64) {
+    let md =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../BENCHMARKS.md")).unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.contains("(`firmware/rfr/tick_1khz`)"))
+        .expect("no tick_1khz row in BENCHMARKS.md");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    // | name | calls | mean | min–max | ...
+    let num = |s: &str| s.replace(',', "").parse::<f64>().unwrap();
+    let max = cells[4].split('–').nth(1).unwrap();
+    (num(cells[3]), num(max))
+}
+
+/// The instructions counted while flying: one per tick and per mixer call, and of the
+/// same size as the benchmark's tick on recorded inputs.
+fn plausible_counts(report: &mission::sil::SilReport, duration: f64) {
+    let tick = report.tick.as_ref().expect("no tick counts");
+    let mixer = report.mixer.as_ref().expect("no mixer counts");
+    let ticks = (duration * 1000.0).round() as usize;
+    assert!(
+        tick.calls.len() + 2 >= ticks && tick.calls.len() <= ticks + 2,
+        "{} counted ticks in {duration} s",
+        tick.calls.len()
+    );
+    assert_eq!(mixer.calls.len(), tick.calls.len() / 2, "mixer at 500 Hz");
+    let (mean, heaviest) = bench_tick();
+    let band = mission::tolerances::SIL_VS_BENCH_TICK;
+    let within = |x: f64, r: f64| x >= r / band && x <= r * band;
+    let (at, max) = tick.heaviest();
+    assert!(
+        within(tick.mean(), mean),
+        "mean tick {} vs the benchmark's {mean}",
+        tick.mean()
+    );
+    assert!(
+        within(max as f64, heaviest),
+        "heaviest tick {max} (tick {at}) vs the benchmark's {heaviest}"
+    );
+    assert!(tick.lightest() > 0 && tick.quantile(0.99) <= max);
+    assert!(mixer.lightest() > 0);
+}
+
 #[test]
 #[ignore = "needs QEMU and the SIL image; run by scripts/test.sh qemu"]
 fn sil_flight_equals_the_abi_flight_bit_for_bit() {
@@ -128,6 +182,45 @@ fn sil_flight_equals_the_abi_flight_bit_for_bit() {
     }
     sil_equals_abi(Scenario::Figure8, &opts);
     sil_equals_abi(Scenario::Gates, &opts);
+}
+
+#[test]
+#[ignore = "needs QEMU and the SIL image; run by scripts/test.sh qemu"]
+fn the_real_image_failing_mid_flight_ends_it_with_one_line_naming_the_tick() {
+    let base = SilOptions::from_env();
+    if !ready(&base) {
+        return;
+    }
+    let m = scenario::build(&Scenario::Hover, 1.0, Some(0.2)).unwrap();
+    let cfg = config();
+    let at = 57;
+    for (fault, expect) in [
+        (SilFault::Panic, "stopped at a tick (tick 57)"),
+        (
+            SilFault::Hang,
+            "did not answer a tick (tick 57) within 3.0 s",
+        ),
+        (
+            SilFault::Malformed,
+            "malformed response to a tick (tick 57)",
+        ),
+    ] {
+        let opts = SilOptions {
+            fault: Some((at, fault)),
+            tick_timeout: Duration::from_secs(3),
+            ..base.clone()
+        };
+        let e = flight::fly_with(&m, &cfg, |x0| SilFlightCode::new(&cfg, x0, &opts))
+            .map(|_| ())
+            .expect_err("a failing guest flew");
+        let e = format!("{e:#}");
+        println!("{fault:?} at tick {at}: {e}");
+        assert!(e.contains(expect), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        if fault == SilFault::Panic {
+            assert!(e.contains("fault request at tick 57"), "{e}");
+        }
+    }
 }
 
 /// A stand-in for `qemu-system-arm` running `body` (a shell script) in the link's
@@ -156,6 +249,8 @@ fn bad_guests_end_the_flight_with_an_error_naming_the_tick() {
             tick_timeout: Duration::from_secs_f64(tick_timeout),
             run_timeout: Duration::from_secs(60),
             qemu,
+            count: false,
+            fault: None,
         };
         let start = Instant::now();
         let e = flight::fly_with(&m, &cfg, |x0| SilFlightCode::new(&cfg, x0, &opts))

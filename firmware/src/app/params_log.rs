@@ -46,6 +46,27 @@ pub struct RfrParams {
     pub est_reset: u8,
 }
 
+impl RfrParams {
+    /// The twelve controller gains, in declaration order (`kp_xy` … `ki_att_z`).
+    #[inline]
+    pub fn gains(&self) -> [f32; 12] {
+        [
+            self.kp_xy,
+            self.kp_z,
+            self.kd_xy,
+            self.kd_z,
+            self.ki_xy,
+            self.ki_z,
+            self.kr_xy,
+            self.kr_z,
+            self.kw_xy,
+            self.kw_z,
+            self.ki_att_xy,
+            self.ki_att_z,
+        ]
+    }
+}
+
 /// Log values, registered by the C glue as the firmware log group `rfr`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -224,21 +245,7 @@ pub(super) fn set_default_params() {
 }
 
 pub(super) fn gains_from(p: &RfrParams, base: &LeeGains<f32>) -> Option<(LeeGains<f32>, f32)> {
-    let v = [
-        p.kp_xy,
-        p.kp_z,
-        p.kd_xy,
-        p.kd_z,
-        p.ki_xy,
-        p.ki_z,
-        p.kr_xy,
-        p.kr_z,
-        p.kw_xy,
-        p.kw_z,
-        p.ki_att_xy,
-        p.ki_att_z,
-    ];
-    let ok = v.iter().all(|x| x.is_finite() && *x >= 0.0)
+    let ok = p.gains().iter().all(|x| x.is_finite() && *x >= 0.0)
         && p.mass.is_finite()
         && p.mass > 0.0
         && p.mass <= 1.0;

@@ -28,6 +28,8 @@ pub mod cases;
 pub mod golden;
 pub mod harness;
 pub mod rng;
+#[cfg(all(target_arch = "arm", target_os = "none"))]
+pub mod stack;
 pub mod tolerances;
 
 #[cfg(test)]

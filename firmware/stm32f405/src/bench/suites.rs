@@ -525,13 +525,7 @@ fn setpoint(tick: u32) -> RfrSetpoint {
         position: v(a * s1, 0.5 * a * s2, rec::Z),
         velocity: v(a * w * c1, a * w * c2, 0.0),
         acceleration: v(-a * w * w * s1, -2.0 * a * w * w * s2, 0.0),
-        mode: RfrSetpointMode {
-            x: MODE_ABS,
-            y: MODE_ABS,
-            z: MODE_ABS,
-            yaw: MODE_ABS,
-            ..RfrSetpointMode::default()
-        },
+        mode: RfrSetpointMode::position_yaw(),
         ..RfrSetpoint::default()
     }
 }

@@ -37,6 +37,7 @@ use cortex_m::peripheral::DWT;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use panic_semihosting as _;
+use rfr_stm32f405::stack;
 
 #[cfg(feature = "firmware-c")]
 #[path = "../bench/cpeer.rs"]
@@ -73,48 +74,6 @@ pub extern "C" fn rfr_bench_flush() {
     FLUSHES.fetch_add(1, Ordering::SeqCst);
 }
 
-/// Words painted below the stack pointer (8 KB).
-const PAINT_WORDS: usize = 2048;
-const PATTERN: u32 = 0xA5C3_5A3C;
-
-extern "C" {
-    /// End of .bss/.uninit: the lowest address the stack may reach (cortex-m-rt).
-    static __sheap: u32;
-}
-
-/// Paints `PAINT_WORDS` words below the current stack pointer; returns that pointer.
-#[inline(always)]
-fn paint() -> usize {
-    let sp = cortex_m::register::msp::read() as usize;
-    let heap = core::ptr::addr_of!(__sheap) as usize;
-    let lo = sp - 4 * PAINT_WORDS;
-    if lo <= heap {
-        return 0;
-    }
-    for i in 1..=PAINT_WORDS {
-        // SAFETY: the words below the stack pointer down to `lo` are free RAM above .bss
-        // (checked against `__sheap`) and no interrupt is enabled that could use them.
-        unsafe { core::ptr::write_volatile((sp - 4 * i) as *mut u32, PATTERN) };
-    }
-    sp
-}
-
-/// Depth (bytes below `sp`) of the deepest word that no longer holds the pattern.
-#[inline(always)]
-fn scan(sp: usize) -> u32 {
-    if sp == 0 {
-        return 0;
-    }
-    for i in (1..=PAINT_WORDS).rev() {
-        // SAFETY: the same words `paint` wrote.
-        let w = unsafe { core::ptr::read_volatile((sp - 4 * i) as *const u32) };
-        if w != PATTERN {
-            return (4 * i) as u32;
-        }
-    }
-    0
-}
-
 /// One component's measurement: the calls, peak stack and (hardware) cycle sum.
 pub struct Bench {
     name: &'static str,
@@ -147,12 +106,16 @@ impl Bench {
     /// Runs `f` once inside a measured region.
     #[inline(never)]
     pub fn call(&mut self, f: &mut dyn FnMut()) {
-        let sp = if self.calls % 16 == 0 { paint() } else { 0 };
+        let sp = if self.calls % 16 == 0 {
+            stack::paint()
+        } else {
+            0
+        };
         rfr_bench_begin();
         f();
         rfr_bench_end();
         if sp != 0 {
-            self.stack = self.stack.max(scan(sp));
+            self.stack = self.stack.max(stack::scan(sp));
         }
         let c = T_END
             .load(Ordering::SeqCst)

@@ -10,20 +10,31 @@
 //! tick the queue entries, `rfr_estimator_set_flying`, `rfr_estimator_step`,
 //! `rfr_controller_step`, and on controller ticks the Crazyflie mixer
 //! (`control::Mixer`). The image exits (status 0) when the host closes `sil-req`;
-//! a panic exits with status 1 after printing its message (`panic-semihosting`).
+//! a panic exits with status 1 after printing its message (`panic-semihosting`). A fault
+//! request (tests) panics, spins or answers a frame of the wrong magic.
 //!
 //! Stack: 8 KB below the request loop's frame are painted at start; each response
 //! carries the deepest overwritten word so far (the high-water mark of the flight,
-//! frame decoding and encoding included). Cannot: count instructions per tick.
+//! frame decoding and encoding included).
+//!
+//! Instructions: each tick's flight code (queue entries through the controller step)
+//! runs between `rfr_bench_begin()` and `rfr_bench_end()`, and on controller ticks the
+//! mixer in a second such region, the markers of the benchmark firmware, so QEMU's
+//! counting plugin (`scripts/bench-target/insncount.c`) writes one count per region;
+//! `rfr_bench_flush()` runs once when the host closes the link. Cannot: count without
+//! the plugin (the emulated DWT cycle counter reads 0).
 #![no_std]
 #![no_main]
 
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m::peripheral::DWT;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio, nr, syscall};
 use firmware::abi::{RfrControl, RfrSensorData, RfrState};
 use firmware::ffi::*;
 use firmware::sil::{self, Request, Response};
 use panic_semihosting as _;
+use rfr_stm32f405::stack;
 
 /// Opens the host file `name` (NUL-terminated) in semihosting `mode`.
 fn open(name: &str, mode: usize) -> Option<usize> {
@@ -83,46 +94,38 @@ fn say(msg: &str) {
     }
 }
 
-/// Words painted below the request loop's stack pointer (8 KB).
-const PAINT_WORDS: usize = 2048;
-const PATTERN: u32 = 0xA5C3_5A3C;
+/// Internal status of a fault request's answer: sent with a wrong magic.
+const MALFORMED: u32 = u32::MAX;
 
-extern "C" {
-    /// End of .bss/.uninit: the lowest address the stack may reach (cortex-m-rt).
-    static __sheap: u32;
+static T_BEGIN: AtomicU32 = AtomicU32::new(0);
+static T_END: AtomicU32 = AtomicU32::new(0);
+static FLUSHES: AtomicU32 = AtomicU32::new(0);
+
+/// Opens a counted region (the plugin starts counting at its first instruction); the
+/// same body as the benchmark firmware's, so the counts compare.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_begin() {
+    T_BEGIN.store(DWT::cycle_count(), Ordering::SeqCst);
 }
 
-/// Paints `PAINT_WORDS` words below the current stack pointer; returns that pointer
-/// (0 when they would reach the statics).
-#[inline(always)]
-fn paint() -> usize {
-    let sp = cortex_m::register::msp::read() as usize;
-    let heap = core::ptr::addr_of!(__sheap) as usize;
-    let lo = sp - 4 * PAINT_WORDS;
-    if lo <= heap {
-        return 0;
-    }
-    for i in 1..=PAINT_WORDS {
-        // SAFETY: the words below the stack pointer down to `lo` are free RAM above .bss
-        // (checked against `__sheap`) and no interrupt is enabled that could use them.
-        unsafe { core::ptr::write_volatile((sp - 4 * i) as *mut u32, PATTERN) };
-    }
-    sp
+/// Closes a counted region (the plugin stops counting at its first instruction).
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_end() {
+    T_END.store(DWT::cycle_count(), Ordering::SeqCst);
 }
 
-/// Depth (bytes below `sp`) of the deepest word that no longer holds the pattern.
-fn scan(sp: usize) -> u32 {
-    if sp == 0 {
-        return 0;
-    }
-    for i in (1..=PAINT_WORDS).rev() {
-        // SAFETY: the same words `paint` wrote.
-        let w = unsafe { core::ptr::read_volatile((sp - 4 * i) as *const u32) };
-        if w != PATTERN {
-            return (4 * i) as u32;
-        }
-    }
-    0
+/// The plugin writes the per-address counts summed over the flight's regions.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn rfr_bench_flush() {
+    // Reads what the markers stored, so they stay distinct functions (identical bodies
+    // would be merged into one address).
+    let last = T_END
+        .load(Ordering::SeqCst)
+        .wrapping_sub(T_BEGIN.load(Ordering::SeqCst));
+    FLUSHES.fetch_add(core::hint::black_box(last) | 1, Ordering::SeqCst);
 }
 
 /// The flight code's state between requests.
@@ -165,6 +168,7 @@ impl Session {
                 }
             }
             Request::Tick(t) => {
+                rfr_bench_begin();
                 for m in &t.queue[..t.n] {
                     // SAFETY: a valid, aligned reference.
                     unsafe { rfr_estimator_push_measurement(m) };
@@ -190,6 +194,7 @@ impl Session {
                         t.tick,
                     );
                 }
+                rfr_bench_end();
                 let mut resp = Response {
                     tick: t.tick,
                     status: sil::STATUS_OK,
@@ -201,13 +206,28 @@ impl Session {
                 if t.tick % firmware::app::CONTROL_DIVIDER == 0 {
                     let c = &self.control;
                     let torque = linalg::Vector3::new(c.torque[0], c.torque[1], c.torque[2]);
+                    rfr_bench_begin();
                     let cmd = self.mixer.distribute(c.thrust_si, &torque, None);
+                    rfr_bench_end();
                     resp.pwm = cmd.pwm;
                     resp.saturated = cmd.saturated;
                     resp.finite = cmd.forces.iter().all(|f| f.is_finite());
                 }
                 resp
             }
+            Request::Fault { tick, kind } => match *kind {
+                sil::FAULT_PANIC => panic!("sil: fault request at tick {tick}"),
+                sil::FAULT_HANG =>
+                {
+                    #[allow(clippy::empty_loop)]
+                    loop {}
+                }
+                _ => Response {
+                    tick: *tick,
+                    status: MALFORMED,
+                    ..Response::default()
+                },
+            },
         }
     }
 
@@ -230,12 +250,13 @@ fn main() -> ! {
         say("sil: cannot open sil-req / sil-resp\n");
         exit(false)
     };
-    let sp = paint();
+    let sp = stack::paint();
     let mut session = Session::new();
     let mut inb = [0u8; sil::REQ_WORDS * 4];
     let mut words = [0u32; sil::REQ_WORDS];
     loop {
         if !read_exact(req, &mut inb) {
+            rfr_bench_flush();
             exit(true); // the host closed the link
         }
         for (w, b) in words.iter_mut().zip(inb.chunks_exact(4)) {
@@ -250,11 +271,15 @@ fn main() -> ! {
             },
         };
         let out = Response {
-            stack: scan(sp),
+            stack: stack::scan(sp),
             ..out
         };
+        let mut frame = sil::encode_response(&out);
+        if out.status == MALFORMED {
+            frame[0] = !sil::MAGIC_RESP; // the malformed answer of a fault request
+        }
         let mut outb = [0u8; sil::RESP_WORDS * 4];
-        for (b, w) in outb.chunks_exact_mut(4).zip(sil::encode_response(&out)) {
+        for (b, w) in outb.chunks_exact_mut(4).zip(frame) {
             b.copy_from_slice(&w.to_le_bytes());
         }
         if !write_all(resp, &outb) {
