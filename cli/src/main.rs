@@ -42,17 +42,22 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     } else {
         flight::fly_on(&m, &cfg, kind)?
     };
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
     let sil_rows = match sil.as_mut() {
         Some(code) => {
-            let rows = code.finish()?.rows();
+            let r = code.finish()?;
             println!("SIL: STM32F405 image under QEMU");
-            rows
+            if let Some(csv) = r.csv() {
+                let p = a.out.join("sil_ticks.csv");
+                std::fs::write(&p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+                println!("wrote {} (instructions of every tick)", p.display());
+            }
+            r.rows()
         }
         None => Vec::new(),
     };
     drop(sil);
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
     report::write_csv(&a.out.join("flight.csv"), &flight)?;
     let s = &flight.summary;
     let mut table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);

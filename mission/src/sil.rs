@@ -217,6 +217,21 @@ impl SilReport {
     }
 }
 
+impl SilReport {
+    /// Every counted tick as CSV (`tick,tick_instructions,mixer_instructions`, the mixer
+    /// column empty on ticks without a controller step); `None` without counting.
+    pub fn csv(&self) -> Option<String> {
+        let (t, m) = (self.tick.as_ref()?, self.mixer.as_ref()?);
+        let mut out = String::from("tick,tick_instructions,mixer_instructions\n");
+        let mut mixer = m.calls.iter().peekable();
+        for &(tick, n) in &t.calls {
+            let mx = mixer.next_if(|c| c.0 == tick).map(|c| c.1.to_string());
+            out.push_str(&format!("{tick},{n},{}\n", mx.unwrap_or_default()));
+        }
+        Some(out)
+    }
+}
+
 /// `n` with thousands separators (`11,462`).
 fn group(n: u64) -> String {
     let s = n.to_string();
@@ -732,5 +747,67 @@ impl Drop for SilFlightCode {
             h.join().ok();
         }
         std::fs::remove_dir_all(&self.dir).ok();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn call_counts_summaries() {
+        let c = CallCounts {
+            calls: vec![(1, 10), (2, 40), (3, 20), (4, 40), (5, 30)],
+        };
+        assert_eq!(c.mean(), 28.0);
+        assert_eq!(
+            (c.quantile(0.5), c.quantile(0.99), c.quantile(0.0)),
+            (30, 40, 10)
+        );
+        assert_eq!((c.heaviest(), c.lightest()), ((2, 40), 10));
+        let none = CallCounts { calls: Vec::new() };
+        assert_eq!(
+            (none.mean(), none.quantile(0.5), none.heaviest()),
+            (0.0, 0, (0, 0))
+        );
+        assert_eq!(
+            [0, 999, 1000, 11462, 1234567].map(group),
+            ["0", "999", "1,000", "11,462", "1,234,567"]
+        );
+    }
+
+    #[test]
+    fn report_csv_pairs_the_mixer_with_its_tick() {
+        let r = SilReport {
+            stack: 8,
+            tick: Some(CallCounts {
+                calls: vec![(1, 100), (2, 200), (3, 300)],
+            }),
+            mixer: Some(CallCounts {
+                calls: vec![(2, 50)],
+            }),
+        };
+        assert_eq!(
+            r.csv().unwrap(),
+            "tick,tick_instructions,mixer_instructions\n1,100,\n2,200,50\n3,300,\n"
+        );
+        assert_eq!(r.rows().len(), 3);
+        let unmeasured = SilReport {
+            tick: None,
+            mixer: None,
+            ..r
+        };
+        assert_eq!(unmeasured.csv(), None);
+        assert_eq!(unmeasured.rows().len(), 1);
+    }
+
+    #[test]
+    fn elf_symbols_refuses_what_is_not_an_elf() {
+        assert!(elf_symbols(b"not an ELF", &["x"]).is_err());
+        // A header with no sections: every symbol missing.
+        let mut h = vec![0u8; 52];
+        h[..6].copy_from_slice(&[0x7f, b'E', b'L', b'F', 1, 1]);
+        let e = elf_symbols(&h, &["rfr_bench_begin"]).unwrap_err();
+        assert!(format!("{e}").contains("rfr_bench_begin"), "{e}");
     }
 }
