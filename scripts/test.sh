@@ -275,9 +275,12 @@ check_qemu() {
     fi
     rm -f "$log"
     [ "$rc" -eq 0 ] || return "$rc"
-    # Software-in-the-loop: the SIL image flies a 4 s figure-8 (MEKF on flow + ToF) in
-    # closed loop with the host simulator and must equal the host ABI flight bit for bit;
-    # bad guests must end the flight with an error naming the tick.
+    # Software-in-the-loop: the SIL image flies a 4 s figure-8 and the gates (MEKF on flow
+    # + ToF) in closed loop with the host simulator, instructions counted per tick by the
+    # bench-target plugin (needs cc), and must equal the host ABI flight bit for bit with
+    # counts of the benchmark tick's size; bad guests (stand-ins at init, the real image
+    # asked to panic, hang or send garbage at tick 57) must end the flight with one line
+    # naming the tick.
     (cd "$FW" && cargo build --release --bin sil)
     RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
         cargo test -p mission --test sil_flight -- --include-ignored --nocapture
