@@ -327,6 +327,13 @@ fn plugin_arg(dir: &std::path::Path, image: &std::path::Path) -> Result<(String,
         );
     }
     let out = dir.join("counts");
+    if out.to_string_lossy().contains(',') {
+        bail!(
+            "QEMU's -plugin option cannot name {} (a comma; set TMPDIR elsewhere or \
+             RFR_SIL_COUNT=0)",
+            out.display()
+        );
+    }
     Ok((
         format!(
             "{},begin={:#x},end={:#x},flush={:#x},out={}",
