@@ -42,17 +42,26 @@ fn fly(a: &FlyArgs) -> Result<bool> {
     } else {
         flight::fly_on(&m, &cfg, kind)?
     };
-    if let Some(code) = sil.take() {
-        println!(
-            "SIL: STM32F405 image under QEMU, stack high-water {} B",
-            code.stack_high_water()
-        );
-    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let sil_rows = match sil.as_mut() {
+        Some(code) => {
+            let r = code.finish()?;
+            println!("SIL: STM32F405 image under QEMU");
+            if let Some(csv) = r.csv() {
+                let p = a.out.join("sil_ticks.csv");
+                std::fs::write(&p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+                println!("wrote {} (instructions of every tick)", p.display());
+            }
+            r.rows()
+        }
+        None => Vec::new(),
+    };
+    drop(sil);
     report::write_csv(&a.out.join("flight.csv"), &flight)?;
     let s = &flight.summary;
-    let table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
+    let mut table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
+    table.extend(sil_rows);
     let plots = report::flight_plots(&flight)?;
     if let Some(n) = publish(&a.out, "rfr fly", &table, &plots, a.png)? {
         println!("wrote {n} PNG plots");
