@@ -290,6 +290,16 @@ fn sysid(a: &SysidArgs) -> Result<()> {
         &sysid::report::identification_markdown(&id),
     )?;
     print_identified(&id.params);
+    // The IMU calibrations from motion capture, in the form `rfr replay` takes.
+    let (g, b) = (id.gyro.scale, id.accel.bias);
+    println!(
+        "gyro scale           {:.4},{:.4},{:.4} (rfr replay --gyro-scale)",
+        g[0], g[1], g[2]
+    );
+    println!(
+        "accelerometer bias   {:.3},{:.3},{:.3} m/s² (rfr replay --acc-bias)",
+        b[0], b[1], b[2]
+    );
     println!("wrote {} and sysid.md", params.display());
     Ok(())
 }
@@ -306,7 +316,10 @@ fn print_identified(p: &sim::QuadrotorParams) {
 
 /// `rfr sysid FILE`: identification from one thrust-stand CSV or one flight log.
 fn sysid_file(a: &SysidArgs) -> Result<()> {
-    let fit = sysid::single::identify_file(&a.data)?;
+    let fit = sysid::single::identify_file_with(&a.data, a.strict)?;
+    if let Some(w) = &fit.warning {
+        eprintln!("warning: {w}");
+    }
     for l in &fit.lines {
         println!("{l}");
     }

@@ -619,3 +619,61 @@ fn sysid_takes_a_thrust_stand_csv_or_one_flight_log() {
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn a_truncated_log_is_read_up_to_its_damage_by_sysid_and_validate_and_refused_strictly() {
+    let Some(data) = data_dir("a_truncated_log_is_read_up_to_its_damage") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let flights = dir.path().join("crazyflie/flights");
+    std::fs::create_dir_all(&flights).unwrap();
+    let src = data.join("crazyflie/flights");
+    let bytes = std::fs::read(src.join("jana10")).unwrap();
+    // 99.9 % of the log: the last record is cut.
+    std::fs::write(flights.join("jana10"), &bytes[..bytes.len() * 999 / 1000]).unwrap();
+    std::fs::copy(src.join("jana00"), flights.join("jana00")).unwrap();
+    std::fs::copy(src.join("config.txt"), flights.join("config.txt")).unwrap();
+    let log = flights.join("jana10").display().to_string();
+    let folder = dir.path().display().to_string();
+    let out = dir.path().join("out").display().to_string();
+    for sub in ["sysid", "validate"] {
+        for input in [&log, &folder] {
+            let r = rfr(&[sub, input, "--out", &out]);
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert!(r.status.success(), "{sub} {input}: {err}");
+            assert!(
+                err.contains("jana10: damaged at byte"),
+                "{sub} {input}: {err}"
+            );
+            let r = rfr(&[sub, input, "--strict", "--out", &out]);
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{sub} {input} --strict: {err}");
+            assert!(
+                err.trim_end().lines().count() == 1
+                    && err.contains("jana10")
+                    && err.contains("byte"),
+                "{sub} {input} --strict: {err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn replay_help_matches_what_replay_does() {
+    // The MEKF fuses a motion-capture log's poses, and the attitude filters' CSV has no
+    // position or velocity of their own: the help must not say otherwise.
+    let r = rfr(&["replay", "--help"]);
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success());
+    for wrong in [
+        "(the flow deck), no motion capture",
+        "IMU); position and velocity from motion capture",
+    ] {
+        assert!(!out.contains(wrong), "replay --help says {wrong:?}: {out}");
+    }
+    assert!(
+        out.contains("a replay estimates the attitude only"),
+        "{out}"
+    );
+}

@@ -30,11 +30,14 @@ pub const CRASH_ERROR: f64 = 3.0;
 pub enum EstimatorKind {
     /// Perfect state (no estimator).
     Truth,
-    /// Mahony attitude (IMU); position and velocity from motion capture.
+    /// Mahony attitude (IMU); a simulated flight takes position and velocity from
+    /// motion capture, a replay estimates the attitude only.
     Mahony,
-    /// Madgwick attitude (IMU); position and velocity from motion capture.
+    /// Madgwick attitude (IMU); a simulated flight takes position and velocity from
+    /// motion capture, a replay estimates the attitude only.
     Madgwick,
-    /// The MEKF on IMU + optical flow + ToF (the flow deck), no motion capture.
+    /// The MEKF: a simulated flight fuses IMU + optical flow + ToF (the flow deck), a
+    /// replay whatever the log has (flow + ToF, or the motion-capture poses).
     Mekf,
 }
 

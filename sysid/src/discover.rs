@@ -65,7 +65,9 @@ pub fn discover_flights_with(dir: &Path, strict: bool) -> Result<Discovered, Sys
     let mut d = Discovered::default();
     for p in usd_logs(dir)? {
         let (log, damage) = if strict {
-            (flightlog::Log::from_file(&p)?, None)
+            let log = flightlog::Log::from_file(&p)
+                .map_err(|e| SysidError::Data(format!("{}: {e}", p.display())))?;
+            (log, None)
         } else {
             let part = flightlog::Log::from_file_partial(&p)?;
             (part.log, part.damage)

@@ -19,6 +19,8 @@ pub struct FileFit {
     pub header: String,
     /// Fit statistics, one line each.
     pub lines: Vec<String>,
+    /// Where a damaged flight log was cut (read up to its first damage), if it was.
+    pub warning: Option<String>,
 }
 
 impl FileFit {
@@ -43,6 +45,16 @@ impl FileFit {
 /// # Errors
 /// An unreadable file, a failed fit, or identified parameters that are not valid.
 pub fn identify_file(path: &Path) -> Result<FileFit> {
+    identify_file_with(path, true)
+}
+
+/// [`identify_file`], where a damaged flight log is read up to its first damage with a
+/// warning ([`FileFit::warning`]) unless `strict`, which refuses it.
+///
+/// # Errors
+/// As [`identify_file`].
+pub fn identify_file_with(path: &Path, strict: bool) -> Result<FileFit> {
+    let mut warning = None;
     let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
@@ -84,8 +96,19 @@ pub fn identify_file(path: &Path) -> Result<FileFit> {
         );
         (p, header)
     } else {
-        let f = crate::flight::Flight::load(path)
-            .with_context(|| format!("cannot load flight log {}", path.display()))?;
+        let cant = || format!("cannot load flight log {}", path.display());
+        let log = if strict {
+            flightlog::Log::from_file(path).with_context(cant)?
+        } else {
+            let p = flightlog::Log::from_file_partial(path).with_context(cant)?;
+            warning = p.damage.map(|d| format!("{}: {d}", path.display()));
+            p.log
+        };
+        let name = path.file_name().map_or_else(
+            || "flight".to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        let f = crate::flight::Flight::from_log(&name, &log).with_context(cant)?;
         let base = QuadrotorParams::crazyflie21_logging();
         let fit = crate::fit::fit_aero(&[&f], &base)
             .with_context(|| format!("identification on {} failed", path.display()))?;
@@ -107,6 +130,7 @@ pub fn identify_file(path: &Path) -> Result<FileFit> {
         params,
         header,
         lines,
+        warning,
     })
 }
 
