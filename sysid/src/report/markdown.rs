@@ -13,7 +13,7 @@ pub fn identification_markdown(id: &Identification) -> String {
         s,
         "# System identification (Crazyflie 2.1, 34.7 g logging configuration)\n"
     );
-    let _ = writeln!(s, "Produced by `cargo run -p sysid --release -- fit $RFR_DATA` (writes this file and `sysid/params/cf21-logging-identified.toml`).\n");
+    let _ = writeln!(s, "Produced by `rfr sysid DATA` (writes this file and `params.toml`) or `cargo run -p sysid --release -- fit $RFR_DATA` (this file and `sysid/params/cf21-logging-identified.toml`).\n");
     let _ = writeln!(s, "## Thrust stand\n");
     match &id.stand_kf {
         Some(k) => {
@@ -88,7 +88,7 @@ pub fn identification_markdown(id: &Identification) -> String {
             g.rms[ax].1.to_degrees()
         );
     }
-    let _ = writeln!(s, "\nThe z scale comes almost entirely from the continuously yawing flight (jana01, ≈ 110°/s for most of the flight): its gyro z integrates to less yaw than motion capture sees. x and y turn only back and forth by a few degrees, so their sums of |rotation| are mostly small swings and their scales are weakly determined. `rfr replay` applies `s` as a calibration.");
+    let _ = writeln!(s, "\nThe z scale comes almost entirely from the continuously yawing flight (jana01, ≈ 110°/s for most of the flight): its gyro z integrates to less yaw than motion capture sees. x and y turn only back and forth by a few degrees, so their sums of |rotation| are mostly small swings and their scales are weakly determined. `rfr replay --gyro-scale x,y,z` applies `s` as a calibration.");
     let a = &id.accel;
     let _ = writeln!(s, "\n## Accelerometer bias from motion capture\n");
     let _ = writeln!(s, "`b = mean(f_imu − q_mocap⁻¹ (p̈_mocap + g e_z))` per body axis over {} airborne samples (p̈ a central second difference of the mocap positions over ± {:.0} ms). A horizontal zero-g offset and a tilt of the accelerometer against the marker frame look the same while the thrust is along body z (1° ≈ 0.17 m/s²); the firmware calibrates neither. `rfr replay --acc-bias` subtracts it and then lets the MEKF use the whole specific force (its horizontal part is the rotor drag) instead of the body-z part only.\n", a.n, tol::ACC_BIAS_DIFF_S * 1e3);
@@ -133,7 +133,7 @@ pub fn identification_markdown(id: &Identification) -> String {
         e3(a.force_bias)
     );
     let _ = writeln!(s, "\n## Residuals, in-sample and leave-one-flight-out\n");
-    let _ = writeln!(s, "RMS of the torque residual `J ω̇ + ω×Jω − τ_rpm` [µN·m] and of the force residual [mN], before → after subtracting the identified terms. LOO rows: fitted on the other two flights.\n");
+    let _ = writeln!(s, "RMS of the torque residual `J ω̇ + ω×Jω − τ_rpm` [µN·m] and of the force residual [mN], before → after subtracting the identified terms. LOO rows: fitted on the other flights.\n");
     let _ = writeln!(
         s,
         "| fit | evaluated on | τx | τy | τz | Fx | Fy | Fz |\n|---|---|---|---|---|---|---|---|"

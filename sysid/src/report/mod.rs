@@ -235,7 +235,7 @@ pub mod names {
     pub const CONST: &str = "const-vel";
     /// Naive rigid body (thrust-stand kf, no aero terms).
     pub const NAIVE: &str = "naive";
-    /// Identified terms, fitted on the other two flights.
+    /// Identified terms, fitted on the other flights.
     pub const LOO: &str = "identified (LOO)";
     /// LOO terms with the causal torque trim.
     pub const LOO_TRIM: &str = "identified (LOO) + trim";
