@@ -316,12 +316,27 @@ pub fn select_trim_window(
     train: &[&Flight],
     params: &QuadrotorParams,
 ) -> Result<usize, SysidError> {
-    // The residuals, start samples and constant-velocity curves do not depend on the
-    // window: one of each per flight.
+    let starts: Vec<Vec<(usize, usize)>> = train.iter().map(|f| start_samples(f)).collect();
+    let train: Vec<(&Flight, &[(usize, usize)])> = (train.iter().copied())
+        .zip(starts.iter().map(Vec::as_slice))
+        .collect();
+    select_trim_window_on(&train, params)
+}
+
+/// [`select_trim_window`] judged on the given start samples of each training flight
+/// (e.g. those of its first half only) instead of all of them.
+///
+/// # Errors
+/// No candidate can be judged on any training flight, or a prediction fails.
+pub fn select_trim_window_on(
+    train: &[(&Flight, &[(usize, usize)])],
+    params: &QuadrotorParams,
+) -> Result<usize, SysidError> {
+    // The residuals and constant-velocity curves do not depend on the window: one of
+    // each per flight.
     let mut prepared = Vec::with_capacity(train.len());
-    for f in train {
-        let starts = start_samples(f);
-        let cv = run(f, &Predictor::ConstantVelocity, &starts)?;
+    for &(f, starts) in train {
+        let cv = run(f, &Predictor::ConstantVelocity, starts)?;
         prepared.push((Trim::new(f, params), starts, cv));
     }
     let mut best: Option<(f64, usize)> = None;
@@ -332,7 +347,7 @@ pub fn select_trim_window(
             trim: Some(w),
         };
         let mut worst = f64::NEG_INFINITY;
-        for (f, (trim, starts, cv)) in train.iter().zip(&prepared) {
+        for (&(f, _), (trim, starts, cv)) in train.iter().zip(&prepared) {
             if starts.is_empty() {
                 continue;
             }
