@@ -88,6 +88,36 @@ impl Flight {
         Self::from_log(&name, &log)
     }
 
+    /// Midpoint of the sample times \[s\].
+    pub fn mid_time(&self) -> f64 {
+        match (self.t.first(), self.t.last()) {
+            (Some(a), Some(b)) => 0.5 * (a + b),
+            _ => 0.0,
+        }
+    }
+
+    /// The flight before its [`Self::mid_time`]: samples and motion capture (the rpm
+    /// repair, if any, stays the whole flight's).
+    pub fn first_half(&self) -> Self {
+        let mid = self.mid_time();
+        let n = self.t.partition_point(|&t| t < mid);
+        let m = self.mocap_t.partition_point(|&t| t < mid);
+        let mut g = self.clone();
+        g.t.truncate(n);
+        g.gyro.truncate(n);
+        g.acc.truncate(n);
+        g.rpm.truncate(n);
+        g.pwm.truncate(n);
+        g.vbat.truncate(n);
+        g.vel.truncate(n);
+        g.est_z.truncate(n);
+        g.airborne.truncate(n);
+        g.mocap_t.truncate(m);
+        g.mocap_p.truncate(m);
+        g.mocap_q.truncate(m);
+        g
+    }
+
     /// Prepares a parsed log.
     pub fn from_log(name: &str, log: &Log) -> Result<Self, SysidError> {
         let ff = log.get_event("fixedFrequency")?;

@@ -36,7 +36,13 @@ fn main() -> ExitCode {
                 let r = opt(&args, "--report", "docs/validation.md");
                 let fig = opt(&args, "--figure", "docs/validation-kstep.svg");
                 let v = report::validate(&id)?;
-                report::write_file(&r, &report::validation_markdown(&id, &v))?;
+                // The repository's page also gets the selection-bias check (three
+                // times the validation's run time, so not part of `rfr validate`).
+                let sel = report::selection::trim_selection(&id)?;
+                let md = report::validation_markdown(&id, &v)
+                    + "\n"
+                    + &report::selection::trim_selection_markdown(&sel);
+                report::write_file(&r, &md)?;
                 report::write_file(&fig, &report::validation_svg(&v))?;
                 println!("wrote {} and {}", r.display(), fig.display());
             }

@@ -13,6 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 mod markdown;
+pub mod selection;
 mod svg;
 
 pub use markdown::{identification_markdown, validation_markdown};
