@@ -133,3 +133,20 @@ fn identified_velocity_moment_and_drag_matter_out_of_sample() {
     let no_d = get(pooled, names::ABL_NO_D)[tol::K_MAX - 1].vel_rms();
     assert!(no_d > full, "D = 0 gives {no_d} ≤ {full}");
 }
+
+/// Selection-bias check of the trim window, the one free choice of the validation
+/// recipe (`sysid::report::selection::trim_selection`): prints the tables of
+/// docs/validation.md and fails where a goal is missed on a second half judged with the
+/// parameters and window chosen on the first halves of the other flights.
+#[test]
+fn trim_window_sensitivity_and_time_split() {
+    use sysid::report::selection as sel;
+    let Some(id) = common::ident() else { return };
+    let s = sel::trim_selection(id).unwrap();
+    println!("{}", sel::trim_selection_markdown(&s));
+    let missed: Vec<String> = (s.flights.iter().zip(&s.split))
+        .filter(|(_, (_, r))| !sel::goals_met(r))
+        .map(|(n, (w, r))| format!("{n}: window {w}, ratios {r:?}"))
+        .collect();
+    assert!(missed.is_empty(), "second-half goals missed: {missed:?}");
+}

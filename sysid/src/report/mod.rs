@@ -13,6 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 mod markdown;
+pub mod selection;
 mod svg;
 
 pub use markdown::{identification_markdown, validation_markdown};
@@ -235,7 +236,7 @@ pub mod names {
     pub const CONST: &str = "const-vel";
     /// Naive rigid body (thrust-stand kf, no aero terms).
     pub const NAIVE: &str = "naive";
-    /// Identified terms, fitted on the other two flights.
+    /// Identified terms, fitted on the other flights.
     pub const LOO: &str = "identified (LOO)";
     /// LOO terms with the causal torque trim.
     pub const LOO_TRIM: &str = "identified (LOO) + trim";
