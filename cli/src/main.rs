@@ -249,7 +249,35 @@ fn log2csv(a: &Log2CsvArgs) -> Result<()> {
 }
 
 fn plan(a: &PlanArgs) -> Result<()> {
-    let traj = mission::plan::plan_file(&a.file)?;
+    let file = mission::plan::read_file(&a.file)?;
+    let planned = mission::plan::plan_mission(&file)?;
+    let traj = *planned.trajectory;
+    let sol = &planned.solution;
+    let worst = sol.worst.map(|g| format!(" ({g})")).unwrap_or_default();
+    let rows = vec![
+        ("pieces".to_string(), traj.len().to_string()),
+        ("duration".to_string(), format!("{:.3} s", traj.duration())),
+        ("solver".to_string(), planned.solver.to_string()),
+        (
+            "constraints".to_string(),
+            format!(
+                "{} rows ({} equalities)",
+                planned.problem.rows().len(),
+                planned
+                    .problem
+                    .rows()
+                    .iter()
+                    .filter(|r| r.is_equality())
+                    .count()
+            ),
+        ),
+        ("cost ∫‖snap‖² dt".to_string(), format!("{:.6e}", sol.cost)),
+        ("iterations".to_string(), sol.iterations.to_string()),
+        (
+            "max constraint violation".to_string(),
+            format!("{:.1e}{worst}", sol.max_violation),
+        ),
+    ];
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let csv = a.out.join("trajectory.csv");
@@ -261,15 +289,13 @@ fn plan(a: &PlanArgs) -> Result<()> {
         duration: traj.duration(),
     };
     let plots = report::reference_plots(&mission)?;
-    let table = vec![
-        ("pieces".to_string(), traj.len().to_string()),
-        ("duration".to_string(), format!("{:.3} s", traj.duration())),
-    ];
-    report::write_html(&a.out.join("report.html"), "rfr plan", &table, &plots)?;
+    report::write_html(&a.out.join("report.html"), "rfr plan", &rows, &plots)?;
     if a.png {
         report::write_pngs(&a.out, &plots)?;
     }
-    println!("{} pieces, {:.3} s", traj.len(), traj.duration());
+    for (k, v) in &rows {
+        println!("{k:<26} {v}");
+    }
     println!("wrote {} and report.html", csv.display());
     Ok(())
 }

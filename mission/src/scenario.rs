@@ -164,6 +164,7 @@ pub fn gates_plan() -> Result<MissionTrajectory> {
         velocity: v,
         acceleration: None,
         duration: Some(2.0),
+        ..Default::default()
     };
     let mut waypoint = vec![Waypoint {
         duration: None,
@@ -178,6 +179,7 @@ pub fn gates_plan() -> Result<MissionTrajectory> {
         total_time: None,
         continuity: None,
         waypoint,
+        ..Default::default()
     })
 }
 

@@ -67,3 +67,15 @@ pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
 /// track such references within a few cm; 5 cm says the recording is a flight along the
 /// figure-8, not a crash (measured: 1.8 cm, printed by the test).
 pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;
+
+/// Tolerances of the run-time planner (`plan`), each with its reason.
+pub mod plan {
+    /// Requirement: host-planned cost = Clarabel's optimum (1e-12 tolerances), relative.
+    /// The host answer is a polished KKT point, so it is met by orders of magnitude
+    /// whenever polishing finds Clarabel's active set.
+    pub const COST_VS_CLARABEL: f64 = 1e-6;
+    /// Largest constraint violation of a polished answer, in the rows' units (m, m/s,
+    /// m/s², snap-continuity rows carry 840/T⁴ factors): a dense LU on the scaled KKT
+    /// leaves ≈ κ·ε ≈ 1e-10; bound 1e-7, the polish acceptance threshold.
+    pub const VIOLATION: f64 = 1e-7;
+}
