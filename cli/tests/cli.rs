@@ -619,3 +619,94 @@ fn sysid_takes_a_thrust_stand_csv_or_one_flight_log() {
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+/// Bad missions: an unreachable gate, contradictory constraints, non-finite numbers, an
+/// infeasible corridor and more pieces than the Crazyflie holds are each one line on
+/// stderr naming the problem, exit status 2, and no output folder.
+#[test]
+fn bad_missions_are_one_line_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let ends = "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n";
+    let last = "[[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = 1.0\n";
+    let many: String = (0..33)
+        .map(|k| format!("[[waypoint]]\nposition = [{k}.0, 0.0, 1.0]\nduration = 1.0\n"))
+        .collect();
+    let corridor = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/corridor.toml"),
+    )
+    .unwrap()
+    .replace(
+        "velocity_max = [2.0, 2.0, 2.0]",
+        "velocity_max = [1.5, 1.5, 1.5]",
+    );
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "gate outside its box",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 2.0]\nduration = 1.0\n\
+                 gate = {{ rpy_deg = [0.0, 0.0, 90.0], size = [0.2, 0.2] }}\n\
+                 box = {{ lower = [-0.5, -0.5, 0.5], upper = [0.5, 1.5, 1.5] }}\n{last}"
+            ),
+            "gate at waypoint 1 cannot be reached",
+        ),
+        (
+            "gate upside down",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+                 gate = {{ rpy_deg = [120.0, 0.0, 90.0] }}\n{last}"
+            ),
+            "gate at waypoint 1 cannot be reached",
+        ),
+        (
+            "gate tilt against a fixed acceleration",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+                 acceleration = [0.0, 0.0, 0.0]\ngate = {{ rpy_deg = [60.0, 0.0, 90.0] }}\n{last}"
+            ),
+            "contradictory constraints: the gate thrust direction at waypoint 1",
+        ),
+        (
+            "empty box",
+            format!("{ends}{last}box = {{ lower = [0.0, 0.0, 1.0], upper = [-1.0, 1.0, 1.0] }}\n"),
+            "contradictory constraints: the box of segment 0",
+        ),
+        (
+            "NaN position",
+            format!("{ends}[[waypoint]]\nposition = [nan, 1.0, 1.0]\nduration = 1.0\n"),
+            "non-finite",
+        ),
+        (
+            "infinite duration",
+            format!("{ends}[[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = inf\n"),
+            "duration must be finite",
+        ),
+        (
+            "infinite velocity bound",
+            format!("velocity_max = [inf, 1.0, 1.0]\n{ends}{last}"),
+            "velocity_max must be finite",
+        ),
+        (
+            "32 pieces",
+            many,
+            "the mission has 32 pieces; the Crazyflie's trajectory memory holds at most 31",
+        ),
+        ("infeasible corridor", corridor, "infeasible: no trajectory"),
+    ];
+    for (i, (name, text, needle)) in cases.iter().enumerate() {
+        let file = dir.path().join(format!("m{i}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.path().join(format!("out{i}"));
+        let r = rfr(&[
+            "plan",
+            &file.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.starts_with("rfr: error: "), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(!out.exists(), "{name}: wrote {}", out.display());
+    }
+}
