@@ -52,6 +52,20 @@ pub(crate) struct PlanArgs {
     /// Output folder (trajectory.csv, report.html).
     #[arg(long, short, default_value = "out/plan")]
     pub(crate) out: PathBuf,
+    /// Find the shortest uniform time scaling (re-planned) the Crazyflie can fly with
+    /// `--margin` on every motor, the body rate and the tilt, and write that plan.
+    #[arg(long)]
+    pub(crate) feasible: bool,
+    /// Margin the feasibility check requires (fraction of each motor's range, of the
+    /// rate and of the tilt limit).
+    #[arg(long, default_value_t = 0.05)]
+    pub(crate) margin: f64,
+    /// Body-rate limit ‖ω‖ [rad/s].
+    #[arg(long, default_value_t = 20.0)]
+    pub(crate) max_rate: f64,
+    /// Tilt limit [deg].
+    #[arg(long, default_value_t = 75.0)]
+    pub(crate) max_tilt: f64,
 }
 
 #[derive(Args)]

@@ -249,12 +249,33 @@ fn log2csv(a: &Log2CsvArgs) -> Result<()> {
 }
 
 fn plan(a: &PlanArgs) -> Result<()> {
+    use mission::feasibility::{check, default_vehicle, feasible_scale, Limits};
+    let limits = Limits {
+        max_rate: a.max_rate,
+        max_tilt_deg: a.max_tilt,
+        margin: a.margin,
+    };
+    if !(a.margin.is_finite() && (0.0..0.5).contains(&a.margin)) {
+        anyhow::bail!("--margin must lie in [0, 0.5), got {}", a.margin);
+    }
+    if !(a.max_rate.is_finite() && a.max_rate > 0.0 && a.max_tilt.is_finite() && a.max_tilt > 0.0) {
+        anyhow::bail!("--max-rate and --max-tilt must be finite and positive");
+    }
     let file = mission::plan::read_file(&a.file)?;
-    let planned = mission::plan::plan_mission(&file)?;
+    let vehicle = default_vehicle();
+    let (scale, planned, feas) = if a.feasible {
+        mission::plan::validate(&file)?;
+        let d = mission::plan::durations_of(&file)?;
+        feasible_scale(&file, &d, &vehicle, &limits)?
+    } else {
+        let p = mission::plan::plan_mission(&file)?;
+        let c = check(&p.trajectory, &vehicle, &limits);
+        (1.0, p, c)
+    };
     let traj = *planned.trajectory;
     let sol = &planned.solution;
     let worst = sol.worst.map(|g| format!(" ({g})")).unwrap_or_default();
-    let rows = vec![
+    let mut rows = vec![
         ("pieces".to_string(), traj.len().to_string()),
         ("duration".to_string(), format!("{:.3} s", traj.duration())),
         ("solver".to_string(), planned.solver.to_string()),
@@ -277,7 +298,41 @@ fn plan(a: &PlanArgs) -> Result<()> {
             "max constraint violation".to_string(),
             format!("{:.1e}{worst}", sol.max_violation),
         ),
+        (
+            "worst margin".to_string(),
+            format!(
+                "{:.3} ({} at t = {:.3} s, segment {}){}",
+                feas.worst,
+                feas.limiter,
+                feas.t,
+                feas.piece,
+                if feas.flyable(a.margin) {
+                    ""
+                } else {
+                    " — NOT flyable"
+                }
+            ),
+        ),
+        (
+            "motor force min / max".to_string(),
+            format!(
+                "{:.4} / {:.4} N (limit {:.3} N)",
+                feas.min_motor_force,
+                feas.max_motor_force,
+                vehicle.motor_max_force()
+            ),
+        ),
+        (
+            "max body rate / tilt".to_string(),
+            format!("{:.2} rad/s / {:.1}°", feas.max_rate, feas.max_tilt_deg),
+        ),
     ];
+    if a.feasible {
+        rows.push((
+            "time scale".to_string(),
+            format!("×{scale:.4} (shortest flyable with margin {})", a.margin),
+        ));
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let csv = a.out.join("trajectory.csv");

@@ -710,3 +710,54 @@ fn bad_missions_are_one_line_exit_2_and_write_nothing() {
         assert!(!out.exists(), "{name}: wrote {}", out.display());
     }
 }
+
+/// `rfr plan --feasible` on the corridor without its kinematic bounds (the vehicle alone
+/// limits the timing) prints the scale and writes a plan that `rfr fly` follows without
+/// saturating a motor.
+#[test]
+fn feasible_plan_flies_without_motor_saturation() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/corridor.toml"),
+    )
+    .unwrap()
+    .replace("velocity_max = [2.0, 2.0, 2.0]", "")
+    .replace("acceleration_max = [4.0, 4.0, 4.0]", "");
+    let file = dir.path().join("free.toml");
+    std::fs::write(&file, text).unwrap();
+    let plan_dir = dir.path().join("plan");
+    let r = rfr(&[
+        "plan",
+        &file.display().to_string(),
+        "--feasible",
+        "--margin",
+        "0.2",
+        "--out",
+        &plan_dir.display().to_string(),
+    ]);
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let scale_line = out
+        .lines()
+        .find(|l| l.starts_with("time scale"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(scale_line.contains('×'), "{scale_line}");
+    assert!(!out.contains("NOT flyable"), "{out}");
+    let fly_dir = dir.path().join("fly");
+    let f = rfr(&[
+        "fly",
+        "--scenario",
+        &plan_dir.join("trajectory.csv").display().to_string(),
+        "--estimator",
+        "truth",
+        "--out",
+        &fly_dir.display().to_string(),
+    ]);
+    let fo = String::from_utf8_lossy(&f.stdout);
+    assert!(f.status.success(), "{fo}");
+    let sat = fo
+        .lines()
+        .find(|l| l.starts_with("motor saturation"))
+        .unwrap_or_else(|| panic!("{fo}"));
+    assert!(sat.ends_with(" 0.000 s"), "{sat}");
+}

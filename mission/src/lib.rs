@@ -9,7 +9,8 @@
 //! * [`closed_loop`] — the loop of [`flight`] with perfect state and the controller in f32 or
 //!   f64, step by step (the closed-loop tests and figures);
 //! * [`scenario`], [`plan`] — the references a mission flies (built-in scenarios, poly4d
-//!   CSV files, minimum-snap plans from TOML);
+//!   CSV files, minimum-snap plans from TOML); [`feasibility`] — whether the Crazyflie
+//!   can fly a plan (motors, rates, tilt) and the shortest timing it can;
 //! * [`estimator_loop`] — the estimators on simulated sensors of an analytic truth (no
 //!   plant, no controller), scored by RMS errors and NEES;
 //! * [`sweep`] — Monte Carlo over seeds and perturbations;
@@ -26,6 +27,7 @@
 
 pub mod closed_loop;
 pub mod estimator_loop;
+pub mod feasibility;
 pub mod firmware_abi;
 pub mod flight;
 pub mod flight_code;

@@ -11,6 +11,7 @@
 //! samples = 8               # samples per segment of boxes and bounds (default 8)
 //! velocity_max = [2.0, 2.0, 1.0]       # |v| per axis on every segment, m/s
 //! acceleration_max = [6.0, 6.0, 4.0]   # |a| per axis on every segment, m/s²
+//! thrust_max = 12.0                    # ‖a + g e₃‖ on every segment, m/s²
 //! [[waypoint]]
 //! position = [0.0, 0.0, 1.0]
 //! [[waypoint]]                   # a gate: position on its plane within `size`, the
@@ -146,6 +147,10 @@ pub struct PlanFile {
     /// Acceleration bound on every segment \[m/s²\] per axis.
     #[serde(default)]
     pub acceleration_max: Option<[f64; 3]>,
+    /// Collective thrust bound ‖a + g e₃‖ on every segment \[m/s²\] (26 linear rows
+    /// per sample, approximate from outside by ≤ 13 %).
+    #[serde(default)]
+    pub thrust_max: Option<f64>,
     /// Waypoints in order (at least two).
     pub waypoint: Vec<Waypoint>,
 }
@@ -225,7 +230,7 @@ fn finite(name: &str, k: usize, v: &[f64]) -> Result<()> {
 /// Input checks that need no solve: finite numbers, piece count, durations, boxes,
 /// gates inside their segments' boxes and below 90° of tilt.
 #[inline(never)]
-fn validate(f: &PlanFile) -> Result<()> {
+pub fn validate(f: &PlanFile) -> Result<()> {
     let n = f.waypoint.len();
     if n < 2 {
         bail!("a plan needs at least two waypoints, got {n}");
@@ -244,6 +249,11 @@ fn validate(f: &PlanFile) -> Result<()> {
             if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
                 bail!("{name} must be finite and non-negative, got {v:?}");
             }
+        }
+    }
+    if let Some(t) = f.thrust_max {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("thrust_max must be finite and positive, got {t}");
         }
     }
     if let Some(t) = f.total_time {
@@ -345,6 +355,7 @@ fn is_direct(f: &PlanFile) -> bool {
         && f.ends.unwrap_or_default() == Ends::Rest
         && f.velocity_max.is_none()
         && f.acceleration_max.is_none()
+        && f.thrust_max.is_none()
         && f.waypoint.iter().all(|w| {
             w.jerk.is_none()
                 && w.snap.is_none()
@@ -355,8 +366,9 @@ fn is_direct(f: &PlanFile) -> bool {
         })
 }
 
+/// The piece durations of `f` (given, or `total_time` allocated).
 #[inline(never)]
-fn durations_of(f: &PlanFile) -> Result<Vec<f64>> {
+pub fn durations_of(f: &PlanFile) -> Result<Vec<f64>> {
     let n = f.waypoint.len();
     let pts: Vec<Option<Vector3<f64>>> = f.waypoint.iter().map(|w| w.position.map(v3)).collect();
     let given: Vec<f64> = f
@@ -450,6 +462,9 @@ pub fn build_problem(f: &PlanFile, durations: &[f64]) -> Result<HostProblem> {
                 a,
             )
             .map_err(e)?;
+        }
+        if let Some(t) = f.thrust_max {
+            p.thrust_bound(piece, &taus, t, g).map_err(e)?;
         }
     }
     Ok(p)

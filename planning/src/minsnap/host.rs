@@ -89,6 +89,11 @@ pub enum Group {
         /// Knot.
         knot: usize,
     },
+    /// The collective thrust bound of a segment.
+    Thrust {
+        /// Piece.
+        piece: usize,
+    },
 }
 
 impl fmt::Display for Group {
@@ -120,6 +125,7 @@ impl fmt::Display for Group {
             Group::ThrustPositive { knot } => {
                 write!(f, "positive thrust through the gate at waypoint {knot}")
             }
+            Group::Thrust { piece } => write!(f, "thrust bound of segment {piece}"),
         }
     }
 }
@@ -577,6 +583,64 @@ impl HostProblem {
             lower: -g * z[2],
             upper: f64::INFINITY,
         })
+    }
+
+    /// Collective thrust bound ‖a + g e₃‖ ≤ `tmax` \[m/s²\] at the samples `taus` of
+    /// `piece`, as the 26 linear rows d·(a + g e₃) ≤ tmax for the unit vectors d of
+    /// {−1, 0, 1}³ ∖ {0}: a polytope around the ball that reaches at most 1/cos 22.5°… ≈
+    /// 1.13 × `tmax` between the directions, so the bound is approximate from outside
+    /// (the feasibility check of the trajectory is what certifies it).
+    pub fn thrust_bound(
+        &mut self,
+        piece: usize,
+        taus: &[f64],
+        tmax: f64,
+        g: f64,
+    ) -> Result<(), HostError> {
+        if !(tmax.is_finite() && tmax > 0.0 && g.is_finite()) {
+            return Err(input(std::format!(
+                "the thrust bound of segment {piece} must be finite and > 0, got {tmax}"
+            )));
+        }
+        if piece >= self.pieces() {
+            return Err(input(std::format!(
+                "the thrust bound names a missing segment {piece}"
+            )));
+        }
+        for &tau in taus {
+            if !(0.0..=1.0).contains(&tau) {
+                return Err(input(std::format!(
+                    "the thrust bound of segment {piece} has sample time {tau} outside [0, 1]"
+                )));
+            }
+            let w = self.time_row(piece, tau, 2);
+            for dx in -1i32..=1 {
+                for dy in -1i32..=1 {
+                    for dz in -1i32..=1 {
+                        if dx == 0 && dy == 0 && dz == 0 {
+                            continue;
+                        }
+                        let n = f64::from(dx * dx + dy * dy + dz * dz).sqrt();
+                        let d = [f64::from(dx) / n, f64::from(dy) / n, f64::from(dz) / n];
+                        let mut coef = Vec::with_capacity(3 * NCOEF);
+                        for (a, &da) in d.iter().enumerate() {
+                            if da != 0.0 {
+                                for (i, &wi) in w.iter().enumerate() {
+                                    coef.push((self.index(a, piece, i), da * wi));
+                                }
+                            }
+                        }
+                        self.push(HostRow {
+                            group: Group::Thrust { piece },
+                            coef,
+                            lower: f64::NEG_INFINITY,
+                            upper: tmax - g * d[2],
+                        })?;
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// ½xᵀPx = ∫‖snap‖² dt summed over axes.
