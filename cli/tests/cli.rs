@@ -761,3 +761,42 @@ fn feasible_plan_flies_without_motor_saturation() {
         .unwrap_or_else(|| panic!("{fo}"));
     assert!(sat.ends_with(" 0.000 s"), "{sat}");
 }
+
+/// The course with its 60° gate as a thrust direction (examples/course_gate.toml):
+/// `rfr plan --feasible` prints the scale, and `rfr fly` of the result saturates no motor.
+#[test]
+fn course_gate_feasible_flies_without_motor_saturation() {
+    let dir = tempfile::tempdir().unwrap();
+    let example =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/course_gate.toml");
+    let plan_dir = dir.path().join("plan");
+    let r = rfr(&[
+        "plan",
+        &example.display().to_string(),
+        "--feasible",
+        "--out",
+        &plan_dir.display().to_string(),
+    ]);
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("time scale") && l.contains('×')),
+        "{out}"
+    );
+    assert!(!out.contains("NOT flyable"), "{out}");
+    let f = rfr(&[
+        "fly",
+        "--scenario",
+        &plan_dir.join("trajectory.csv").display().to_string(),
+        "--out",
+        &dir.path().join("fly").display().to_string(),
+    ]);
+    let fo = String::from_utf8_lossy(&f.stdout);
+    assert!(f.status.success(), "{fo}");
+    let sat = fo
+        .lines()
+        .find(|l| l.starts_with("motor saturation"))
+        .unwrap_or_else(|| panic!("{fo}"));
+    assert!(sat.ends_with(" 0.000 s"), "{sat}");
+}

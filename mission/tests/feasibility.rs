@@ -46,13 +46,21 @@ fn feasible_scale_is_the_shortest_flyable() {
     assert!((planned.trajectory.duration() - total).abs() < 1e-9);
 }
 
-/// The course's 60° gate as a thrust direction is not flyable by a Crazyflie 2.1 at any
-/// uniform scaling of its degree-7 pieces: the direction pins the acceleration at the
-/// gate to g-sized values whatever the timing (measured: a = [4.25, 0, −7.36] m/s² at
-/// every scale), and a motor needs ≈ 0.16 N (limit 0.12 N) after the gate.
+/// The course's own structure (three 1 s pieces) with its 60° gate as a thrust
+/// direction and no thrust bound is not flyable by a Crazyflie 2.1 at any uniform
+/// scaling: the direction pins the acceleration at the gate to g-sized values whatever
+/// the timing (measured: a = [4.25, 0, −7.36] m/s² at every scale), and a motor needs
+/// ≈ 0.16 N (limit 0.12 N) after the gate. The check and the search say so.
 #[test]
-fn course_gate_at_60_degrees_is_reported_not_flyable() {
-    let f = read_file(&example("course_gate.toml")).unwrap();
+fn course_structure_with_60_degree_gate_is_reported_not_flyable() {
+    let f: PlanFile = toml::from_str(
+        "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n\
+         [[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+         gate = { rpy_deg = [60.0, 0.0, 90.0] }\n\
+         [[waypoint]]\nduration = 1.0\n\
+         [[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = 1.0\n",
+    )
+    .unwrap();
     let v = default_vehicle();
     let p = plan_mission(&f).unwrap();
     let c = check(&p.trajectory, &v, &Limits::default());
@@ -62,4 +70,21 @@ fn course_gate_at_60_degrees_is_reported_not_flyable() {
     let d = durations_of(&f).unwrap();
     let e = feasible_scale(&f, &d, &v, &Limits::default()).unwrap_err();
     assert!(e.to_string().contains("no flyable timing"), "{e}");
+}
+
+/// examples/course_gate.toml (free knots every 0.5 s, thrust ≤ 12 m/s²) comes out
+/// flyable with the default margin, the gate still at 60°.
+#[test]
+fn course_gate_example_is_flyable_with_its_timing() {
+    let f = read_file(&example("course_gate.toml")).unwrap();
+    let d = durations_of(&f).unwrap();
+    let v = default_vehicle();
+    let limits = Limits::default();
+    let (s, planned, c) = feasible_scale(&f, &d, &v, &limits).unwrap();
+    assert!(c.flyable(limits.margin), "{c:?}");
+    let t_gate = (d[0] + d[1]) * s;
+    let st = planned.trajectory.eval(t_gate);
+    let thrust = st.acc + linalg::Vector3::new(0.0, 0.0, mission::plan::gravity());
+    let tilt = (thrust.z() / thrust.norm()).acos().to_degrees();
+    assert!((tilt - 60.0).abs() < 1e-6, "tilt {tilt} at scale {s}");
 }

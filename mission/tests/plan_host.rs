@@ -82,7 +82,9 @@ fn check_against_clarabel(file: &str) {
     let planned = plan_mission(&f).unwrap();
     let (status, x) = clarabel(&planned.problem);
     assert!(
-        matches!(status, SolverStatus::Solved),
+        // AlmostSolved: Clarabel's reduced-accuracy stop at its 1e-12 tolerances (the
+        // planning crate's Clarabel references accept it too).
+        matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
         "{file}: clarabel {status:?}"
     );
     let reference = planned.problem.cost(&x);
