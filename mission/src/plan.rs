@@ -48,6 +48,9 @@ pub const MAX_PIECES: usize = 12;
 pub const MAX_MISSION_PIECES: usize = planning::CF_MAX_PIECES;
 /// Default samples per segment of boxes and bounds.
 pub const DEFAULT_SAMPLES: usize = 8;
+/// Most samples per segment (a sample is up to 26 dense rows; beyond this the file is
+/// more likely a mistake than a corridor).
+pub const MAX_SAMPLES: usize = 256;
 const NV: usize = 8 * MAX_PIECES;
 const M: usize = 160;
 const K: usize = NV + M;
@@ -251,6 +254,9 @@ pub fn validate(f: &PlanFile) -> Result<()> {
             }
         }
     }
+    if f.samples.is_some_and(|n| n > MAX_SAMPLES) {
+        bail!("samples must be at most {MAX_SAMPLES}");
+    }
     if let Some(t) = f.thrust_max {
         if !(t.is_finite() && t > 0.0) {
             bail!("thrust_max must be finite and positive, got {t}");
@@ -305,6 +311,11 @@ pub fn validate(f: &PlanFile) -> Result<()> {
                     b.upper
                 );
             }
+        }
+        if w.samples.is_some_and(|n| n > MAX_SAMPLES)
+            || w.tau.as_ref().is_some_and(|t| t.len() > MAX_SAMPLES)
+        {
+            bail!("waypoint {k}: at most {MAX_SAMPLES} samples per segment");
         }
         if let Some(t) = &w.tau {
             if t.iter().any(|x| !(0.0..=1.0).contains(x)) {
@@ -621,6 +632,25 @@ mod tests {
         assert!(ok);
     }
 
+    /// Free ends: only the given derivatives are fixed (here a velocity at each end);
+    /// positions alone leave the snap cost a free cubic, which is an error.
+    #[test]
+    fn free_ends_fix_only_what_is_given() {
+        let f: PlanFile = toml::from_str(
+            "ends = \"free\"\ntotal_time = 2\n[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n\
+             velocity = [0.0, 0.0, 0.0]\n[[waypoint]]\nposition = [1.0, 0.0, 1.0]\n\
+             velocity = [0.5, 0.0, 0.0]\n",
+        )
+        .unwrap();
+        let t = plan(&f).unwrap();
+        let end = t.eval(2.0);
+        assert!((end.vel - Vector3::new(0.5, 0.0, 0.0)).norm() < 1e-9);
+        assert!(
+            end.acc.norm() > 0.1,
+            "the end acceleration is free, not zero"
+        );
+    }
+
     #[test]
     fn bad_files_are_errors() {
         for text in [
@@ -628,6 +658,8 @@ mod tests {
             "total_time = -1\n[[waypoint]]\nposition = [0,0,1]\n[[waypoint]]\nposition = [1,0,1]\n",
             "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n[[waypoint]]\nposition = [1.0, 0.0, 1.0]\n",
             "continuity = 9\ntotal_time = 2\n[[waypoint]]\nposition = [0,0,1]\n[[waypoint]]\nposition = [1,0,1]\n",
+            "samples = 1000000000\nvelocity_max = [1, 1, 1]\ntotal_time = 2\n[[waypoint]]\nposition = [0,0,1]\n[[waypoint]]\nposition = [1,0,1]\n",
+            "ends = \"free\"\ntotal_time = 2\n[[waypoint]]\nposition = [0,0,1]\n[[waypoint]]\nposition = [1,0,1]\n",
         ] {
             if let Ok(f) = toml::from_str::<PlanFile>(text) {
                 assert!(plan(&f).is_err(), "{text}");
