@@ -676,4 +676,183 @@ fn replay_help_matches_what_replay_does() {
         out.contains("a replay estimates the attitude only"),
         "{out}"
     );
+/// Bad missions: an unreachable gate, contradictory constraints, non-finite numbers, an
+/// infeasible corridor and more pieces than the Crazyflie holds are each one line on
+/// stderr naming the problem, exit status 2, and no output folder.
+#[test]
+fn bad_missions_are_one_line_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let ends = "[[waypoint]]\nposition = [0.0, 0.0, 1.0]\n";
+    let last = "[[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = 1.0\n";
+    let many: String = (0..33)
+        .map(|k| format!("[[waypoint]]\nposition = [{k}.0, 0.0, 1.0]\nduration = 1.0\n"))
+        .collect();
+    let corridor = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/corridor.toml"),
+    )
+    .unwrap()
+    .replace(
+        "velocity_max = [2.0, 2.0, 2.0]",
+        "velocity_max = [1.5, 1.5, 1.5]",
+    );
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "gate outside its box",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 2.0]\nduration = 1.0\n\
+                 gate = {{ rpy_deg = [0.0, 0.0, 90.0], size = [0.2, 0.2] }}\n\
+                 box = {{ lower = [-0.5, -0.5, 0.5], upper = [0.5, 1.5, 1.5] }}\n{last}"
+            ),
+            "gate at waypoint 1 cannot be reached",
+        ),
+        (
+            "gate upside down",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+                 gate = {{ rpy_deg = [120.0, 0.0, 90.0] }}\n{last}"
+            ),
+            "gate at waypoint 1 cannot be reached",
+        ),
+        (
+            "gate tilt against a fixed acceleration",
+            format!(
+                "{ends}[[waypoint]]\nposition = [0.0, 0.5, 1.0]\nduration = 1.0\n\
+                 acceleration = [0.0, 0.0, 0.0]\ngate = {{ rpy_deg = [60.0, 0.0, 90.0] }}\n{last}"
+            ),
+            "contradictory constraints: the gate thrust direction at waypoint 1",
+        ),
+        (
+            "empty box",
+            format!("{ends}{last}box = {{ lower = [0.0, 0.0, 1.0], upper = [-1.0, 1.0, 1.0] }}\n"),
+            "contradictory constraints: the box of segment 0",
+        ),
+        (
+            "NaN position",
+            format!("{ends}[[waypoint]]\nposition = [nan, 1.0, 1.0]\nduration = 1.0\n"),
+            "non-finite",
+        ),
+        (
+            "infinite duration",
+            format!("{ends}[[waypoint]]\nposition = [0.0, 1.0, 1.0]\nduration = inf\n"),
+            "duration must be finite",
+        ),
+        (
+            "infinite velocity bound",
+            format!("velocity_max = [inf, 1.0, 1.0]\n{ends}{last}"),
+            "velocity_max must be finite",
+        ),
+        (
+            "32 pieces",
+            many,
+            "the mission has 32 pieces; the Crazyflie's trajectory memory holds at most 31",
+        ),
+        ("infeasible corridor", corridor, "infeasible: no trajectory"),
+    ];
+    for (i, (name, text, needle)) in cases.iter().enumerate() {
+        let file = dir.path().join(format!("m{i}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.path().join(format!("out{i}"));
+        let r = rfr(&[
+            "plan",
+            &file.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.starts_with("rfr: error: "), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(!out.exists(), "{name}: wrote {}", out.display());
+    }
+}
+
+/// `rfr plan --feasible` on the corridor without its kinematic bounds (the vehicle alone
+/// limits the timing) prints the scale and writes a plan that `rfr fly` follows without
+/// saturating a motor.
+#[test]
+fn feasible_plan_flies_without_motor_saturation() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/corridor.toml"),
+    )
+    .unwrap()
+    .replace("velocity_max = [2.0, 2.0, 2.0]", "")
+    .replace("acceleration_max = [4.0, 4.0, 4.0]", "");
+    let file = dir.path().join("free.toml");
+    std::fs::write(&file, text).unwrap();
+    let plan_dir = dir.path().join("plan");
+    let r = rfr(&[
+        "plan",
+        &file.display().to_string(),
+        "--feasible",
+        "--margin",
+        "0.2",
+        "--out",
+        &plan_dir.display().to_string(),
+    ]);
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let scale_line = out
+        .lines()
+        .find(|l| l.starts_with("time scale"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(scale_line.contains('×'), "{scale_line}");
+    assert!(!out.contains("NOT flyable"), "{out}");
+    let fly_dir = dir.path().join("fly");
+    let f = rfr(&[
+        "fly",
+        "--scenario",
+        &plan_dir.join("trajectory.csv").display().to_string(),
+        "--estimator",
+        "truth",
+        "--out",
+        &fly_dir.display().to_string(),
+    ]);
+    let fo = String::from_utf8_lossy(&f.stdout);
+    assert!(f.status.success(), "{fo}");
+    let sat = fo
+        .lines()
+        .find(|l| l.starts_with("motor saturation"))
+        .unwrap_or_else(|| panic!("{fo}"));
+    assert!(sat.ends_with(" 0.000 s"), "{sat}");
+}
+
+/// The course with its 60° gate as a thrust direction (examples/course_gate.toml):
+/// `rfr plan --feasible` prints the scale, and `rfr fly` of the result saturates no motor.
+#[test]
+fn course_gate_feasible_flies_without_motor_saturation() {
+    let dir = tempfile::tempdir().unwrap();
+    let example =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/course_gate.toml");
+    let plan_dir = dir.path().join("plan");
+    let r = rfr(&[
+        "plan",
+        &example.display().to_string(),
+        "--feasible",
+        "--out",
+        &plan_dir.display().to_string(),
+    ]);
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("time scale") && l.contains('×')),
+        "{out}"
+    );
+    assert!(!out.contains("NOT flyable"), "{out}");
+    let f = rfr(&[
+        "fly",
+        "--scenario",
+        &plan_dir.join("trajectory.csv").display().to_string(),
+        "--out",
+        &dir.path().join("fly").display().to_string(),
+    ]);
+    let fo = String::from_utf8_lossy(&f.stdout);
+    assert!(f.status.success(), "{fo}");
+    let sat = fo
+        .lines()
+        .find(|l| l.starts_with("motor saturation"))
+        .unwrap_or_else(|| panic!("{fo}"));
+    assert!(sat.ends_with(" 0.000 s"), "{sat}");
 }
