@@ -157,6 +157,11 @@ setup_python() {
     "$VENV/bin/python" -m pip freeze --quiet | sed 's/^/  /'
 }
 
+setup_mdbook() {
+    # The course book's builder, pinned in scripts/book.sh, into the project's .tools/.
+    bash scripts/book.sh --install
+}
+
 check_prerequisites() {
     # After setup: every tool a later step runs, each missing one named on one line with
     # what provides it (setup installs them on Debian; elsewhere install them by hand).
@@ -204,11 +209,19 @@ check_clippy() {
 
 check_docs() { RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps; }
 
+check_book() {
+    # The course book (book/): pages, figures made by rfr's commands (the real-log ones
+    # with RFR_DATA), includes by anchor, links, and the exercise checks against the
+    # reference solutions (pass) and the empty stubs (fail).
+    bash scripts/book.sh
+}
+
 check_tests() {
     # `benches` holds only criterion benchmarks (no tests); clippy --all-targets above
     # already proves they compile, so its heavy peers (faer, clarabel, criterion) are not
-    # built a second time here.
-    cargo test --workspace --exclude benches
+    # built a second time here. The exercises' checks fail against their stubs by design;
+    # the book step runs them both ways.
+    cargo test --workspace --exclude benches --exclude rfr-exercises
 }
 
 check_codegen() {
@@ -314,7 +327,7 @@ check_fuzz() {
 }
 
 # -------------------------------------------------------------------------------- main
-STEP_IDS="fmt codegen clippy docs test drift nostd asm target-host qemu bench-target c-abi fw-real fuzz"
+STEP_IDS="fmt codegen clippy docs book test drift nostd asm target-host qemu bench-target c-abi fw-real fuzz"
 for a in "${ONLY[@]}"; do
     [[ " $STEP_IDS " == *" $a "* ]] || { echo "test.sh: unknown step '$a' (steps: $STEP_IDS)" >&2; exit 2; }
 done
@@ -325,6 +338,7 @@ if [ "${RFR_SKIP_SETUP:-0}" != 1 ]; then
     step setup "setup: Debian packages" setup_debian_packages
     step setup "setup: Rust toolchain" setup_rust
     step setup "setup: Python venv" setup_python
+    step setup "setup: mdbook (pinned, .tools/)" setup_mdbook
 fi
 step data "prerequisites" check_prerequisites
 step data "RFR_DATA" report_data
@@ -335,6 +349,7 @@ step fmt "cargo fmt --check" check_fmt
 step codegen "codegen --check (+ back-ends)" check_codegen
 step clippy "cargo clippy -D warnings" check_clippy
 step docs "cargo doc -D warnings" check_docs
+step book "course book (mdbook, figures, links, exercises)" check_book
 step test "cargo test --workspace --exclude benches" check_tests
 step drift "generated artefacts current (goldens, recording, header, orphans)" check_drift
 step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std

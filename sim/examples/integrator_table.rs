@@ -2,7 +2,8 @@
 //! the 3D model. Writes `docs/integrators.md` (table) and `docs/integrators.svg`
 //! (error vs step and error vs runtime).
 //!
-//! Run: `cargo run -p sim --release --example integrator_table --features std`
+//! Run: `cargo run -p sim --release --example integrator_table --features std [-- <folder>]`
+//! (default folder: `docs/`).
 //!
 //! Scenario: the logging Crazyflie with every term on (first-order motors τ = 30 ms,
 //! drag, velocity moment, torque offset), tilted, translating and spinning (|ω| ≈ 2.3
@@ -93,9 +94,15 @@ fn main() {
             });
         }
     }
-    let docs = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("docs");
+    // An optional folder argument writes elsewhere (the course book's build figures).
+    let docs = std::env::args_os()
+        .nth(1)
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("docs")
+        });
     std::fs::create_dir_all(&docs).unwrap();
     std::fs::write(docs.join("integrators.md"), markdown(&rows, ref_err)).unwrap();
     std::fs::write(docs.join("integrators.svg"), svg(&rows)).unwrap();
