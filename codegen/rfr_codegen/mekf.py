@@ -183,6 +183,7 @@ def reset_function() -> Function:
 
 
 # Measurements ----------------------------------------------------------------------------
+# ANCHOR: sympy_measurement
 def measurement(name: str, doc: str, h: sp.Expr, extra_in: dict, extra_sig: str) -> Function:
     hx = sp.Matrix([h]).jacobian(X_)
     h0 = h.subs(ZERO3)
@@ -196,6 +197,7 @@ def measurement(name: str, doc: str, h: sp.Expr, extra_in: dict, extra_sig: str)
         outputs=outs,
         returns="T",
     )
+# ANCHOR_END: sympy_measurement
 
 
 def tof_function() -> Function:
@@ -208,6 +210,7 @@ def tof_function() -> Function:
     )
 
 
+# ANCHOR: sympy_flow
 def flow_functions() -> list[Function]:
     z = sp.Symbol("zc", positive=True)
     k = DT * N_PIX / THETA_PIX
@@ -223,6 +226,7 @@ def flow_functions() -> list[Function]:
     for fn, h in ((fx, hx), (fy, hy)):
         fn.outputs[2] = ("jac[2]", sp.simplify(sp.diff(h, z).subs(ZERO3)))
     return [fx, fy]
+# ANCHOR_END: sympy_flow
 
 
 def position_functions() -> list[Function]:

@@ -67,6 +67,7 @@ impl<T: Real> LeeGains<T> {
         }
     }
 
+    // ANCHOR: gains_tuned
     /// The gains rfr's closed-loop tests use (docs/control.md gives the reasons): kp 16,
     /// kd 8 (ωn 4 rad/s, ζ 1), ki 10 with a 0.15 m·s clamp, k_R 0.012, k_Ω 0.0011
     /// (yaw 0.0016), k_I 0.01. Tuned in simulation with perfect state only.
@@ -84,6 +85,7 @@ impl<T: Real> LeeGains<T> {
             i_att_limit: v3(0.05, 0.05, 0.05),
         }
     }
+    // ANCHOR_END: gains_tuned
 }
 
 /// Rigid-body parameters the controller assumes (its model, not necessarily the truth).

@@ -261,6 +261,7 @@ impl<T: Real> LeeController<T> {
             }
         };
         let ge3 = Vector3::new(T::ZERO, T::ZERO, p.gravity);
+        // ANCHOR: lee_force
         // Desired mass-normalised force (Lee 2010 Eq. (15) with z up, plus −kᵢ∫eₓ).
         let mut a_cmd =
             -cmul(&g.kp, &ex) - cmul(&g.kd, &ev) - cmul(&g.ki, &i_pos) + rf.acceleration + ge3;
@@ -276,6 +277,7 @@ impl<T: Real> LeeController<T> {
             .try_normalize()
             .unwrap_or(Vector3::new(T::ZERO, T::ZERO, T::ONE));
         let thrust = p.mass * a_cmd.dot(&r.col(2));
+        // ANCHOR_END: lee_force
 
         let sc_yaw = sin_cos_outlined(rf.yaw);
         let (sy, cy) = sc_yaw;
@@ -326,6 +328,7 @@ impl<T: Real> LeeController<T> {
         Ok((thrust, rd, wd, dwd, i_pos))
     }
 
+    // ANCHOR: lee_attitude
     /// Attitude loop (Lee 2010 Eq. (16), plus the clamped integral of e_R).
     fn attitude_loop(
         &self,
@@ -357,6 +360,7 @@ impl<T: Real> LeeController<T> {
         };
         (tau, i_att, diag)
     }
+    // ANCHOR_END: lee_attitude
 }
 
 impl<T: Real> Default for LeeController<T> {
@@ -365,6 +369,7 @@ impl<T: Real> Default for LeeController<T> {
     }
 }
 
+// ANCHOR: thrust_limit
 /// Limits the mass-normalised force: vertical component in `[a_min_z, a_max]`, tilt
 /// from vertical at most `atan(tan_tilt)`, norm at most `a_max` — the vertical part
 /// first, the horizontal part shrunk to fit (altitude before horizontal position, the
@@ -377,6 +382,7 @@ fn limit_thrust_acc<T: Real>(a: &Vector3<T>, a_max: T, a_min_z: T, tan_tilt: T) 
     let k = if hn > h_max { h_max / hn } else { T::ONE };
     Vector3::new(a[0] * k, a[1] * k, az)
 }
+// ANCHOR_END: thrust_limit
 
 /// The attitude setpoint that makes the attitude loop hold `yaw` level with `thrust`.
 pub fn level_attitude<T: Real>(yaw: T, thrust: T) -> AttitudeSetpoint<T> {

@@ -95,6 +95,7 @@ impl<T: Real> Mixer<T> {
         .wrench(f)
     }
 
+    // ANCHOR: distribute
     /// Thrust (N) and torque (N·m) → motor forces and PWM. `battery_voltage` (V), if
     /// given and ≥ [`MIN_COMPENSATION_VOLTAGE`], turns on battery compensation.
     /// Non-finite inputs give all motors off (`saturated` set): never NaN to motors.
@@ -166,6 +167,7 @@ impl<T: Real> Mixer<T> {
         }
         out
     }
+    // ANCHOR_END: distribute
 }
 
 /// Largest λ ∈ [0, 1] such that `rp + λ·yw` has no motor below 0 (where `rp` has none)

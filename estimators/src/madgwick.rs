@@ -41,6 +41,7 @@ impl<T: Real> Madgwick<T> {
     pub fn attitude(&self) -> Quaternion<T> {
         self.q
     }
+    // ANCHOR: madgwick_update
     /// One step with gyro (rad/s) and accelerometer (direction used) over `dt`. A zero
     /// accelerometer skips the correction; non-finite input or a bad `dt` is refused.
     pub fn update(
@@ -105,6 +106,7 @@ impl<T: Real> Madgwick<T> {
         }
         Ok(())
     }
+    // ANCHOR_END: madgwick_update
 }
 
 #[cfg(test)]

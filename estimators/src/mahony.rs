@@ -54,6 +54,7 @@ impl<T: Real> Mahony<T> {
     pub fn integral(&self) -> Vector3<T> {
         self.integral
     }
+    // ANCHOR: mahony_update
     /// One step with gyro (rad/s) and accelerometer (any unit, direction used) over `dt`.
     /// A zero accelerometer vector skips the correction (free fall); non-finite input or
     /// a bad `dt` is refused and leaves the state unchanged.
@@ -128,6 +129,7 @@ impl<T: Real> Mahony<T> {
         self.integral = integral;
         Ok(())
     }
+    // ANCHOR_END: mahony_update
 }
 
 #[cfg(test)]

@@ -163,6 +163,7 @@ pub struct RfrState {
     pub acc: RfrVec3,
 }
 
+// ANCHOR: rfr_control
 /// `control_t` (20 B), force/torque view of its 16-byte union.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -174,6 +175,7 @@ pub struct RfrControl {
     /// `control_mode_t`: 0 legacy, 1 force/torque, 2 force.
     pub control_mode: u8,
 }
+// ANCHOR_END: rfr_control
 
 /// `controlModeForceTorque`.
 pub const CONTROL_MODE_FORCE_TORQUE: u8 = 1;

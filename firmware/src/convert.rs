@@ -123,6 +123,7 @@ pub fn quat_to_abi(q: &Quaternion<f32>) -> RfrQuaternion {
     }
 }
 
+// ANCHOR: legacy_euler
 /// Attitude → `state_t.attitude` (deg) with the legacy inverted pitch.
 pub fn legacy_euler_deg(q: &Quaternion<f32>, timestamp: u32) -> RfrAttitude {
     let (r, p, y) = q.to_euler();
@@ -133,6 +134,7 @@ pub fn legacy_euler_deg(q: &Quaternion<f32>, timestamp: u32) -> RfrAttitude {
         yaw: deg(y),
     }
 }
+// ANCHOR_END: legacy_euler
 
 /// Legacy attitude setpoint (deg, inverted pitch) → attitude quaternion (angles through
 /// [`angle_rad`]: a NaN quaternion, refused by the controller, for absurd ones).
@@ -145,6 +147,7 @@ pub fn rate_from_legacy_deg_s(a: &RfrAttitude) -> Vector3<f32> {
     Vector3::new(rad(a.roll), -rad(a.pitch), rad(a.yaw))
 }
 
+// ANCHOR: acc_world_g
 /// Body specific force (m/s²) → `state_t.acc`: world frame, in G, gravity removed
 /// (`R a / g − e₃`; zero at rest).
 pub fn acc_world_g(r: &Matrix3<f32>, specific_force: &Vector3<f32>) -> Vector3<f32> {
@@ -152,6 +155,7 @@ pub fn acc_world_g(r: &Matrix3<f32>, specific_force: &Vector3<f32>) -> Vector3<f
     let a = *r * *specific_force;
     Vector3::new(a[0] / g, a[1] / g, a[2] / g - 1.0)
 }
+// ANCHOR_END: acc_world_g
 
 /// Legacy `setpoint_t.thrust` (0..65535 ≙ four motors at `THRUST_MAX`) → N.
 #[inline]

@@ -19,6 +19,7 @@ pub extern "C" fn rfr_controller_test() -> bool {
     app::controller_test()
 }
 
+// ANCHOR: ffi_controller_step
 /// One 1 kHz stabilizer tick of the controller (`controllerOutOfTree`): runs the Lee
 /// controller on even ticks (500 Hz) and writes the last command, force/torque mode.
 ///
@@ -45,6 +46,7 @@ pub unsafe extern "C" fn rfr_controller_step(
         _ => app::controller_missing_input(control),
     }
 }
+// ANCHOR_END: ffi_controller_step
 
 /// Initialises the estimator (`estimatorOutOfTreeInit`).
 #[no_mangle]

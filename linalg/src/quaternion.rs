@@ -68,6 +68,7 @@ impl<T: Real> Quaternion<T> {
             None => Self::identity(),
         }
     }
+    // ANCHOR: quat_exp_log
     /// Exponential map from a rotation vector `φ` (axis · angle) to a unit quaternion:
     /// `(cos(θ/2), sin(θ/2) φ/θ)`, with the Taylor series near θ = 0.
     pub fn exp(phi: &Vector3<T>) -> Self {
@@ -98,6 +99,7 @@ impl<T: Real> Quaternion<T> {
         let t = T::TWO * s.atan2(q.w);
         v * (t / s)
     }
+    // ANCHOR_END: quat_exp_log
     /// Squared norm.
     #[inline]
     pub fn norm_squared(&self) -> T {

@@ -6,6 +6,7 @@
 
 use crate::{Matrix3, Real, Vector3};
 
+// ANCHOR: so3_hat_vee
 /// `[v]×`: the skew-symmetric matrix with `hat(v) · w = v × w`.
 #[inline]
 pub fn hat<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
@@ -25,6 +26,7 @@ pub fn vee<T: Real>(m: &Matrix3<T>) -> Vector3<T> {
         (d[1][0] - d[0][1]) * T::HALF,
     )
 }
+// ANCHOR_END: so3_hat_vee
 
 /// Threshold on θ² below which the series forms are used (≈ √ε in θ).
 #[inline]
@@ -32,6 +34,7 @@ fn small_angle_sq<T: Real>() -> T {
     T::EPSILON.sqrt()
 }
 
+// ANCHOR: so3_exp
 /// Rotation matrix `exp([φ]×)` of the rotation vector `φ` (axis · angle, radians).
 pub fn exp<T: Real>(phi: &Vector3<T>) -> Matrix3<T> {
     let t2 = phi.norm_squared();
@@ -49,7 +52,9 @@ pub fn exp<T: Real>(phi: &Vector3<T>) -> Matrix3<T> {
     let k = hat(phi);
     Matrix3::identity() + k * a + (k * k) * b
 }
+// ANCHOR_END: so3_exp
 
+// ANCHOR: so3_log
 /// Rotation vector `φ` with `exp([φ]×) = R`, angle in `[0, π]`.
 ///
 /// Assumes `R` is a rotation (orthonormal, det 1); rounding that pushes the trace
@@ -90,6 +95,7 @@ pub fn log<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     }
     a.normalize() * t
 }
+// ANCHOR_END: so3_log
 
 /// Projects a nearly orthonormal matrix back onto SO(3) by one Gram–Schmidt pass on its
 /// columns (x, then y, z = x × y). Used after integrating rotation matrices.

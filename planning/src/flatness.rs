@@ -315,6 +315,7 @@ fn cols<T: Real>(x: &Vector3<T>, y: &Vector3<T>, z: &Vector3<T>) -> Matrix3<T> {
     Matrix3::from_rows([[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]])
 }
 
+// ANCHOR: flat_state
 /// The flatness map (module docs). Allocation-free, no panics; ≈ 250 flops, one
 /// `sin_cos`, two square roots and two divisions.
 pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatState<T> {
@@ -406,6 +407,7 @@ pub fn flat_state<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatSta
         flags,
     }
 }
+// ANCHOR_END: flat_state
 
 #[cold]
 fn invalid<T: Real>(vehicle: &Vehicle<T>, out: &FlatOutput<T>) -> FlatState<T> {

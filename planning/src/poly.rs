@@ -55,6 +55,7 @@ impl<T: Real, const N: usize> Polynomial<T, N> {
         acc
     }
 
+    // ANCHOR: poly_eval_derivatives
     /// `[p(t), p′(t), …, p⁽ᴷ⁻¹⁾(t)]`: the value and the first `K − 1` derivatives.
     ///
     /// Extended Horner: after the loop `b[k] = p⁽ᵏ⁾(t) / k!`; the factorials are applied
@@ -78,6 +79,7 @@ impl<T: Real, const N: usize> Polynomial<T, N> {
         }
         b
     }
+    // ANCHOR_END: poly_eval_derivatives
 
     /// The derivative `p′`, kept at `N` coefficients (the top one becomes 0).
     pub fn derivative(&self) -> Self {

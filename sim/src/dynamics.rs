@@ -68,6 +68,7 @@ pub trait OdeState<T: Real>: Copy {
     fn is_finite(&self) -> bool;
 }
 
+// ANCHOR: dynamics_trait
 /// A continuous-time model `ẋ = f(x, u)`.
 pub trait Dynamics<T: Real> {
     /// State type.
@@ -83,6 +84,7 @@ pub trait Dynamics<T: Real> {
         x
     }
 }
+// ANCHOR_END: dynamics_trait
 
 /// Integration method; see the [module docs](self).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -199,6 +201,7 @@ pub fn step_raw<T: Real, D: Dynamics<T>>(
             let k1 = model.derivative(x, u);
             x.retract(&k1, h)
         }
+        // ANCHOR: rk4
         Integrator::Rk4 => {
             let k1 = model.derivative(x, u);
             let k2 = model.derivative(&x.add_scaled(&k1, h2), u);
@@ -209,6 +212,7 @@ pub fn step_raw<T: Real, D: Dynamics<T>>(
                 .add_scaled(&k3, T::TWO)
                 .add_scaled(&k4, T::ONE);
             x.add_scaled(&k, h * sixth)
+            // ANCHOR_END: rk4
         }
         Integrator::ExpRk4 => {
             // RKMK4: stages in local coordinates θ around x (Munthe-Kaas 1998).

@@ -320,6 +320,7 @@ impl<T: Real> Dynamics<T> for Quadrotor<T> {
     type State = QuadrotorState<T>;
     type Action = MotorInput<T>;
 
+    // ANCHOR: quadrotor_derivative
     #[inline]
     fn derivative(&self, x: &QuadrotorState<T>, u: &MotorInput<T>) -> QuadrotorDeriv<T> {
         let (rpm, cmd) = self.effective_rpm(x, u);
@@ -358,6 +359,7 @@ impl<T: Real> Dynamics<T> for Quadrotor<T> {
             motor_rate,
         }
     }
+    // ANCHOR_END: quadrotor_derivative
 
     #[inline]
     fn after_step(&self, mut x: QuadrotorState<T>, u: &MotorInput<T>) -> QuadrotorState<T> {

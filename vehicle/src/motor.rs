@@ -16,6 +16,7 @@ pub const VMOTOR2THRUST: [f64; 4] = [-0.024765, 0.065238, -0.026793, 0.0067768];
 /// does (a reading this low means a broken measurement, not a flat battery).
 pub const MIN_COMPENSATION_VOLTAGE: f64 = 2.0;
 
+// ANCHOR: motor_maps
 /// Thrust of one rotor \[N\] at `rpm` \[rpm\] with thrust coefficient `kf` \[N/rpm²\]:
 /// `kf·rpm²` (no clamping).
 #[inline]
@@ -28,6 +29,7 @@ pub fn thrust_from_rpm<T: Real>(kf: T, rpm: T) -> T {
 pub fn rpm_from_thrust<T: Real>(kf: T, force: T) -> T {
     (force / kf).sqrt()
 }
+// ANCHOR_END: motor_maps
 
 /// Duty cycle (0..1) that makes a motor produce `force` \[N\] at supply voltage `vbat`
 /// \[V\]: solves thrust(V) = force on the firmware's cubic (strictly increasing: its

@@ -2,6 +2,7 @@
 
 use super::*;
 
+// ANCHOR: joseph_full_rows
 /// The Joseph update of `fuse`, `P ← P − (k wᵀ + w kᵀ)`, over full rows, the diagonal
 /// then bounded to `[lo, hi]`; returns whether every entry was within `±hi` before
 /// (false for NaN). Needs a symmetric `p`; keeps it exactly symmetric. Tiny entries are
@@ -26,6 +27,7 @@ pub(super) fn joseph_full_rows<T: Real>(
     }
     in_bounds
 }
+// ANCHOR_END: joseph_full_rows
 
 /// Runs `$body` once for each `($i, $j)` of the strict upper triangle of a 9×9 matrix,
 /// with `$i`, `$j` constants: straight-line code with fixed offsets (LLVM does not

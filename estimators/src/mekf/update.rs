@@ -335,6 +335,7 @@ impl<T: Real> Mekf<T> {
         h[6] * self.x[6] + h[7] * self.x[7] + h[8] * self.x[8]
     }
 
+    // ANCHOR: mekf_fuse
     /// Scalar Joseph-form update with measurement row `h`, innovation `y`, variance `r`.
     pub(super) fn fuse(&mut self, h: &[T; 9], y: T, r: T) -> UpdateOutcome {
         if !y.is_finite() {
@@ -416,6 +417,7 @@ impl<T: Real> Mekf<T> {
         bump(&mut self.stats.fused);
         UpdateOutcome::Fused
     }
+    // ANCHOR_END: mekf_fuse
 
     /// The attitude reset, once per estimator cycle after its measurement updates (the
     /// firmware's `kalmanCoreFinalize`): moves the attitude error δ that the updates

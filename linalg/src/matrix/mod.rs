@@ -15,12 +15,14 @@ mod tests;
 
 use crate::Real;
 
+// ANCHOR: matrix_type
 /// An `R`×`C` matrix stored row-major.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matrix<T, const R: usize, const C: usize> {
     /// Rows of the matrix: `data[i][j]` is row `i`, column `j`.
     pub data: [[T; C]; R],
 }
+// ANCHOR_END: matrix_type
 
 /// A column vector of `N` entries.
 pub type Vector<T, const N: usize> = Matrix<T, N, 1>;

@@ -86,6 +86,7 @@ pub fn derivative_row<T: Real>(tau: T, r: usize) -> [T; NCOEF] {
     w
 }
 
+// ANCHOR: snap_hessian
 /// ∫₀¹ (d⁴p/dτ⁴)² dτ = bᵀ H b for the control points `b` of one piece (closed form):
 /// H = (7!/3!)² Δ₄ᵀ G₃ Δ₄ with Δ₄ the 4th forward-difference operator and G₃ the degree-3
 /// Bernstein Gram matrix, G₃\[k\]\[l\] = C(3,k) C(3,l) / (7 · C(6,k+l)) (Farouki & Rajan 1988).
@@ -115,6 +116,7 @@ pub fn snap_hessian_unit<T: Real>() -> [[T; NCOEF]; NCOEF] {
     }
     h
 }
+// ANCHOR_END: snap_hessian
 
 /// Monomial coefficients in local time t ∈ [0, T] (ascending powers, the `poly4d`
 /// layout) of the Bernstein form with control points `b` on a piece of duration `dur`.

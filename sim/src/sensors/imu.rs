@@ -127,6 +127,7 @@ impl<T: Real> Imu<T> {
     pub fn accel_bias(&self) -> Vector3<T> {
         self.accel_bias
     }
+    // ANCHOR: imu_sample
     /// A sample from the true specific force and body rate (e.g.
     /// [`crate::Quadrotor::specific_force`] and `state.omega`); advances the biases by
     /// one period. Ignores the schedule.
@@ -137,6 +138,7 @@ impl<T: Real> Imu<T> {
         self.accel_bias += self.rng.gaussian3(self.accel_walk);
         ImuSample { gyro, accel }
     }
+    // ANCHOR_END: imu_sample
     /// [`Self::sample`] if one is due at time `t`, else `None`.
     pub fn poll(
         &mut self,
