@@ -12,7 +12,8 @@
 # existing file and anchor (scripts/book_check.py); mdbook builds the pages (any warning
 # fails) and the figures are copied to book/build/figures; every relative link, figure
 # and #anchor in the HTML resolves; every exercise check passes against rfr's reference
-# solutions and fails against the empty stubs. Offline once mdbook is installed.
+# solutions and fails against the empty stubs (the sympy one with the codegen venv).
+# Offline once mdbook is installed.
 set -euo pipefail
 
 # The one pin of mdbook (registry crate; no serve/watch features: the book is opened
@@ -68,7 +69,7 @@ mkdir -p "$FIG"
 svg() { $PY scripts/book_check.py svg "$@"; }
 
 "$rfr" fly -o "$tmp/fly" >"$tmp/fly.txt"
-cp "$tmp/fly.txt" "$GEN/fly-summary.txt"
+grep -v "^wrote " "$tmp/fly.txt" >"$GEN/fly-summary.txt"
 svg "$tmp/fly/report.html" "$FIG" fly- position_x position_z attitude_roll errors motors path3d
 "$rfr" fly --estimator truth --scenario step -o "$tmp/step" >/dev/null
 svg "$tmp/step/report.html" "$FIG" step- position_x attitude_pitch motors
@@ -86,9 +87,9 @@ need_data() { # need_data <out.svg> <what>
     $PY scripts/book_check.py placeholder "$FIG/$1" "$2 — set RFR_DATA and rebuild (bash scripts/book.sh)"
 }
 if [ -n "$data" ]; then
-    "$rfr" replay "$data/crazyflie/mekf/fr00" -o "$tmp/fr00" >"$GEN/fr00-summary.txt"
+    "$rfr" replay "$data/crazyflie/mekf/fr00" -o "$tmp/fr00" | grep -v "^wrote " >"$GEN/fr00-summary.txt"
     svg "$tmp/fr00/report.html" "$FIG" fr00- position_x position_z attitude_roll position_error
-    "$rfr" replay "$data/crazyflie/flights/jana00" --estimator madgwick -o "$tmp/jana00" >"$GEN/jana00-summary.txt"
+    "$rfr" replay "$data/crazyflie/flights/jana00" --estimator madgwick -o "$tmp/jana00" | grep -v "^wrote " >"$GEN/jana00-summary.txt"
     svg "$tmp/jana00/report.html" "$FIG" jana00- attitude_roll attitude_error
     "$rfr" validate "$data/crazyflie/flights" -o "$tmp/val" >/dev/null
     cp "$tmp/val/validation-kstep.svg" "$FIG/validation-kstep.svg"
@@ -137,4 +138,19 @@ if [ "$rc" -eq 0 ]; then
     exit 1
 fi
 $PY scripts/book_check.py stubs "$tmp/stubs.log"
+
+echo "-- sympy exercise (project venv): reference must pass, stub must fail"
+venv_py="$root/.venv/bin/python"
+[ -x "$venv_py" ] || { echo "book.sh: no $venv_py — run scripts/test.sh's setup (the codegen venv)" >&2; exit 1; }
+"$venv_py" book/exercises/py/check_flow_jacobian.py --reference
+set +e
+"$venv_py" book/exercises/py/check_flow_jacobian.py >"$tmp/py-stub.log" 2>&1
+rc=$?
+set -e
+if [ "$rc" -ne 1 ] || ! grep -q '^check failed: ' "$tmp/py-stub.log"; then
+    cat "$tmp/py-stub.log" >&2
+    echo "book.sh: the sympy exercise's check did not fail cleanly against its stub (exit $rc)" >&2
+    exit 1
+fi
+echo "book: the sympy exercise's check fails against its stub, as it must"
 echo "book: built and checked $OUT/index.html"
