@@ -3,7 +3,7 @@
 //! Each exercise is a function in [`answers`] that starts as a stub (`todo!()`); the
 //! student fills it in and runs its check, e.g. `cargo test -p rfr-exercises --test
 //! math`. The checks call [`solution`], which is [`answers`] by default and
-//! [`reference`] — thin wrappers around rfr's own code — with the `reference` feature.
+//! [`reference`](mod@reference) — thin wrappers around rfr's own code — with the `reference` feature.
 //! The checks compare with rfr's code and with properties that hold whatever the
 //! implementation (unit norm, convergence order, zero error at the setpoint), within
 //! [`tolerances`].
