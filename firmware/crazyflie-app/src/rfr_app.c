@@ -102,7 +102,7 @@ void controllerOutOfTreeInit(void) { rfr_controller_init(); }
 
 bool controllerOutOfTreeTest(void) { return rfr_controller_test(); }
 
-// ANCHOR: app_hooks
+/* ANCHOR: app_hooks */
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,
                          const sensorData_t *sensors, const state_t *state,
                          const uint32_t stabilizerStep) {
@@ -113,7 +113,7 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,
                       (const RfrSensorData *)sensors, (const RfrState *)state,
                       stabilizerStep);
 }
-// ANCHOR_END: app_hooks
+/* ANCHOR_END: app_hooks */
 
 void estimatorOutOfTreeInit(void) { rfr_estimator_init(); }
 
