@@ -7,7 +7,8 @@
 # Works on a fresh Debian machine that has only rustup and Python 3 (run as root, or with
 # sudo available): it first installs what is missing — Debian packages (QEMU, the Arm GNU
 # toolchain for objdump, a host C linker, python3-venv, cmake), the thumbv7em-none-eabihf
-# target, rustfmt and clippy, and the pinned codegen venv in .venv — skipping each part
+# target, rustfmt and clippy, the pinned codegen venv in .venv and the pinned mdbook in
+# .tools (the course book's builder) — skipping each part
 # that is already in place, so repeated runs go straight to the checks. Then it runs every
 # check below and stops at the first failure with the step's name.
 #
@@ -350,7 +351,7 @@ step codegen "codegen --check (+ back-ends)" check_codegen
 step clippy "cargo clippy -D warnings" check_clippy
 step docs "cargo doc -D warnings" check_docs
 step book "course book (mdbook, figures, links, exercises)" check_book
-step test "cargo test --workspace --exclude benches" check_tests
+step test "cargo test --workspace (not benches, exercises)" check_tests
 step drift "generated artefacts current (goldens, recording, header, orphans)" check_drift
 step nostd "no_std build ($EMBEDDED_TARGET)" check_no_std
 step asm "target asm (vsqrt/vfma)" check_target_asm
