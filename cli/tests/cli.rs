@@ -676,6 +676,8 @@ fn replay_help_matches_what_replay_does() {
         out.contains("a replay estimates the attitude only"),
         "{out}"
     );
+}
+
 /// Bad missions: an unreachable gate, contradictory constraints, non-finite numbers, an
 /// infeasible corridor and more pieces than the Crazyflie holds are each one line on
 /// stderr naming the problem, exit status 2, and no output folder.

@@ -15,13 +15,15 @@ pub struct Damage {
     pub error: LogError,
 }
 
-/// `damaged at byte N (why); read the M records before it`: the one wording of every
-/// warning about a log read up to its damage (callers put the file name in front).
+/// `damaged at byte N (the record there: why); read the M records before it`: the one
+/// wording of every warning about a log read up to its damage (callers put the file name
+/// in front). N is where the unreadable record starts; the error inside the brackets
+/// names the byte of the field that failed, which may lie further in.
 impl std::fmt::Display for Damage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "damaged at byte {} ({}); read the {} records before it",
+            "damaged at byte {} (the record there: {}); read the {} records before it",
             self.offset, self.error, self.records_read
         )
     }
