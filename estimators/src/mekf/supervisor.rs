@@ -8,16 +8,19 @@ impl<T: Real> Mekf<T> {
     /// bound pass at the end of every prediction leaves it finite (NaN → `cov_max`,
     /// clamped to ±`cov_max`, which the config check requires finite).
     pub(super) fn state_within_bounds(&self) -> bool {
-        let active = |b: T| b > T::ZERO && b.is_finite();
+        // An inactive bound becomes `MAX`: `|x| ≤ bound` is then the finiteness test,
+        // and with a finite bound it fails for NaN and ±∞ too, so one comparison per
+        // position and velocity component covers both.
+        let limit = |b: T| if b > T::ZERO && b.is_finite() { b } else { T::MAX };
         let (bp, bv) = (
-            self.config.supervisor_max_position,
-            self.config.supervisor_max_velocity,
+            limit(self.config.supervisor_max_position),
+            limit(self.config.supervisor_max_velocity),
         );
-        let mut ok = self.x.is_finite() && self.q.is_finite();
+        let mut ok = self.q.is_finite();
         for i in 0..3 {
-            // A NaN component fails `<=` (and `is_finite` above).
-            ok &= !active(bp) || self.x[i].abs() <= bp;
-            ok &= !active(bv) || self.x[3 + i].abs() <= bv;
+            ok &= self.x[i].abs() <= bp;
+            ok &= self.x[3 + i].abs() <= bv;
+            ok &= self.x[6 + i].is_finite();
         }
         ok
     }
