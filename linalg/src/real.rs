@@ -149,6 +149,9 @@ pub trait Real:
     /// integer comparison of the bit patterns with the sign shifted out, where the float
     /// form costs an abs, a compare, a flag transfer and a float move.
     fn flush_below(self, tiny: Self) -> Self;
+    /// The test of [`Self::flush_below`] alone: `|self| < tiny` (false for NaN), for
+    /// `tiny ≥ +0` and not NaN; true exactly where `flush_below` replaces `self` by `+0`.
+    fn below(self, tiny: Self) -> bool;
 
     /// The smaller of two values; if one is NaN the other is returned.
     #[inline]
@@ -320,6 +323,10 @@ macro_rules! impl_real {
             #[inline(always)]
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
+            }
+            #[inline(always)]
+            fn below(self, tiny: Self) -> bool {
+                (tiny.to_bits() << 1) > (self.to_bits() << 1)
             }
             #[inline(always)]
             fn flush_below(self, tiny: Self) -> Self {
@@ -563,7 +570,8 @@ mod tests {
     }
 
     /// `flush_below` agrees bit for bit with `if x.abs() < tiny { +0 } else { x }` on
-    /// the special values, values next to the thresholds and a sweep of bit patterns.
+    /// the special values, values next to the thresholds and a sweep of bit patterns,
+    /// and `below` with `x.abs() < tiny`.
     #[test]
     fn flush_below_is_the_float_select() {
         let tinies = [
@@ -608,6 +616,7 @@ mod tests {
                     want.to_bits(),
                     "{x:e} below {t:e}"
                 );
+                assert_eq!(x.below(*t), x.abs() < *t, "{x:e} below {t:e}");
                 let (x, t) = (f64::from(x), f64::from(*t));
                 let want = if x.abs() < t { 0.0 } else { x };
                 assert_eq!(
@@ -615,6 +624,7 @@ mod tests {
                     want.to_bits(),
                     "{x:e} below {t:e}"
                 );
+                assert_eq!(x.below(t), x.abs() < t, "{x:e} below {t:e}");
             }
         }
     }

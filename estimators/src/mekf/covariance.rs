@@ -104,17 +104,29 @@ impl<T: Real> Mekf<T> {
 }
 
 /// Off-diagonal entries below `tiny` in magnitude set to zero, the upper triangle
-/// mirrored into the lower one.
+/// mirrored into the lower one. The common entry costs a load, a compare, a branch not
+/// taken and one store; an entry to flush (rare) is written on a cold path.
 #[inline(never)]
 fn flush_and_mirror<T: Real>(p: &mut Matrix9<T>, tiny: T) {
-    // `flush_below` needs `tiny ≥ +0`, not NaN; any other `tiny` flushes nothing, as +0 does.
+    // `below` needs `tiny ≥ +0`, not NaN; any other `tiny` flushes nothing, as +0 does.
     let tiny = tiny.max(T::ZERO);
     each_upper9!(|i, j| {
-        let v = p.data[i][j].flush_below(tiny);
-        p.data[i][j] = v;
-        p.data[j][i] = v;
+        let v = p.data[i][j];
+        if v.below(tiny) {
+            cold();
+            p.data[i][j] = T::ZERO;
+            p.data[j][i] = T::ZERO;
+        } else {
+            p.data[j][i] = v;
+        }
     });
 }
+
+/// Marks the branch that calls it as rarely taken (`core::hint::cold_path` is newer than
+/// the crate's minimum Rust version).
+#[cold]
+#[inline(always)]
+fn cold() {}
 
 /// A diagonal entry bounded to `[lo, hi]`; NaN becomes `hi` (the firmware's rule).
 /// Common case first: two comparisons; NaN fails every comparison and ends in the

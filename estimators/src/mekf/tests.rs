@@ -218,10 +218,18 @@ fn bound_fast_path_equals_the_full_pass() {
     )
     .unwrap();
     let base = correlated_covariance();
-    let cases: [fn(&mut Matrix9<f64>); 7] = [
+    let cases: [fn(&mut Matrix9<f64>); 12] = [
         |_| {},
         |p| p.data[0][3] = 1e-40, // flushed
         |p| p.data[2][6] = 0.9 * (p.data[2][2] * p.data[6][6]).sqrt(), // correlation < 1
+        |p| p.data[0][1] = -1e-40, // the first entry flushed
+        |p| p.data[7][8] = 1e-40, // the last one
+        |p| p.data[3][5] = -0.0,  // flushed to +0
+        |p| p.data[1][2] = 0.0,
+        |p| {
+            p.data[0][8] = 1e-40;
+            p.data[5][6] = -1e-300;
+        },
         |p| p.data[2][6] = 1.5 * (p.data[2][2] * p.data[6][6]).sqrt(), // clamped
         |p| p.data[4][5] = f64::NAN,
         |p| p.data[1][1] = 1e3,  // a variance above cov_max scales its row
@@ -253,7 +261,7 @@ fn bound_fast_path_equals_the_full_pass() {
         f.p = p;
         assert_eq!(
             f.bound_covariance_in_range(),
-            n < 3,
+            n < 8,
             "case {n}: fast path taken"
         );
     }
