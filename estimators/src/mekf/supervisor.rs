@@ -11,7 +11,13 @@ impl<T: Real> Mekf<T> {
         // An inactive bound becomes `MAX`: `|x| ≤ bound` is then the finiteness test,
         // and with a finite bound it fails for NaN and ±∞ too, so one comparison per
         // position and velocity component covers both.
-        let limit = |b: T| if b > T::ZERO && b.is_finite() { b } else { T::MAX };
+        let limit = |b: T| {
+            if b > T::ZERO && b.is_finite() {
+                b
+            } else {
+                T::MAX
+            }
+        };
         let (bp, bv) = (
             limit(self.config.supervisor_max_position),
             limit(self.config.supervisor_max_velocity),
