@@ -72,7 +72,7 @@ impl<T: Real> Quaternion<T> {
     /// `(cos(θ/2), sin(θ/2) φ/θ)`, with the Taylor series near θ = 0.
     pub fn exp(phi: &Vector3<T>) -> Self {
         let t2 = phi.norm_squared();
-        let (c, k) = if t2 < T::EPSILON.sqrt() {
+        let (c, k) = if t2 < T::SQRT_EPSILON {
             // cos(θ/2) ≈ 1 − θ²/8, sin(θ/2)/θ ≈ ½ − θ²/48
             (
                 T::ONE - t2 / T::from_f64(8.0),
@@ -91,7 +91,7 @@ impl<T: Real> Quaternion<T> {
         let q = if self.w < T::ZERO { -*self } else { *self };
         let v = q.vector();
         let s = v.norm();
-        if s < T::EPSILON.sqrt() {
+        if s < T::SQRT_EPSILON {
             // θ = 2 atan2(s, w) ≈ 2 s / w
             return v * (T::TWO / q.w.max(T::EPSILON));
         }
@@ -122,7 +122,8 @@ impl<T: Real> Quaternion<T> {
     #[inline]
     pub fn try_normalize(&self) -> Option<Self> {
         let n = self.norm();
-        if n.is_finite() && n > T::MIN_POSITIVE {
+        // `MIN_POSITIVE < n ≤ MAX`: finite and normal, as one integer range test.
+        if n.in_open_closed(T::MIN_POSITIVE, T::MAX) {
             let k = T::ONE / n;
             Some(Self::new(self.w * k, self.x * k, self.y * k, self.z * k))
         } else {

@@ -61,6 +61,9 @@ pub trait Real:
     const TAU: Self;
     /// Machine epsilon (distance from 1 to the next larger number).
     const EPSILON: Self;
+    /// `√EPSILON`, correctly rounded: a constant, where `EPSILON.sqrt()` runs the
+    /// square root at run time (the Cortex-M4F's is not constant-folded).
+    const SQRT_EPSILON: Self;
     /// Largest finite value.
     const MAX: Self;
     /// Smallest positive normal value.
@@ -204,7 +207,7 @@ macro_rules! impl_real {
     ($t:ident, $m:ident, $bits:ty, $sbits:ty, $sqrt:path, $fma:path,
      $sin:path, $cos:path, $sincos:path, $tan:path, $asin:path, $acos:path, $atan:path,
      $atan2:path, $exp:path, $ln:path, $pow:path, $hypot:path, $floor:path, $ceil:path,
-     $round:path, $copysign:path, $fabs:path) => {
+     $round:path, $copysign:path, $fabs:path, $sqrt_eps:expr) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -214,6 +217,7 @@ macro_rules! impl_real {
             const FRAC_PI_2: Self = core::$m::consts::FRAC_PI_2;
             const TAU: Self = core::$m::consts::TAU;
             const EPSILON: Self = $t::EPSILON;
+            const SQRT_EPSILON: Self = $sqrt_eps;
             const MAX: Self = $t::MAX;
             const MIN_POSITIVE: Self = $t::MIN_POSITIVE;
             const INFINITY: Self = $t::INFINITY;
@@ -390,7 +394,9 @@ impl_real!(
     libm::ceilf,
     libm::roundf,
     libm::copysignf,
-    hw::fabsf
+    hw::fabsf,
+    // 2^-11.5 rounded to nearest
+    f32::from_bits(0x39b5_04f3)
 );
 impl_real!(
     f64,
@@ -415,7 +421,9 @@ impl_real!(
     libm::ceil,
     libm::round,
     libm::copysign,
-    hw::fabs
+    hw::fabs,
+    // 2^-26, exact
+    f64::from_bits(0x3e50_0000_0000_0000)
 );
 
 /// Target-specific leaf operations.
@@ -567,6 +575,16 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn sqrt_epsilon_is_the_rounded_square_root() {
+        assert_eq!(f32::SQRT_EPSILON.to_bits(), f32::EPSILON.sqrt().to_bits());
+        assert_eq!(f64::SQRT_EPSILON.to_bits(), f64::EPSILON.sqrt().to_bits());
+        assert_eq!(
+            <f32 as Real>::SQRT_EPSILON.to_bits(),
+            (f64::from(f32::EPSILON).sqrt() as f32).to_bits()
+        );
     }
 
     /// `flush_below` agrees bit for bit with `if x.abs() < tiny { +0 } else { x }` on

@@ -29,7 +29,7 @@ pub fn vee<T: Real>(m: &Matrix3<T>) -> Vector3<T> {
 /// Threshold on θ² below which the series forms are used (≈ √ε in θ).
 #[inline]
 fn small_angle_sq<T: Real>() -> T {
-    T::EPSILON.sqrt()
+    T::SQRT_EPSILON
 }
 
 /// Rotation matrix `exp([φ]×)` of the rotation vector `φ` (axis · angle, radians).
