@@ -4,15 +4,16 @@ use super::*;
 
 impl<T: Real> Mekf<T> {
     /// Whether the state is within the supervisor's bounds (a bound of 0 or ∞ is not
-    /// checked) and the state and attitude are finite. The covariance is not checked: the
+    /// checked) and finite (the attitude, normalised by the prediction, always is; the
+    /// only caller is the prediction). The covariance is not checked: the
     /// bound pass at the end of every prediction leaves it finite (NaN → `cov_max`,
     /// clamped to ±`cov_max`, which the config check requires finite).
     pub(super) fn state_within_bounds(&self) -> bool {
         // An inactive bound becomes `MAX`: `|x| ≤ bound` is then the finiteness test,
         // and with a finite bound it fails for NaN and ±∞ too, so one comparison per
-        // position and velocity component covers both.
+        // position and velocity component covers both. Active: `0 < b ≤ MAX`.
         let limit = |b: T| {
-            if b > T::ZERO && b.is_finite() {
+            if b.in_open_closed(T::ZERO, T::MAX) {
                 b
             } else {
                 T::MAX
@@ -22,7 +23,9 @@ impl<T: Real> Mekf<T> {
             limit(self.config.supervisor_max_position),
             limit(self.config.supervisor_max_velocity),
         );
-        let mut ok = self.q.is_finite();
+        // The attitude needs no test: the prediction leaves it normalised, and
+        // `normalize` returns a finite quaternion for every input.
+        let mut ok = true;
         for i in 0..3 {
             ok &= self.x[i].abs() <= bp;
             ok &= self.x[3 + i].abs() <= bv;
