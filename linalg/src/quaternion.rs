@@ -134,7 +134,7 @@ impl<T: Real> Quaternion<T> {
     /// fallback — use [`Self::try_normalize`] to detect it).
     #[inline]
     pub fn normalize(&self) -> Self {
-        self.try_normalize().unwrap_or_else(Self::identity)
+        self.try_normalize().unwrap_or_else(identity_fallback)
     }
     /// Conjugate `(w, −x, −y, −z)`: the inverse rotation of a unit quaternion.
     #[inline]
@@ -337,6 +337,15 @@ impl<T: Real> Mul<Vector3<T>> for Quaternion<T> {
     fn mul(self, v: Vector3<T>) -> Vector3<T> {
         self.rotate(&v)
     }
+}
+
+/// The identity as [`Quaternion::normalize`]'s fallback, out of line: inlined, the
+/// optimiser set the result registers to the identity before every normalisation's
+/// test (six moves on the common path).
+#[cold]
+#[inline(never)]
+fn identity_fallback<T: Real>() -> Quaternion<T> {
+    Quaternion::identity()
 }
 
 #[cfg(test)]
