@@ -73,7 +73,7 @@ impl<T: Real> Quaternion<T> {
     /// `(cos(θ/2), sin(θ/2) φ/θ)`, with the Taylor series near θ = 0.
     pub fn exp(phi: &Vector3<T>) -> Self {
         let t2 = phi.norm_squared();
-        let (c, k) = if t2 < T::EPSILON.sqrt() {
+        let (c, k) = if t2 < T::SQRT_EPSILON {
             // cos(θ/2) ≈ 1 − θ²/8, sin(θ/2)/θ ≈ ½ − θ²/48
             (
                 T::ONE - t2 / T::from_f64(8.0),
@@ -92,7 +92,7 @@ impl<T: Real> Quaternion<T> {
         let q = if self.w < T::ZERO { -*self } else { *self };
         let v = q.vector();
         let s = v.norm();
-        if s < T::EPSILON.sqrt() {
+        if s < T::SQRT_EPSILON {
             // θ = 2 atan2(s, w) ≈ 2 s / w
             return v * (T::TWO / q.w.max(T::EPSILON));
         }
@@ -124,7 +124,8 @@ impl<T: Real> Quaternion<T> {
     #[inline]
     pub fn try_normalize(&self) -> Option<Self> {
         let n = self.norm();
-        if n.is_finite() && n > T::MIN_POSITIVE {
+        // `MIN_POSITIVE < n ≤ MAX`: finite and normal, as one integer range test.
+        if n.in_open_closed(T::MIN_POSITIVE, T::MAX) {
             let k = T::ONE / n;
             Some(Self::new(self.w * k, self.x * k, self.y * k, self.z * k))
         } else {
@@ -135,7 +136,7 @@ impl<T: Real> Quaternion<T> {
     /// fallback — use [`Self::try_normalize`] to detect it).
     #[inline]
     pub fn normalize(&self) -> Self {
-        self.try_normalize().unwrap_or_else(Self::identity)
+        self.try_normalize().unwrap_or_else(identity_fallback)
     }
     /// Conjugate `(w, −x, −y, −z)`: the inverse rotation of a unit quaternion.
     #[inline]
@@ -338,6 +339,15 @@ impl<T: Real> Mul<Vector3<T>> for Quaternion<T> {
     fn mul(self, v: Vector3<T>) -> Vector3<T> {
         self.rotate(&v)
     }
+}
+
+/// The identity as [`Quaternion::normalize`]'s fallback, out of line: inlined, the
+/// optimiser set the result registers to the identity before every normalisation's
+/// test (six moves on the common path).
+#[cold]
+#[inline(never)]
+fn identity_fallback<T: Real>() -> Quaternion<T> {
+    Quaternion::identity()
 }
 
 #[cfg(test)]

@@ -61,6 +61,9 @@ pub trait Real:
     const TAU: Self;
     /// Machine epsilon (distance from 1 to the next larger number).
     const EPSILON: Self;
+    /// `√EPSILON`, correctly rounded: a constant, where `EPSILON.sqrt()` runs the
+    /// square root at run time (the Cortex-M4F's is not constant-folded).
+    const SQRT_EPSILON: Self;
     /// Largest finite value.
     const MAX: Self;
     /// Smallest positive normal value.
@@ -149,6 +152,9 @@ pub trait Real:
     /// integer comparison of the bit patterns with the sign shifted out, where the float
     /// form costs an abs, a compare, a flag transfer and a float move.
     fn flush_below(self, tiny: Self) -> Self;
+    /// The test of [`Self::flush_below`] alone: `|self| < tiny` (false for NaN), for
+    /// `tiny ≥ +0` and not NaN; true exactly where `flush_below` replaces `self` by `+0`.
+    fn below(self, tiny: Self) -> bool;
 
     /// The smaller of two values; if one is NaN the other is returned.
     #[inline]
@@ -201,7 +207,7 @@ macro_rules! impl_real {
     ($t:ident, $m:ident, $bits:ty, $sbits:ty, $sqrt:path, $fma:path,
      $sin:path, $cos:path, $sincos:path, $tan:path, $asin:path, $acos:path, $atan:path,
      $atan2:path, $exp:path, $ln:path, $pow:path, $hypot:path, $floor:path, $ceil:path,
-     $round:path, $copysign:path, $fabs:path) => {
+     $round:path, $copysign:path, $fabs:path, $sqrt_eps:expr) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -211,6 +217,7 @@ macro_rules! impl_real {
             const FRAC_PI_2: Self = core::$m::consts::FRAC_PI_2;
             const TAU: Self = core::$m::consts::TAU;
             const EPSILON: Self = $t::EPSILON;
+            const SQRT_EPSILON: Self = $sqrt_eps;
             const MAX: Self = $t::MAX;
             const MIN_POSITIVE: Self = $t::MIN_POSITIVE;
             const INFINITY: Self = $t::INFINITY;
@@ -322,6 +329,10 @@ macro_rules! impl_real {
                 $t::is_nan(self)
             }
             #[inline(always)]
+            fn below(self, tiny: Self) -> bool {
+                (tiny.to_bits() << 1) > (self.to_bits() << 1)
+            }
+            #[inline(always)]
             fn flush_below(self, tiny: Self) -> Self {
                 // Without the sign bit, non-negative floats are ordered as their bits and
                 // every NaN lies above ∞, so this is `|self| < tiny` for such `tiny`.
@@ -383,7 +394,9 @@ impl_real!(
     libm::ceilf,
     libm::roundf,
     libm::copysignf,
-    hw::fabsf
+    hw::fabsf,
+    // 2^-11.5 rounded to nearest
+    f32::from_bits(0x39b5_04f3)
 );
 impl_real!(
     f64,
@@ -408,7 +421,9 @@ impl_real!(
     libm::ceil,
     libm::round,
     libm::copysign,
-    hw::fabs
+    hw::fabs,
+    // 2^-26, exact
+    f64::from_bits(0x3e50_0000_0000_0000)
 );
 
 /// Target-specific leaf operations.
@@ -562,8 +577,19 @@ mod tests {
         }
     }
 
+    #[test]
+    fn sqrt_epsilon_is_the_rounded_square_root() {
+        assert_eq!(f32::SQRT_EPSILON.to_bits(), f32::EPSILON.sqrt().to_bits());
+        assert_eq!(f64::SQRT_EPSILON.to_bits(), f64::EPSILON.sqrt().to_bits());
+        assert_eq!(
+            <f32 as Real>::SQRT_EPSILON.to_bits(),
+            (f64::from(f32::EPSILON).sqrt() as f32).to_bits()
+        );
+    }
+
     /// `flush_below` agrees bit for bit with `if x.abs() < tiny { +0 } else { x }` on
-    /// the special values, values next to the thresholds and a sweep of bit patterns.
+    /// the special values, values next to the thresholds and a sweep of bit patterns,
+    /// and `below` with `x.abs() < tiny`.
     #[test]
     fn flush_below_is_the_float_select() {
         let tinies = [
@@ -608,6 +634,7 @@ mod tests {
                     want.to_bits(),
                     "{x:e} below {t:e}"
                 );
+                assert_eq!(x.below(*t), x.abs() < *t, "{x:e} below {t:e}");
                 let (x, t) = (f64::from(x), f64::from(*t));
                 let want = if x.abs() < t { 0.0 } else { x };
                 assert_eq!(
@@ -615,6 +642,7 @@ mod tests {
                     want.to_bits(),
                     "{x:e} below {t:e}"
                 );
+                assert_eq!(x.below(t), x.abs() < t, "{x:e} below {t:e}");
             }
         }
     }
