@@ -857,6 +857,42 @@ struct RfrParams *rfr_params_ptr(void);
  */
 const struct RfrLog *rfr_log_ptr(void);
 
+#if defined(RFR_REPLAN)
+/**
+ * Plans the gates mission on board (`app::planner`); false if the solver failed. Call
+ * once before flight.
+ */
+bool rfr_planner_init(void);
+#endif
+
+#if defined(RFR_REPLAN)
+/**
+ * Announces the measured centre of gate `k` (0, 1, 2) in m; false if ignored.
+ * [`rfr_planner_run`] re-plans.
+ */
+bool rfr_planner_gate(uint32_t k, float x, float y, float z);
+#endif
+
+#if defined(RFR_REPLAN)
+/**
+ * The planner task's body (a lower-priority task than the stabilizer): re-plans the
+ * remaining trajectory after a gate announcement. 0 idle, 1 re-planned (active from
+ * the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+ */
+int32_t rfr_planner_run(void);
+#endif
+
+#if defined(RFR_REPLAN)
+/**
+ * Writes the setpoint of stabilizer tick `stabilizer_step` from the on-board plan;
+ * false (nothing written) before [`rfr_planner_init`] or for a null pointer.
+ *
+ * # Safety
+ * `setpoint` is null or valid and aligned for its type.
+ */
+bool rfr_planner_setpoint(struct RfrSetpoint *setpoint, uint32_t stabilizer_step);
+#endif
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

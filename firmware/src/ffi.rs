@@ -153,3 +153,46 @@ pub extern "C" fn rfr_params_ptr() -> *mut app::RfrParams {
 pub extern "C" fn rfr_log_ptr() -> *const app::RfrLog {
     core::ptr::addr_of!(app::rfr_log)
 }
+
+/// Plans the gates mission on board (`app::planner`); false if the solver failed. Call
+/// once before flight.
+#[cfg(feature = "replan")]
+#[no_mangle]
+pub extern "C" fn rfr_planner_init() -> bool {
+    app::planner::planner_init()
+}
+
+/// Announces the measured centre of gate `k` (0, 1, 2) in m; false if ignored.
+/// [`rfr_planner_run`] re-plans.
+#[cfg(feature = "replan")]
+#[no_mangle]
+pub extern "C" fn rfr_planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
+    app::planner::planner_gate(k, x, y, z)
+}
+
+/// The planner task's body (a lower-priority task than the stabilizer): re-plans the
+/// remaining trajectory after a gate announcement. 0 idle, 1 re-planned (active from
+/// the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+#[cfg(feature = "replan")]
+#[no_mangle]
+pub extern "C" fn rfr_planner_run() -> i32 {
+    app::planner::planner_run()
+}
+
+/// Writes the setpoint of stabilizer tick `stabilizer_step` from the on-board plan;
+/// false (nothing written) before [`rfr_planner_init`] or for a null pointer.
+///
+/// # Safety
+/// `setpoint` is null or valid and aligned for its type.
+#[cfg(feature = "replan")]
+#[no_mangle]
+pub unsafe extern "C" fn rfr_planner_setpoint(
+    setpoint: *mut RfrSetpoint,
+    stabilizer_step: u32,
+) -> bool {
+    // SAFETY: null or valid and aligned (the caller's contract).
+    match unsafe { setpoint.as_mut() } {
+        Some(sp) => app::planner::planner_setpoint(sp, stabilizer_step),
+        None => false,
+    }
+}

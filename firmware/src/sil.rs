@@ -19,6 +19,13 @@ pub const MAGIC_INIT: u32 = 0x5249_4e49;
 pub const MAGIC_TICK: u32 = 0x5249_4b54;
 /// First word of a response.
 pub const MAGIC_RESP: u32 = 0x5249_5352;
+/// First word of a planner request (images built with the on-board planner).
+pub const MAGIC_PLAN: u32 = 0x5249_504c;
+/// Planner request: plan the gates mission on board; later ticks take their setpoint
+/// from it (the request's setpoint is then ignored).
+pub const PLAN_START: u32 = 0;
+/// Planner request: announce a gate's measured centre, then run the planner task once.
+pub const PLAN_GATE: u32 = 1;
 /// Queue entries per tick request.
 pub const QUEUE: usize = 4;
 /// Words of one queue entry: the type, then the payload union's 11 words.
@@ -42,6 +49,10 @@ pub const STATUS_PARAMS_REFUSED: u32 = 2;
 pub const STATUS_POSE_REFUSED: u32 = 3;
 /// Response status: the request was malformed (magic, entry count, order).
 pub const STATUS_BAD_REQUEST: u32 = 4;
+
+/// Response status: the planner request was refused (no on-board planner in the image,
+/// planning failed, or the announcement came too late to re-plan).
+pub const STATUS_PLAN_REFUSED: u32 = 5;
 
 /// Sequential writer of words.
 struct W<'a> {
@@ -245,6 +256,21 @@ pub enum Request {
     },
     /// One stabilizer tick.
     Tick(TickRequest),
+    /// The on-board planner, after the tick `tick`.
+    Plan(PlanRequest),
+}
+
+/// A planner request ([`PLAN_START`] or [`PLAN_GATE`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanRequest {
+    /// The last tick applied before this request.
+    pub tick: u32,
+    /// [`PLAN_START`] or [`PLAN_GATE`].
+    pub op: u32,
+    /// Gate index (0 …) of [`PLAN_GATE`].
+    pub gate: u32,
+    /// Measured gate centre \[m\] of [`PLAN_GATE`].
+    pub position: [f32; 3],
 }
 
 /// The inputs of one stabilizer tick.
@@ -333,6 +359,23 @@ pub fn encode_tick(
     buf
 }
 
+/// Encodes a planner request.
+pub fn encode_plan(p: &PlanRequest) -> [u32; REQ_WORDS] {
+    let mut buf = [0; REQ_WORDS];
+    let mut w = W {
+        buf: &mut buf,
+        at: 0,
+    };
+    w.u(MAGIC_PLAN);
+    w.u(p.tick);
+    w.u(p.op);
+    w.u(p.gate);
+    for v in p.position {
+        w.f(v);
+    }
+    buf
+}
+
 /// Decodes a request; `None` when the magic or the entry count is wrong.
 pub fn decode_request(buf: &[u32; REQ_WORDS]) -> Option<Request> {
     let mut r = R { buf, at: 0 };
@@ -360,6 +403,15 @@ pub fn decode_request(buf: &[u32; REQ_WORDS]) -> Option<Request> {
                 queue,
                 gyro_acc,
                 setpoint: get_setpoint(&mut r),
+            }))
+        }
+        MAGIC_PLAN if n == PLAN_START as usize || n == PLAN_GATE as usize => {
+            let gate = r.u();
+            Some(Request::Plan(PlanRequest {
+                tick,
+                op: n as u32,
+                gate,
+                position: [r.f(), r.f(), r.f()],
             }))
         }
         _ => None,
@@ -485,6 +537,20 @@ mod tests {
             ..Response::default()
         };
         assert_eq!(decode_response(&encode_response(&resp)), Some(resp));
+        let plan = PlanRequest {
+            tick: 9,
+            op: PLAN_GATE,
+            gate: 1,
+            position: [2.0, -0.3, 1.05],
+        };
+        let Some(Request::Plan(back)) = decode_request(&encode_plan(&plan)) else {
+            panic!("not a plan request")
+        };
+        assert_eq!(back, plan);
+        let mut bad_plan = encode_plan(&plan);
+        bad_plan[2] = 7;
+        assert!(decode_request(&bad_plan).is_none());
+
         let mut bad = encode_response(&resp);
         bad[0] ^= 1;
         assert_eq!(decode_response(&bad), None);

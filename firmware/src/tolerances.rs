@@ -23,3 +23,13 @@ pub const ABI_VS_LIBRARY: Tolerance = Tolerance {
     value: 0.0,
     reason: "same f32 code path behind the ABI: bit-exact",
 };
+
+/// The on-board planner's constraints (gate positions and velocities; position … jerk
+/// at a re-plan's switch) in f32: a dense LU of the equilibrated 64 × 64 KKT system.
+/// Measured: gate positions within 2e-5 m, the switch state (jerk up to a few m/s³)
+/// within 2e-4 but not 2e-5; 2e-4 bounds both.
+#[cfg(feature = "replan")]
+pub const PLANNER_GATE: Tolerance = Tolerance {
+    value: 2e-4,
+    reason: "f32 dense KKT solve of the gates mission: relative residuals of ~1e-5",
+};

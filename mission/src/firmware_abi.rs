@@ -33,7 +33,8 @@ use firmware::app::{RfrLog, RfrParams};
 use firmware::ffi::{
     rfr_controller_init, rfr_controller_step, rfr_controller_test, rfr_estimator_init,
     rfr_estimator_push_measurement, rfr_estimator_set_flying, rfr_estimator_step,
-    rfr_estimator_test, rfr_log_ptr, rfr_params_ptr,
+    rfr_estimator_test, rfr_log_ptr, rfr_params_ptr, rfr_planner_gate, rfr_planner_init,
+    rfr_planner_run, rfr_planner_setpoint,
 };
 use linalg::{Quaternion, Vector3};
 use sim::QuadrotorState;
@@ -48,6 +49,31 @@ const LAUNCH_POSE_STD: (f32, f32) = (0.01, 0.01);
 /// Largest number of queue entries one mission tick produces (gyro, acc, flow, ToF).
 pub(crate) const QUEUE: usize = 4;
 
+/// On-board planning in the lab set-up: the firmware plans the gates mission itself
+/// (`rfr_planner_*`, feature `replan`) and takes its setpoints from that plan, the
+/// estimator fuses motion-capture positions instead of flow, and gate positions
+/// measured during the flight are announced to it after the ticks given here.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OnBoardPlanning {
+    /// Announcements: the tick after which it is made, the gate (0 …), the measured
+    /// centre \[m\]; in tick order.
+    pub announcements: Vec<(u32, u32, [f32; 3])>,
+}
+
+impl OnBoardPlanning {
+    /// The announcements made after tick `tick`.
+    pub(crate) fn due(&self, tick: u32) -> impl Iterator<Item = &(u32, u32, [f32; 3])> {
+        self.announcements.iter().filter(move |a| a.0 == tick)
+    }
+}
+
+/// The error of a refused announcement.
+pub(crate) fn refused(tick: u32, gate: u32, status: &str) -> String {
+    format!(
+        "the on-board planner refused the move of gate {gate} announced at tick {tick} ({status})"
+    )
+}
+
 /// The firmware's C ABI as the flight code of a mission (module docs).
 #[derive(Debug)]
 pub struct AbiFlightCode {
@@ -56,6 +82,8 @@ pub struct AbiFlightCode {
     state: RfrState,
     control: RfrControl,
     sensors: RfrSensorData,
+    planning: Option<OnBoardPlanning>,
+    failure: Option<String>,
 }
 
 fn params() -> RfrParams {
@@ -144,6 +172,47 @@ pub(crate) fn queue(r: &Readings, tick: u32) -> ([RfrMeasurement; QUEUE], usize)
                 std_dev: firmware::convert::tof_std(distance),
             }
         }));
+    }
+    (out, n)
+}
+
+/// Std of the motion-capture positions told to the estimator in the lab set-up \[m\]
+/// (the simulated system's 1 mm).
+pub(crate) const MOCAP_STD: f32 = 1e-3;
+
+/// The lab set-up's queue entries of one mission tick: the IMU's, the motion-capture
+/// position (`MeasurementTypePosition`, as `rfr_estimator_push_position`) instead of
+/// flow, then ToF.
+pub(crate) fn lab_queue(r: &Readings, tick: u32) -> ([RfrMeasurement; QUEUE], usize) {
+    let no_flow = Readings {
+        flow: None,
+        tof: None,
+        ..*r
+    };
+    let (mut out, mut n) = queue(&no_flow, tick);
+    if let Some((p, _)) = r.mocap {
+        out[n] = entry(MEAS_POSITION, |d| {
+            d.position = RfrPosition {
+                x: p[0] as f32,
+                y: p[1] as f32,
+                z: p[2] as f32,
+                std_dev: MOCAP_STD,
+                source: 0,
+            }
+        });
+        n += 1;
+    }
+    let (tof, m) = queue(
+        &Readings {
+            imu: None,
+            flow: None,
+            ..*r
+        },
+        tick,
+    );
+    for e in &tof[..m] {
+        out[n] = *e;
+        n += 1;
     }
     (out, n)
 }
@@ -252,7 +321,27 @@ impl AbiFlightCode {
             state: RfrState::default(),
             control: RfrControl::default(),
             sensors: RfrSensorData::default(),
+            planning: None,
+            failure: None,
         })
+    }
+
+    /// [`AbiFlightCode::new`] with on-board planning in the lab set-up (see
+    /// [`OnBoardPlanning`]).
+    ///
+    /// # Errors
+    /// As [`AbiFlightCode::new`], or the on-board planner failed to plan the mission.
+    pub fn with_planning(
+        config: &FlightConfig,
+        x0: &QuadrotorState<f64>,
+        planning: OnBoardPlanning,
+    ) -> Result<Self> {
+        let mut code = Self::new(config, x0)?;
+        if !rfr_planner_init() {
+            bail!("the on-board planner could not plan the gates mission");
+        }
+        code.planning = Some(planning);
+        Ok(code)
     }
 }
 
@@ -260,7 +349,14 @@ impl FlightCode for AbiFlightCode {
     fn step(&mut self, r: &Readings, reference: &planning::FlatOutput<f64>) -> Option<Actuation> {
         // The firmware's stabilizer tick counter wraps at 2³²; a mission is far shorter.
         let tick = r.tick as u32;
-        let (entries, n) = queue(r, tick);
+        if self.failure.is_some() {
+            return None;
+        }
+        let (entries, n) = if self.planning.is_some() {
+            lab_queue(r, tick)
+        } else {
+            queue(r, tick)
+        };
         for m in &entries[..n] {
             push(m);
         }
@@ -269,16 +365,28 @@ impl FlightCode for AbiFlightCode {
             self.sensors.acc = axis(&acc, 1.0 / estimators::units::GRAVITY);
         }
         rfr_estimator_set_flying(true);
+        let mut sp = setpoint(reference, tick);
+        if self.planning.is_some() {
+            // SAFETY: a valid, aligned reference.
+            unsafe { rfr_planner_setpoint(&mut sp, tick) };
+        }
         // SAFETY: valid, aligned references.
         unsafe {
             rfr_estimator_step(&mut self.state, tick);
-            rfr_controller_step(
-                &mut self.control,
-                &setpoint(reference, tick),
-                &self.sensors,
-                &self.state,
-                tick,
-            );
+            rfr_controller_step(&mut self.control, &sp, &self.sensors, &self.state, tick);
+        }
+        // The planner task, after the tick, as the SIL image runs it.
+        if let Some(plan) = &self.planning {
+            for &(_, gate, [x, y, z]) in plan.due(tick) {
+                let status = if rfr_planner_gate(gate, x, y, z) {
+                    rfr_planner_run()
+                } else {
+                    firmware::app::planner::RUN_NOT_READY
+                };
+                if status != firmware::app::planner::RUN_REPLANNED {
+                    self.failure = Some(refused(tick, gate, &format!("status {status}")));
+                }
+            }
         }
         if tick % firmware::app::CONTROL_DIVIDER != 0 {
             return None;
@@ -311,5 +419,9 @@ impl FlightCode for AbiFlightCode {
             controller_faults: l.ctrl_faults,
             estimator_rejections: u64::from(l.est_gated) + u64::from(l.est_rejected),
         }
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure.clone()
     }
 }

@@ -31,6 +31,7 @@ pub mod flight;
 pub mod flight_code;
 pub mod plan;
 pub mod recording;
+pub mod replan;
 pub mod replay;
 pub mod scenario;
 pub mod sil;

@@ -16,7 +16,9 @@
 //! answers with a malformed frame ends the flight with an error naming the tick. Unix
 //! only (named pipes). Cannot: the MEKF's covariance (no NEES), other estimators.
 
-use crate::firmware_abi::{axis, flight_params, launch_pose, queue, setpoint, QUEUE};
+use crate::firmware_abi::{
+    axis, flight_params, lab_queue, launch_pose, queue, refused, setpoint, OnBoardPlanning, QUEUE,
+};
 use crate::flight::{EstimatorKind, FlightConfig};
 use crate::flight_code::{f64q, Actuation, FlightCode, FlightCodeStats, Readings};
 use anyhow::{bail, Context, Result};
@@ -95,6 +97,7 @@ pub struct SilFlightCode {
     stack: u32,
     failure: Option<String>,
     tick_timeout: Duration,
+    planning: Option<OnBoardPlanning>,
 }
 
 fn make_fifo(path: &std::path::Path) -> Result<()> {
@@ -215,6 +218,7 @@ impl SilFlightCode {
             stack: 0,
             failure: None,
             tick_timeout: opts.tick_timeout,
+            planning: None,
         };
         let init = sil::encode_init(&params, &launch_pose(x0));
         let r = code.exchange(&to_bytes(&init), 0, "init")?;
@@ -231,6 +235,60 @@ impl SilFlightCode {
         }
         code.counters = r.counters;
         Ok(code)
+    }
+
+    /// [`SilFlightCode::new`] with on-board planning in the lab set-up
+    /// ([`OnBoardPlanning`]; the image must be built with the feature `replan`).
+    ///
+    /// # Errors
+    /// As [`SilFlightCode::new`], or the guest refused to plan the mission.
+    pub fn with_planning(
+        config: &FlightConfig,
+        x0: &QuadrotorState<f64>,
+        opts: &SilOptions,
+        planning: OnBoardPlanning,
+    ) -> Result<Self> {
+        let mut code = Self::new(config, x0, opts)?;
+        let req = sil::encode_plan(&sil::PlanRequest {
+            tick: 0,
+            op: sil::PLAN_START,
+            gate: 0,
+            position: [0.0; 3],
+        });
+        let r = code.exchange(&to_bytes(&req), 0, "the plan request")?;
+        if r.status != sil::STATUS_OK {
+            bail!(
+                "the SIL guest refused to plan the gates mission on board (status {}); \
+                 build the image with `--features replan`",
+                r.status
+            );
+        }
+        code.planning = Some(planning);
+        Ok(code)
+    }
+
+    /// Announces the gate moves due after tick `tick` to the guest's planner.
+    fn announce(&mut self, tick: u32) -> Result<()> {
+        let due: Vec<_> = match &self.planning {
+            Some(p) => p.due(tick).copied().collect(),
+            None => return Ok(()),
+        };
+        for (_, gate, position) in due {
+            let req = sil::encode_plan(&sil::PlanRequest {
+                tick,
+                op: sil::PLAN_GATE,
+                gate,
+                position,
+            });
+            let r = self.exchange(&to_bytes(&req), tick, "a gate announcement")?;
+            if r.status != sil::STATUS_OK {
+                bail!(
+                    "{}",
+                    refused(tick, gate, &format!("SIL status {}", r.status))
+                );
+            }
+        }
+        Ok(())
     }
 
     /// Deepest stack use of the guest's flight code so far, below the request loop's
@@ -301,7 +359,11 @@ impl SilFlightCode {
 
     fn tick(&mut self, r: &Readings, reference: &planning::FlatOutput<f64>) -> Result<Response> {
         let tick = r.tick as u32;
-        let (entries, n) = queue(r, tick);
+        let (entries, n) = if self.planning.is_some() {
+            lab_queue(r, tick)
+        } else {
+            queue(r, tick)
+        };
         debug_assert!(n <= QUEUE);
         if let Some((gyro, acc, _)) = r.imu {
             let g = axis(&gyro, 180.0 / core::f64::consts::PI);
@@ -320,7 +382,9 @@ impl SilFlightCode {
             self.sensors,
             &setpoint(reference, tick),
         );
-        self.exchange(&to_bytes(&req), tick, "a tick")
+        let resp = self.exchange(&to_bytes(&req), tick, "a tick")?;
+        self.announce(tick)?;
+        Ok(resp)
     }
 }
 

@@ -67,3 +67,9 @@ pub const ABI_FLIGHT_TRACKING_M: f64 = 0.10;
 /// track such references within a few cm; 5 cm says the recording is a flight along the
 /// figure-8, not a crash (measured: 1.8 cm, printed by the test).
 pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;
+/// On-board re-planning: how close the vehicle passes a gate's centre (m) — the static
+/// plan's flight and the re-planned flight through the moved gate alike (lab set-up,
+/// motion-capture positions fused). The goal set for the planner in the loop.
+pub const GATE_PASSAGE_M: f64 = 0.02;
+/// On-board re-planning: angle of the velocity to the gate's normal at the passage (deg).
+pub const GATE_PASSAGE_DEG: f64 = 3.0;

@@ -80,6 +80,11 @@ impl<T> core::fmt::Debug for StabilizerCell<T> {
 mod controller;
 mod estimator;
 mod params_log;
+/// On-board planning of the gates mission (feature `replan`).
+///
+/// cbindgen:ignore
+#[cfg(feature = "replan")]
+pub mod planner;
 
 pub use controller::*;
 pub use estimator::*;
@@ -93,4 +98,6 @@ pub fn reset_all() {
     set_params(&RfrParams::default());
     // SAFETY: as in `params`.
     unsafe { addr_of_mut!(rfr_log).write_volatile(RfrLog::default()) }
+    #[cfg(feature = "replan")]
+    planner::planner_reset();
 }

@@ -11,6 +11,8 @@ use core::ptr::{null, null_mut};
 use linalg::{Quaternion, Vector3};
 use std::sync::{Mutex, MutexGuard};
 
+#[cfg(feature = "replan")]
+mod planner;
 mod pose;
 mod queue;
 

@@ -12,6 +12,12 @@
 //! (`control::Mixer`). The image exits (status 0) when the host closes `sil-req`;
 //! a panic exits with status 1 after printing its message (`panic-semihosting`).
 //!
+//! With the feature `replan`, a planner request starts the firmware's on-board plan of
+//! the gates mission (later ticks take their setpoint from `rfr_planner_setpoint`, the
+//! host's is ignored) or announces a moved gate and runs the planner task once
+//! (`rfr_planner_gate`, `rfr_planner_run`), between two ticks as a lower-priority task
+//! would; without it, planner requests are refused.
+//!
 //! Stack: 8 KB below the request loop's frame are painted at start; each response
 //! carries the deepest overwritten word so far (the high-water mark of the flight,
 //! frame decoding and encoding included). Cannot: count instructions per tick.
@@ -131,6 +137,9 @@ struct Session {
     control: RfrControl,
     sensors: RfrSensorData,
     mixer: control::Mixer<f32>,
+    /// Setpoints come from the on-board planner.
+    #[cfg_attr(not(feature = "replan"), allow(dead_code))]
+    planned: bool,
 }
 
 impl Session {
@@ -179,12 +188,13 @@ impl Session {
                 self.sensors.acc.y = g[4];
                 self.sensors.acc.z = g[5];
                 rfr_estimator_set_flying(true);
+                let setpoint = self.setpoint(t);
                 // SAFETY: valid, aligned references.
                 unsafe {
                     rfr_estimator_step(&mut self.state, t.tick);
                     rfr_controller_step(
                         &mut self.control,
-                        &t.setpoint,
+                        &setpoint,
                         &self.sensors,
                         &self.state,
                         t.tick,
@@ -208,7 +218,54 @@ impl Session {
                 }
                 resp
             }
+            Request::Plan(p) => Response {
+                tick: p.tick,
+                status: if self.plan(p) {
+                    sil::STATUS_OK
+                } else {
+                    sil::STATUS_PLAN_REFUSED
+                },
+                state: self.state,
+                control: self.control,
+                counters: Self::log_counters(),
+                ..Response::default()
+            },
         }
+    }
+
+    /// The tick's setpoint: the host's, or the on-board plan's.
+    fn setpoint(&self, t: &sil::TickRequest) -> firmware::abi::RfrSetpoint {
+        #[allow(unused_mut)]
+        let mut sp = t.setpoint;
+        #[cfg(feature = "replan")]
+        if self.planned {
+            // SAFETY: a valid, aligned reference.
+            unsafe { rfr_planner_setpoint(&mut sp, t.tick) };
+        }
+        sp
+    }
+
+    /// Applies a planner request; false when refused.
+    #[cfg(feature = "replan")]
+    fn plan(&mut self, p: &sil::PlanRequest) -> bool {
+        match p.op {
+            sil::PLAN_START => {
+                self.planned = rfr_planner_init();
+                self.planned
+            }
+            _ => {
+                let [x, y, z] = p.position;
+                self.planned
+                    && rfr_planner_gate(p.gate, x, y, z)
+                    && rfr_planner_run() == firmware::app::planner::RUN_REPLANNED
+            }
+        }
+    }
+
+    /// Without the on-board planner every planner request is refused.
+    #[cfg(not(feature = "replan"))]
+    fn plan(&mut self, _: &sil::PlanRequest) -> bool {
+        false
     }
 
     fn new() -> Self {
@@ -217,6 +274,7 @@ impl Session {
             control: RfrControl::default(),
             sensors: RfrSensorData::default(),
             mixer: control::Mixer::<f32>::crazyflie(),
+            planned: false,
         }
     }
 }

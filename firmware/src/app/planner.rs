@@ -1,0 +1,284 @@
+//! On-board planning of the gates mission (feature `replan`): the minimum-snap slalom
+//! through three gates, planned and re-planned on the vehicle in f32 with
+//! `planning::minsnap` (equality-constrained, one factored KKT solve), and evaluated each
+//! tick into the controller's full-state setpoint (position, velocity, acceleration, jerk:
+//! the derivatives the controller's flatness feed-forward uses).
+//!
+//! The mission is the host's `gates` scenario: rest at [`START`], through each of
+//! [`GATES`] along +x at [`GATE_SPEED`], rest at [`END`], [`LEG_S`] per leg, continuity
+//! through snap, flown from tick [`T_START_TICKS`] (a hover before).
+//!
+//! A measured gate position ([`planner_gate`]) is re-planned by [`planner_run`], the
+//! body of a lower-priority task: it solves the remaining trajectory from the planned
+//! state (position … snap) at the switch tick, [`LATENCY_TICKS`] after the announcement,
+//! through the gates still ahead; [`planner_setpoint`] switches to it at that tick, so
+//! the setpoint stays continuous through snap. The solve takes longer than one tick's
+//! spare time, hence the latency (the instruction count is in the benchmark firmware).
+//!
+//! Cannot: move a gate less than [`MIN_LEAD_S`] before it is reached, change the
+//! durations, plan yaw (zero) or honour corridors (equalities only).
+
+use super::StabilizerCell;
+use crate::abi::*;
+use linalg::Vector3;
+use planning::minsnap::{KktSolver, PlanError, Problem, Solution};
+
+/// Gates of the mission, centres \[m\] (world frame), crossed along +x.
+pub const GATES: [[f32; 3]; 3] = [[1.0, 0.4, 1.0], [2.0, -0.4, 1.0], [3.0, 0.4, 1.0]];
+/// Rest point before the first gate \[m\].
+pub const START: [f32; 3] = [0.0, 0.0, 1.0];
+/// Rest point after the last gate \[m\].
+pub const END: [f32; 3] = [4.0, 0.0, 1.0];
+/// Speed through each gate along +x \[m/s\].
+pub const GATE_SPEED: f32 = 0.8;
+/// Duration of each leg (start → gate, gate → gate, gate → end) \[s\].
+pub const LEG_S: f32 = 2.0;
+/// Stabilizer tick at which the trajectory starts (1 kHz; hover at [`START`] before).
+pub const T_START_TICKS: u32 = 1000;
+/// Ticks from a gate announcement to the switch onto the re-planned trajectory: the
+/// solve's time in the spare cycles of the 1 kHz loop, with margin.
+pub const LATENCY_TICKS: u32 = 50;
+/// Shortest time between the switch and the moved gate \[s\].
+pub const MIN_LEAD_S: f32 = 0.3;
+
+/// Legs of the mission.
+const LEGS: usize = GATES.len() + 1;
+/// Decision variables per axis (8 per piece; one piece per leg).
+pub const NV: usize = 8 * LEGS;
+/// Constraint rows: start and end state (5 each), continuity through snap at the
+/// gates (5 each), gate position and velocity (2 each).
+pub const M: usize = 32;
+/// KKT dimension.
+pub const K: usize = NV + M;
+
+/// [`planner_run`]'s result: nothing to do.
+pub const RUN_IDLE: i32 = 0;
+/// [`planner_run`]'s result: a re-planned trajectory is waiting for its switch tick.
+pub const RUN_REPLANNED: i32 = 1;
+/// [`planner_run`]'s result: the planner was not initialised.
+pub const RUN_NOT_READY: i32 = -1;
+/// [`planner_run`]'s result: the moved gate is passed or too close (the plan is kept).
+pub const RUN_TOO_LATE: i32 = -2;
+/// [`planner_run`]'s result: the solver failed (the plan is kept).
+pub const RUN_FAILED: i32 = -3;
+
+/// A trajectory valid from trajectory time `t0` (s after [`T_START_TICKS`]).
+#[derive(Clone, Debug)]
+struct Plan {
+    sol: Solution<f32, NV>,
+    t0: f32,
+}
+
+impl Plan {
+    fn eval(&self, t: f32, order: usize) -> Vector3<f32> {
+        self.sol.eval(t - self.t0, order)
+    }
+}
+
+struct State {
+    ready: bool,
+    active: Plan,
+    next: Plan,
+    /// Tick at which `next` becomes active (`u32::MAX`: none).
+    switch_tick: u32,
+    gates: [[f32; 3]; 3],
+    /// A gate moved since the last [`planner_run`].
+    pending: bool,
+    /// The last tick a setpoint was asked for.
+    tick: u32,
+}
+
+fn empty_plan() -> Plan {
+    Plan {
+        sol: Solution {
+            coef: [[0.0; NV]; 3],
+            durations: [1.0; NV],
+            pieces: 1,
+        },
+        t0: 0.0,
+    }
+}
+
+static KKT: StabilizerCell<KktSolver<f32, K>> = StabilizerCell::new(KktSolver::UNFACTORED);
+static PLANNER: StabilizerCell<Option<State>> = StabilizerCell::new(None);
+
+fn v3(a: [f32; 3]) -> Vector3<f32> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// Trajectory time of stabilizer tick `tick` \[s\] (negative before the start).
+pub fn trajectory_time(tick: u32) -> f32 {
+    (tick as f32 - T_START_TICKS as f32) * 1e-3
+}
+
+/// Knot `i`'s trajectory time (0 = start, `LEGS` = end).
+fn knot_time(i: usize) -> f32 {
+    LEG_S * i as f32
+}
+
+/// The minimum-snap trajectory from trajectory time `ts`, where position … snap are
+/// `from`, through the gates still ahead to the rest at [`END`].
+fn solve_tail(
+    kkt: &mut KktSolver<f32, K>,
+    ts: f32,
+    from: &[Vector3<f32>; 5],
+    gates: &[[f32; 3]; 3],
+) -> Result<Solution<f32, NV>, PlanError> {
+    // First knot strictly after ts (1 … LEGS).
+    let first = (1..=LEGS).find(|&i| knot_time(i) > ts).unwrap_or(LEGS);
+    let mut d = [0.0f32; LEGS];
+    let n = LEGS + 1 - first;
+    for (i, di) in d.iter_mut().enumerate().take(n) {
+        *di = knot_time(first + i) - if i == 0 { ts } else { knot_time(first + i - 1) };
+    }
+    let mut p = Problem::<f32, NV, M>::new(&d[..n])?;
+    p.add_continuity(4)?;
+    for (order, v) in from.iter().enumerate() {
+        p.fix(0, order, *v)?;
+    }
+    for i in 1..n {
+        // Knot `first + i - 1` of the mission is gate `first + i - 2`.
+        p.fix(i, 0, v3(gates[first + i - 2]))?;
+        p.fix(i, 1, Vector3::new(GATE_SPEED, 0.0, 0.0))?;
+    }
+    p.rest(n, v3(END), 4)?;
+    kkt.factor(&p)?;
+    kkt.solve(&p)
+}
+
+/// Plans the mission (the gates at their nominal places) and clears any re-plan;
+/// false if the solver failed. Called once before flight (it is as costly as a re-plan).
+pub fn planner_init() -> bool {
+    let rest = [
+        v3(START),
+        Vector3::zeros(),
+        Vector3::zeros(),
+        Vector3::zeros(),
+        Vector3::zeros(),
+    ];
+    let sol = KKT.with(|k| solve_tail(k, 0.0, &rest, &GATES));
+    PLANNER.with(|s| match sol {
+        Ok(sol) => {
+            *s = Some(State {
+                ready: true,
+                active: Plan { sol, t0: 0.0 },
+                next: empty_plan(),
+                switch_tick: u32::MAX,
+                gates: GATES,
+                pending: false,
+                tick: 0,
+            });
+            true
+        }
+        Err(_) => {
+            *s = None;
+            false
+        }
+    })
+}
+
+/// Clears the planner (for tests).
+pub fn planner_reset() {
+    PLANNER.with(|s| *s = None);
+}
+
+/// Announces the measured centre of gate `k` (0 … 2) \[m\]; false (ignored) for a bad
+/// index, a non-finite value or an uninitialised planner.
+pub fn planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
+    let k = k as usize;
+    if k >= GATES.len() || !(x.is_finite() && y.is_finite() && z.is_finite()) {
+        return false;
+    }
+    PLANNER.with(|s| match s {
+        Some(s) if s.ready => {
+            s.gates[k] = [x, y, z];
+            s.pending = true;
+            true
+        }
+        _ => false,
+    })
+}
+
+/// The lower-priority task's body: re-plans after a gate announcement (one of the
+/// `RUN_*` values).
+pub fn planner_run() -> i32 {
+    PLANNER.with(|s| {
+        let Some(s) = s else {
+            return RUN_NOT_READY;
+        };
+        if !s.pending {
+            return RUN_IDLE;
+        }
+        s.pending = false;
+        let switch = s.tick.saturating_add(LATENCY_TICKS);
+        let ts = trajectory_time(switch).max(0.0);
+        // The gates still ahead must be far enough: the first one bounds the lead.
+        let first = (1..=LEGS).find(|&i| knot_time(i) > ts).unwrap_or(LEGS);
+        if first >= LEGS || knot_time(first) - ts < MIN_LEAD_S {
+            return RUN_TOO_LATE;
+        }
+        let from_plan = if s.switch_tick <= switch {
+            &s.next
+        } else {
+            &s.active
+        };
+        let from = core::array::from_fn(|o| from_plan.eval(ts, o));
+        match KKT.with(|k| solve_tail(k, ts, &from, &s.gates)) {
+            Ok(sol) => {
+                if s.switch_tick <= switch {
+                    core::mem::swap(&mut s.active, &mut s.next);
+                }
+                s.next = Plan { sol, t0: ts };
+                s.switch_tick = switch;
+                RUN_REPLANNED
+            }
+            Err(_) => RUN_FAILED,
+        }
+    })
+}
+
+/// The setpoint of stabilizer tick `tick` from the on-board plan (full state, absolute
+/// position and yaw, as the commander writes it); switches to a re-planned trajectory at
+/// its tick. False (setpoint untouched) when the planner is not initialised.
+pub fn planner_setpoint(sp: &mut RfrSetpoint, tick: u32) -> bool {
+    PLANNER.with(|s| {
+        let Some(s) = s else {
+            return false;
+        };
+        s.tick = tick;
+        if tick >= s.switch_tick {
+            core::mem::swap(&mut s.active, &mut s.next);
+            s.switch_tick = u32::MAX;
+        }
+        let t = trajectory_time(tick);
+        let v = |order: usize| {
+            let v = s.active.eval(t, order);
+            RfrVec3 {
+                timestamp: tick,
+                x: v[0],
+                y: v[1],
+                z: v[2],
+            }
+        };
+        *sp = RfrSetpoint {
+            timestamp: tick,
+            attitude: RfrAttitude {
+                timestamp: tick,
+                ..RfrAttitude::default()
+            },
+            position: v(0),
+            velocity: v(1),
+            acceleration: v(2),
+            jerk: v(3),
+            mode: RfrSetpointMode {
+                x: MODE_ABS,
+                y: MODE_ABS,
+                z: MODE_ABS,
+                yaw: MODE_ABS,
+                ..RfrSetpointMode::default()
+            },
+            ..RfrSetpoint::default()
+        };
+        true
+    })
+}
