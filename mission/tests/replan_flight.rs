@@ -112,3 +112,66 @@ fn gate_shift_arguments() {
         assert!(bad.parse::<GateShift>().is_err(), "{bad}");
     }
 }
+
+fn bits(f: &Flight) -> Vec<u64> {
+    f.samples
+        .iter()
+        .flat_map(|s| {
+            let mut v: Vec<u64> = s.pwm.iter().map(|p| u64::from(*p)).collect();
+            v.extend(s.x.position.to_array().map(f64::to_bits));
+            v.extend(s.p_est.to_array().map(f64::to_bits));
+            v.extend(s.v_est.to_array().map(f64::to_bits));
+            v.push(s.thrust.to_bits());
+            v.extend(s.torque.to_array().map(f64::to_bits));
+            v
+        })
+        .collect()
+}
+
+#[test]
+#[ignore = "needs QEMU and the SIL image built with --features replan; run by scripts/test.sh qemu"]
+fn sil_replanned_flight_equals_the_abi_flight_bit_for_bit() {
+    let opts = mission::sil::SilOptions::from_env();
+    let qemu = std::process::Command::new(&opts.qemu)
+        .arg("--version")
+        .output()
+        .is_ok();
+    if !(qemu && opts.image.is_file()) {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but QEMU or the SIL image is missing"
+        );
+        eprintln!("skipped: no QEMU or no SIL image");
+        return;
+    }
+    let m = scenario::build(&Scenario::Gates, 1.0, None).unwrap();
+    let s = [shift()];
+    let (abi, _) = replan::fly_replanned(&m, &config(), false, &s).unwrap();
+    let start = std::time::Instant::now();
+    let (sil, stack) = replan::fly_replanned(&m, &config(), true, &s).unwrap();
+    let p = replan::gate_passages(&sil, &replan::moved_gates(&s));
+    show(
+        "SIL, gate 1 moved",
+        &p.iter().flatten().copied().collect::<Vec<_>>(),
+    );
+    println!(
+        "SIL re-planned gates flight: {} controller ticks over {:.1} s simulated, {:.2} s \
+         wall, stack high-water {stack} B",
+        sil.samples.len(),
+        m.duration,
+        start.elapsed().as_secs_f64()
+    );
+    assert!(stack > 0);
+    assert_eq!(sil.samples.len(), abi.samples.len());
+    let (a, b) = (bits(&abi), bits(&sil));
+    if let Some(i) = a.iter().zip(&b).position(|(x, y)| x != y) {
+        let per = a.len() / abi.samples.len();
+        panic!(
+            "the SIL flight differs from the ABI flight first at t = {} s (word {})",
+            abi.samples[i / per].t,
+            i % per
+        );
+    }
+    let g = p[1].unwrap();
+    assert!(g.offset <= tol::GATE_PASSAGE_M && g.angle_deg <= tol::GATE_PASSAGE_DEG);
+}

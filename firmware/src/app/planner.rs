@@ -62,16 +62,87 @@ pub const RUN_TOO_LATE: i32 = -2;
 /// [`planner_run`]'s result: the solver failed (the plan is kept).
 pub const RUN_FAILED: i32 = -3;
 
-/// A trajectory valid from trajectory time `t0` (s after [`T_START_TICKS`]).
+/// `i! / (i − order)!`: the factor of `t^(i − order)` in the `order`-th derivative of
+/// `t^i`.
+const FALLING: [[f32; 8]; 4] = [
+    [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+    [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0],
+    [0.0, 0.0, 2.0, 6.0, 12.0, 20.0, 30.0, 42.0],
+    [0.0, 0.0, 0.0, 6.0, 24.0, 60.0, 120.0, 210.0],
+];
+
+/// A trajectory valid from trajectory time `t0` (s after [`T_START_TICKS`]): per piece
+/// and axis the monomial coefficients in local time (ascending powers), so a tick's
+/// setpoint is a few Horner sums.
 #[derive(Clone, Debug)]
 struct Plan {
-    sol: Solution<f32, NV>,
+    mono: [[[f32; 8]; 3]; LEGS],
+    dur: [f32; LEGS],
+    pieces: usize,
     t0: f32,
 }
 
 impl Plan {
+    fn new(sol: &Solution<f32, NV>, t0: f32) -> Self {
+        let mut plan = Self {
+            mono: [[[0.0; 8]; 3]; LEGS],
+            dur: [1.0; LEGS],
+            pieces: sol.pieces.clamp(1, LEGS),
+            t0,
+        };
+        for p in 0..plan.pieces {
+            let (m, d) = sol.piece_monomial(p);
+            plan.mono[p] = m;
+            plan.dur[p] = d;
+        }
+        plan
+    }
+
+    /// The piece and local time of trajectory time `t` (clamped to the plan).
+    fn locate(&self, t: f32) -> (usize, f32) {
+        let mut t = (t - self.t0).max(0.0);
+        let mut p = 0;
+        while p + 1 < self.pieces && t > self.dur[p] {
+            t -= self.dur[p];
+            p += 1;
+        }
+        (p, t.min(self.dur[p]))
+    }
+
+    /// The `order`-th derivative (0 … 3) at trajectory time `t`.
     fn eval(&self, t: f32, order: usize) -> Vector3<f32> {
-        self.sol.eval(t - self.t0, order)
+        let (p, t) = self.locate(t);
+        let f = &FALLING[order.min(3)];
+        let mut out = Vector3::zeros();
+        for (a, c) in self.mono[p].iter().enumerate() {
+            let mut acc = 0.0f32;
+            for i in (order..8).rev() {
+                acc = acc * t + c[i] * f[i];
+            }
+            out[a] = acc;
+        }
+        out
+    }
+
+    /// Position … snap at trajectory time `t` (the state a re-plan starts from).
+    fn state(&self, t: f32) -> [Vector3<f32>; 5] {
+        let (p, t) = self.locate(t);
+        core::array::from_fn(|order| {
+            let mut out = Vector3::zeros();
+            for (a, c) in self.mono[p].iter().enumerate() {
+                // order-th derivative: Σ_{i ≥ order} c_i · i!/(i − order)! · t^(i − order)
+                let mut acc = 0.0f32;
+                for i in (order..8).rev() {
+                    let mut f = 1.0f32;
+                    for j in 0..order {
+                        f *= (i - j) as f32;
+                    }
+                    acc = acc * t + c[i] * f;
+                }
+                out[a] = acc;
+            }
+            out
+        })
     }
 }
 
@@ -90,11 +161,9 @@ struct State {
 
 fn empty_plan() -> Plan {
     Plan {
-        sol: Solution {
-            coef: [[0.0; NV]; 3],
-            durations: [1.0; NV],
-            pieces: 1,
-        },
+        mono: [[[0.0; 8]; 3]; LEGS],
+        dur: [1.0; LEGS],
+        pieces: 1,
         t0: 0.0,
     }
 }
@@ -126,20 +195,29 @@ fn solve_tail(
 ) -> Result<Solution<f32, NV>, PlanError> {
     // First knot strictly after ts (1 … LEGS).
     let first = (1..=LEGS).find(|&i| knot_time(i) > ts).unwrap_or(LEGS);
+    let legs = LEGS + 1 - first;
+    // Pieces of n legs hold 8n coefficients for 7n + 3 rows (start and end state, snap
+    // continuity, gate position and velocity): under 3 legs the first is split in two.
+    let split = usize::from(legs < 3);
+    let n = legs + split;
     let mut d = [0.0f32; LEGS];
-    let n = LEGS + 1 - first;
-    for (i, di) in d.iter_mut().enumerate().take(n) {
+    for (i, di) in d.iter_mut().enumerate().take(legs) {
         *di = knot_time(first + i) - if i == 0 { ts } else { knot_time(first + i - 1) };
+    }
+    if split == 1 {
+        d.copy_within(0..legs, 1);
+        d[0] *= 0.5;
+        d[1] = d[0];
     }
     let mut p = Problem::<f32, NV, M>::new(&d[..n])?;
     p.add_continuity(4)?;
     for (order, v) in from.iter().enumerate() {
         p.fix(0, order, *v)?;
     }
-    for i in 1..n {
+    for i in 1..legs {
         // Knot `first + i - 1` of the mission is gate `first + i - 2`.
-        p.fix(i, 0, v3(gates[first + i - 2]))?;
-        p.fix(i, 1, Vector3::new(GATE_SPEED, 0.0, 0.0))?;
+        p.fix(i + split, 0, v3(gates[first + i - 2]))?;
+        p.fix(i + split, 1, Vector3::new(GATE_SPEED, 0.0, 0.0))?;
     }
     p.rest(n, v3(END), 4)?;
     kkt.factor(&p)?;
@@ -161,7 +239,7 @@ pub fn planner_init() -> bool {
         Ok(sol) => {
             *s = Some(State {
                 ready: true,
-                active: Plan { sol, t0: 0.0 },
+                active: Plan::new(&sol, 0.0),
                 next: empty_plan(),
                 switch_tick: u32::MAX,
                 gates: GATES,
@@ -222,13 +300,13 @@ pub fn planner_run() -> i32 {
         } else {
             &s.active
         };
-        let from = core::array::from_fn(|o| from_plan.eval(ts, o));
+        let from = from_plan.state(ts);
         match KKT.with(|k| solve_tail(k, ts, &from, &s.gates)) {
             Ok(sol) => {
                 if s.switch_tick <= switch {
                     core::mem::swap(&mut s.active, &mut s.next);
                 }
-                s.next = Plan { sol, t0: ts };
+                s.next = Plan::new(&sol, ts);
                 s.switch_tick = switch;
                 RUN_REPLANNED
             }

@@ -113,3 +113,34 @@ fn bad_announcements_are_ignored() {
     // SAFETY: null is allowed.
     assert!(!unsafe { rfr_planner_setpoint(core::ptr::null_mut(), 0) });
 }
+
+#[test]
+fn every_gate_can_be_moved_while_ahead() {
+    let _g = fresh();
+    for (tick, gate) in [
+        (100u32, 0u32),
+        (900, 0),
+        (1500, 1),
+        (2500, 1),
+        (3300, 1),
+        (4200, 2),
+        (5000, 2),
+        (5500, 2),
+    ] {
+        assert!(rfr_planner_init());
+        let _ = setpoint(T_START_TICKS + tick);
+        let g = GATES[gate as usize];
+        assert!(rfr_planner_gate(gate, g[0], g[1] + 0.05, g[2]));
+        assert_eq!(
+            rfr_planner_run(),
+            planner::RUN_REPLANNED,
+            "tick {tick}, gate {gate}"
+        );
+        let sp = setpoint(gate_tick(gate as usize));
+        assert!(
+            near(&sp.position, [g[0], g[1] + 0.05, g[2]], PLANNER_GATE.value),
+            "tick {tick}: {:?}",
+            sp.position
+        );
+    }
+}

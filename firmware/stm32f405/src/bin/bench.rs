@@ -45,6 +45,9 @@ mod cpeer;
 mod inputs;
 #[path = "../bench/qp.rs"]
 mod qp;
+#[cfg(feature = "replan")]
+#[path = "../bench/replan.rs"]
+mod replan;
 #[path = "../bench/suites.rs"]
 mod suites;
 
@@ -272,6 +275,8 @@ fn main() -> ! {
     b.finish(format_args!(""));
     calibration();
     let ok = suites::run_all();
+    #[cfg(feature = "replan")]
+    let ok = replan::replan() && ok;
     let _ = writeln!(
         out,
         "bench-target: done ({})",

@@ -89,8 +89,9 @@ fn say(msg: &str) {
     }
 }
 
-/// Words painted below the request loop's stack pointer (8 KB).
-const PAINT_WORDS: usize = 2048;
+/// Words painted below the request loop's stack pointer (8 KB; 24 KB with the on-board
+/// planner, whose solve builds its problem on the stack).
+const PAINT_WORDS: usize = if cfg!(feature = "replan") { 6144 } else { 2048 };
 const PATTERN: u32 = 0xA5C3_5A3C;
 
 extern "C" {
