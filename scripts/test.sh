@@ -277,10 +277,14 @@ check_qemu() {
     [ "$rc" -eq 0 ] || return "$rc"
     # Software-in-the-loop: the SIL image flies a 4 s figure-8 (MEKF on flow + ToF) in
     # closed loop with the host simulator and must equal the host ABI flight bit for bit;
-    # bad guests must end the flight with an error naming the tick.
-    (cd "$FW" && cargo build --release --bin sil)
+    # bad guests must end the flight with an error naming the tick. The image carries the
+    # on-board planner (feature replan): the gates flight with a moved gate, re-planned on
+    # the target, must equal the host ABI's and pass the moved gate (replan_flight).
+    (cd "$FW" && cargo build --release --bin sil --features replan)
     RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
         cargo test -p mission --test sil_flight -- --include-ignored --nocapture
+    RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
+        cargo test -p mission --test replan_flight -- --include-ignored --nocapture
 }
 
 check_bench_target() {

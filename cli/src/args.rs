@@ -108,6 +108,12 @@ pub(crate) struct FlyArgs {
     /// Software-in-the-loop: the same as `--flight-code sil`.
     #[arg(long, conflicts_with = "flight_code")]
     pub(crate) sil: bool,
+    /// Gates scenario, on-board planning: gate K's measured centre is off by dx,dy,dz m,
+    /// announced to the firmware at mission time t s (default 1.5 s before the gate),
+    /// which re-plans the rest on board. Repeatable; the firmware's ABI then flies (on
+    /// the host, or the SIL image with --sil) with motion-capture positions fused.
+    #[arg(long, value_name = "K:dx,dy,dz[@t]")]
+    pub(crate) gate_shift: Vec<mission::replan::GateShift>,
     /// Vehicle parameter file (TOML, as written by `rfr sysid`); default: Crazyflie 2.1 stock.
     #[arg(long)]
     pub(crate) params: Option<PathBuf>,

@@ -34,7 +34,9 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         a.flight_code
     };
     let mut sil = None;
-    let flight = if kind == flight::FlightCodeKind::Sil {
+    let flight = if !a.gate_shift.is_empty() {
+        return fly_replanned(a, &m, &cfg, kind);
+    } else if kind == flight::FlightCodeKind::Sil {
         let opts = mission::sil::SilOptions::from_env();
         flight::fly_with(&m, &cfg, |x0| {
             Ok(sil.insert(mission::sil::SilFlightCode::new(&cfg, x0, &opts)?))
@@ -73,6 +75,61 @@ fn fly(a: &FlyArgs) -> Result<bool> {
         )?;
         println!("streamed to MeshCat: open {web}");
     }
+    Ok(s.crash.is_none())
+}
+
+/// `rfr fly --gate-shift`: the gates scenario planned and re-planned on board.
+fn fly_replanned(
+    a: &FlyArgs,
+    m: &scenario::Mission,
+    cfg: &FlightConfig,
+    kind: flight::FlightCodeKind,
+) -> Result<bool> {
+    use mission::replan;
+    if a.scenario != scenario::Scenario::Gates || a.time_scale != 1.0 {
+        anyhow::bail!("--gate-shift needs --scenario gates at time scale 1");
+    }
+    let sil = kind == flight::FlightCodeKind::Sil;
+    let (flight, stack) = replan::fly_replanned(m, cfg, sil, &a.gate_shift)?;
+    if sil {
+        println!("SIL: STM32F405 image under QEMU, stack high-water {stack} B");
+    }
+    let latency = replan::LATENCY_TICKS;
+    for s in &a.gate_shift {
+        let [dx, dy, dz] = s.delta;
+        println!(
+            "gate {} moved by ({dx:+.3}, {dy:+.3}, {dz:+.3}) m, announced at t = {:.3} s, \
+             re-planned on board, flown from t = {:.3} s ({latency} ticks later)",
+            s.gate,
+            s.time(),
+            s.time() + f64::from(latency) * flight::SIM_DT
+        );
+    }
+    let gates = replan::moved_gates(&a.gate_shift);
+    for (k, p) in replan::gate_passages(&flight, &gates).iter().enumerate() {
+        match p {
+            Some(p) => println!(
+                "gate {k} passed at t = {:.3} s, {:.1} mm from its centre, {:.2}° off its normal",
+                p.t,
+                p.offset * 1e3,
+                p.angle_deg
+            ),
+            None => println!("gate {k} not passed"),
+        }
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    report::write_csv(&a.out.join("flight.csv"), &flight)?;
+    let s = &flight.summary;
+    let table = summary::flight_table(&format!("{:?}", a.scenario), a.estimator, s);
+    let plots = report::flight_plots(&flight)?;
+    if let Some(n) = publish(&a.out, "rfr fly", &table, &plots, a.png)? {
+        println!("wrote {n} PNG plots");
+    }
+    for (k, v) in &table {
+        println!("{k:<28} {v}");
+    }
+    println!("wrote {}/flight.csv and report.html", a.out.display());
     Ok(s.crash.is_none())
 }
 

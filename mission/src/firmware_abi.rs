@@ -67,6 +67,45 @@ impl OnBoardPlanning {
     }
 }
 
+/// The on-board plan's position and velocity setpoints at ticks `0..ticks`, replayed
+/// through the ABI's planner as a flight with `planning` runs it (the planner does not
+/// depend on the flight's state). Waits for the ABI's lock like [`AbiFlightCode::new`].
+///
+/// # Errors
+/// The planner failed or refused an announcement.
+pub(crate) fn onboard_setpoints(
+    planning: &OnBoardPlanning,
+    ticks: u32,
+) -> Result<Vec<[Vector3<f64>; 2]>> {
+    let _lock = ABI
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    firmware::app::reset_all();
+    if !rfr_planner_init() {
+        bail!("the on-board planner could not plan the gates mission");
+    }
+    let mut out = Vec::with_capacity(ticks as usize);
+    let mut sp = RfrSetpoint::default();
+    let v = |v: &RfrVec3| Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
+    for tick in 0..ticks {
+        // SAFETY: a valid, aligned reference.
+        unsafe { rfr_planner_setpoint(&mut sp, tick) };
+        out.push([v(&sp.position), v(&sp.velocity)]);
+        for &(_, gate, [x, y, z]) in planning.due(tick) {
+            let status = if rfr_planner_gate(gate, x, y, z) {
+                rfr_planner_run()
+            } else {
+                firmware::app::planner::RUN_NOT_READY
+            };
+            if status != firmware::app::planner::RUN_REPLANNED {
+                bail!("{}", refused(tick, gate, &format!("status {status}")));
+            }
+        }
+    }
+    firmware::app::reset_all();
+    Ok(out)
+}
+
 /// The error of a refused announcement.
 pub(crate) fn refused(tick: u32, gate: u32, status: &str) -> String {
     format!(

@@ -4,9 +4,10 @@
 //! [`gate_passages`] measures where the vehicle crosses each gate's plane.
 //!
 //! The lab set-up: the estimator fuses motion-capture positions instead of flow (flow's
-//! drift of several cm would hide the planner). The flight's reference (`p_ref`, the
-//! crash check) stays the host's static plan; the flight code's setpoints are the
-//! on-board plan's. Cannot: other scenarios than `gates`, time scales other than 1.
+//! drift of several cm would hide the planner). The flight's samples carry the on-board
+//! plan's setpoints as their reference (so tracking is measured against what the vehicle
+//! was asked to fly); the crash check during the flight uses the host's static plan.
+//! Cannot: other scenarios than `gates`, time scales other than 1.
 
 use crate::firmware_abi::{AbiFlightCode, OnBoardPlanning};
 use crate::flight::{fly_with, Flight, FlightConfig, SIM_DT};
@@ -25,6 +26,9 @@ pub struct GateShift {
     /// Mission time of the announcement \[s\]; `None`: [`GateShift::default_time`].
     pub at: Option<f64>,
 }
+
+/// Ticks from an announcement to the switch onto the re-planned trajectory.
+pub const LATENCY_TICKS: u32 = planner::LATENCY_TICKS;
 
 /// Seconds before a gate's planned passage at which its move is announced by default.
 pub const DEFAULT_LEAD_S: f64 = 1.5;
@@ -125,6 +129,36 @@ pub fn fly_replanned(
         bail!("on-board planning flies the gates scenario only");
     }
     let plan = planning(shifts);
+    let ticks = (mission.duration / SIM_DT).round() as u32;
+    let reference = crate::firmware_abi::onboard_setpoints(&plan, ticks)?;
+    let (mut f, stack) = fly_code(mission, config, sil, plan)?;
+    for s in &mut f.samples {
+        if let Some([p, v]) = reference.get((s.t / SIM_DT).round() as usize) {
+            s.p_ref = *p;
+            s.v_ref = *v;
+        }
+    }
+    // Tracking against the on-board plan (the estimates do not depend on the reference).
+    let n = f.samples.len().max(1) as f64;
+    let (mut sq, mut max, mut ctrl) = (0.0f64, 0.0f64, 0.0f64);
+    for s in &f.samples {
+        let e = (s.x.position - s.p_ref).norm();
+        sq += e * e;
+        max = max.max(e);
+        ctrl += (s.p_est - s.p_ref).norm_squared();
+    }
+    f.summary.tracking_rms = (sq / n).sqrt();
+    f.summary.tracking_max = max;
+    f.summary.control_rms = (ctrl / n).sqrt();
+    Ok((f, stack))
+}
+
+fn fly_code(
+    mission: &Mission,
+    config: &FlightConfig,
+    sil: bool,
+    plan: OnBoardPlanning,
+) -> Result<(Flight, u32)> {
     if sil {
         let opts = crate::sil::SilOptions::from_env();
         let mut code = None;

@@ -48,7 +48,7 @@ pub struct SilOptions {
 
 /// Build command of the SIL image, for error messages.
 pub const BUILD_HINT: &str =
-    "(cd firmware/stm32f405 && cargo build --release --bin sil), or set RFR_SIL_IMAGE";
+    "(cd firmware/stm32f405 && cargo build --release --bin sil --features replan), or set RFR_SIL_IMAGE";
 
 impl SilOptions {
     /// The image at `RFR_SIL_IMAGE`, else the release build of this checkout; the tick
