@@ -90,23 +90,26 @@ impl Plan {
             pieces: sol.pieces.clamp(1, LEGS),
             t0,
         };
-        for p in 0..plan.pieces {
-            let (m, d) = sol.piece_monomial(p);
-            plan.mono[p] = m;
-            plan.dur[p] = d;
+        let pieces = plan.pieces;
+        for (p, (mono, dur)) in plan.mono.iter_mut().zip(&mut plan.dur).enumerate() {
+            if p < pieces {
+                (*mono, *dur) = sol.piece_monomial(p);
+            }
         }
         plan
     }
 
-    /// The piece and local time of trajectory time `t` (clamped to the plan).
+    /// The piece (`< LEGS`) and local time of trajectory time `t` (clamped to the plan).
     fn locate(&self, t: f32) -> (usize, f32) {
         let mut t = (t - self.t0).max(0.0);
-        let mut p = 0;
-        while p + 1 < self.pieces && t > self.dur[p] {
-            t -= self.dur[p];
-            p += 1;
+        let last = self.pieces.clamp(1, LEGS) - 1;
+        for (p, &d) in self.dur.iter().enumerate() {
+            if p >= last || t <= d {
+                return (p, t.min(d));
+            }
+            t -= d;
         }
-        (p, t.min(self.dur[p]))
+        (0, 0.0)
     }
 
     /// The `order`-th derivative (0 … 3) at trajectory time `t`.
@@ -114,7 +117,7 @@ impl Plan {
         let (p, t) = self.locate(t);
         let f = &FALLING[order.min(3)];
         let mut out = Vector3::zeros();
-        for (a, c) in self.mono[p].iter().enumerate() {
+        for (a, c) in self.mono[p.min(LEGS - 1)].iter().enumerate() {
             let mut acc = 0.0f32;
             for i in (order..8).rev() {
                 acc = acc * t + c[i] * f[i];
@@ -129,7 +132,7 @@ impl Plan {
         let (p, t) = self.locate(t);
         core::array::from_fn(|order| {
             let mut out = Vector3::zeros();
-            for (a, c) in self.mono[p].iter().enumerate() {
+            for (a, c) in self.mono[p.min(LEGS - 1)].iter().enumerate() {
                 // order-th derivative: Σ_{i ≥ order} c_i · i!/(i − order)! · t^(i − order)
                 let mut acc = 0.0f32;
                 for i in (order..8).rev() {
@@ -199,25 +202,35 @@ fn solve_tail(
     // Pieces of n legs hold 8n coefficients for 7n + 3 rows (start and end state, snap
     // continuity, gate position and velocity): under 3 legs the first is split in two.
     let split = usize::from(legs < 3);
-    let n = legs + split;
-    let mut d = [0.0f32; LEGS];
-    for (i, di) in d.iter_mut().enumerate().take(legs) {
-        *di = knot_time(first + i) - if i == 0 { ts } else { knot_time(first + i - 1) };
+    let n = (legs + split).min(LEGS);
+    let mut d = [1.0f32; LEGS];
+    for (k, dk) in d.iter_mut().enumerate().take(n) {
+        // Leg of piece k (the split first leg's two halves are pieces 0 and 1).
+        let leg = k.saturating_sub(split);
+        let start = if leg == 0 {
+            ts
+        } else {
+            knot_time(first + leg - 1)
+        };
+        let halves = if leg == 0 && split == 1 { 2.0 } else { 1.0 };
+        *dk = (knot_time(first + leg) - start) / halves;
     }
-    if split == 1 {
-        d.copy_within(0..legs, 1);
-        d[0] *= 0.5;
-        d[1] = d[0];
-    }
-    let mut p = Problem::<f32, NV, M>::new(&d[..n])?;
+    let Some(durations) = d.get(..n) else {
+        return Err(PlanError::PieceCount {
+            pieces: n,
+            capacity: LEGS,
+        });
+    };
+    let mut p = Problem::<f32, NV, M>::new(durations)?;
     p.add_continuity(4)?;
     for (order, v) in from.iter().enumerate() {
         p.fix(0, order, *v)?;
     }
-    for i in 1..legs {
-        // Knot `first + i - 1` of the mission is gate `first + i - 2`.
-        p.fix(i + split, 0, v3(gates[first + i - 2]))?;
-        p.fix(i + split, 1, Vector3::new(GATE_SPEED, 0.0, 0.0))?;
+    // Knot `first + i` of the mission (i = 0 …) is gate `first + i - 1`, piece knot
+    // `i + 1 + split` of the tail.
+    for (i, g) in gates.iter().skip(first - 1).enumerate() {
+        p.fix(i + 1 + split, 0, v3(*g))?;
+        p.fix(i + 1 + split, 1, Vector3::new(GATE_SPEED, 0.0, 0.0))?;
     }
     p.rest(n, v3(END), 4)?;
     kkt.factor(&p)?;
