@@ -80,8 +80,6 @@ impl<T> core::fmt::Debug for StabilizerCell<T> {
 mod controller;
 mod estimator;
 mod params_log;
-/// On-board planning of the gates mission (feature `replan`).
-///
 /// cbindgen:ignore
 #[cfg(feature = "replan")]
 pub mod planner;

@@ -4,18 +4,18 @@
 //! tick into the controller's full-state setpoint (position, velocity, acceleration, jerk:
 //! the derivatives the controller's flatness feed-forward uses).
 //!
-//! The mission is the host's `gates` scenario: rest at [`START`], through each of
-//! [`GATES`] along +x at [`GATE_SPEED`], rest at [`END`], [`LEG_S`] per leg, continuity
-//! through snap, flown from tick [`T_START_TICKS`] (a hover before).
+//! The mission is the host's `gates` scenario: rest at `START`, through each of
+//! `GATES` along +x at `GATE_SPEED`, rest at `END`, `LEG_S` per leg, continuity
+//! through snap, flown from tick `T_START_TICKS` (a hover before).
 //!
-//! A measured gate position ([`planner_gate`]) is re-planned by [`planner_run`], the
+//! A measured gate position (`planner_gate`) is re-planned by `planner_run`, the
 //! body of a lower-priority task: it solves the remaining trajectory from the planned
-//! state (position … snap) at the switch tick, [`LATENCY_TICKS`] after the announcement,
-//! through the gates still ahead; [`planner_setpoint`] switches to it at that tick, so
+//! state (position … snap) at the switch tick, `LATENCY_TICKS` after the announcement,
+//! through the gates still ahead; `planner_setpoint` switches to it at that tick, so
 //! the setpoint stays continuous through snap. The solve takes longer than one tick's
 //! spare time, hence the latency (the instruction count is in the benchmark firmware).
 //!
-//! Cannot: move a gate less than [`MIN_LEAD_S`] before it is reached, change the
+//! Cannot: move a gate less than `MIN_LEAD_S` before it is reached, change the
 //! durations, plan yaw (zero) or honour corridors (equalities only).
 
 use super::StabilizerCell;
