@@ -15,7 +15,8 @@
 //! the setpoint stays continuous through snap. The solve takes longer than one tick's
 //! spare time, hence the latency (the instruction count is in the benchmark firmware).
 //!
-//! Cannot: move a gate less than `MIN_LEAD_S` before it is reached, change the
+//! Cannot: move a gate less than `MIN_LEAD_S` before it is reached, re-plan again while
+//! a re-plan waits for its switch (`RUN_BUSY`: the move stays pending), change the
 //! durations, plan yaw (zero) or honour corridors (equalities only).
 
 use super::StabilizerCell;
@@ -61,6 +62,9 @@ pub const RUN_NOT_READY: i32 = -1;
 pub const RUN_TOO_LATE: i32 = -2;
 /// [`planner_run`]'s result: the solver failed (the plan is kept).
 pub const RUN_FAILED: i32 = -3;
+/// [`planner_run`]'s result: a re-plan is still waiting for its switch tick; the move
+/// stays pending for a later run.
+pub const RUN_BUSY: i32 = -4;
 
 /// `i! / (i − order)!`: the factor of `t^(i − order)` in the `order`-th derivative of
 /// `t^i`.
@@ -153,26 +157,39 @@ struct State {
     ready: bool,
     active: Plan,
     next: Plan,
-    /// Tick at which `next` becomes active (`u32::MAX`: none).
-    switch_tick: u32,
+    /// Tick at which `next` becomes active.
+    switch_tick: Option<u32>,
     gates: [[f32; 3]; 3],
     /// A gate moved since the last [`planner_run`].
     pending: bool,
+    /// Bit k: gate k moved since the last re-plan.
+    moved: u32,
     /// The last tick a setpoint was asked for.
     tick: u32,
 }
 
-fn empty_plan() -> Plan {
-    Plan {
-        mono: [[[0.0; 8]; 3]; LEGS],
-        dur: [1.0; LEGS],
-        pieces: 1,
-        t0: 0.0,
-    }
-}
+/// No plan (all bits zero).
+const EMPTY: Plan = Plan {
+    mono: [[[0.0; 8]; 3]; LEGS],
+    dur: [0.0; LEGS],
+    pieces: 0,
+    t0: 0.0,
+};
+
+/// The planner before `planner_init` (all bits zero, so the static is `.bss`).
+const UNSET: State = State {
+    ready: false,
+    active: EMPTY,
+    next: EMPTY,
+    switch_tick: None,
+    gates: [[0.0; 3]; 3],
+    pending: false,
+    moved: 0,
+    tick: 0,
+};
 
 static KKT: StabilizerCell<KktSolver<f32, K>> = StabilizerCell::new(KktSolver::UNFACTORED);
-static PLANNER: StabilizerCell<Option<State>> = StabilizerCell::new(None);
+static PLANNER: StabilizerCell<State> = StabilizerCell::new(UNSET);
 
 fn v3(a: [f32; 3]) -> Vector3<f32> {
     Vector3::new(a[0], a[1], a[2])
@@ -248,29 +265,21 @@ pub fn planner_init() -> bool {
         Vector3::zeros(),
     ];
     let sol = KKT.with(|k| solve_tail(k, 0.0, &rest, &GATES));
-    PLANNER.with(|s| match sol {
-        Ok(sol) => {
-            *s = Some(State {
-                ready: true,
-                active: Plan::new(&sol, 0.0),
-                next: empty_plan(),
-                switch_tick: u32::MAX,
-                gates: GATES,
-                pending: false,
-                tick: 0,
-            });
-            true
-        }
-        Err(_) => {
-            *s = None;
-            false
-        }
+    PLANNER.with(|s| {
+        *s = UNSET;
+        let Ok(sol) = sol else {
+            return false;
+        };
+        s.ready = true;
+        s.active = Plan::new(&sol, 0.0);
+        s.gates = GATES;
+        true
     })
 }
 
 /// Clears the planner (for tests).
 pub fn planner_reset() {
-    PLANNER.with(|s| *s = None);
+    PLANNER.with(|s| *s = UNSET);
 }
 
 /// Announces the measured centre of gate `k` (0 … 2) \[m\]; false (ignored) for a bad
@@ -280,13 +289,13 @@ pub fn planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
     if k >= GATES.len() || !(x.is_finite() && y.is_finite() && z.is_finite()) {
         return false;
     }
-    PLANNER.with(|s| match s {
-        Some(s) if s.ready => {
+    PLANNER.with(|s| {
+        if s.ready {
             s.gates[k] = [x, y, z];
             s.pending = true;
-            true
+            s.moved |= 1 << k;
         }
-        _ => false,
+        s.ready
     })
 }
 
@@ -294,33 +303,30 @@ pub fn planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
 /// `RUN_*` values).
 pub fn planner_run() -> i32 {
     PLANNER.with(|s| {
-        let Some(s) = s else {
+        if !s.ready {
             return RUN_NOT_READY;
-        };
+        }
         if !s.pending {
             return RUN_IDLE;
+        }
+        if s.switch_tick.is_some() {
+            return RUN_BUSY;
         }
         s.pending = false;
         let switch = s.tick.saturating_add(LATENCY_TICKS);
         let ts = trajectory_time(switch).max(0.0);
-        // The gates still ahead must be far enough: the first one bounds the lead.
-        let first = (1..=LEGS).find(|&i| knot_time(i) > ts).unwrap_or(LEGS);
-        if first >= LEGS || knot_time(first) - ts < MIN_LEAD_S {
+        // Every moved gate must still be far enough ahead of the switch.
+        let moved = core::mem::take(&mut s.moved);
+        let late =
+            (0..GATES.len()).any(|k| moved & (1 << k) != 0 && knot_time(k + 1) - ts < MIN_LEAD_S);
+        if late || ts >= knot_time(LEGS - 1) {
             return RUN_TOO_LATE;
         }
-        let from_plan = if s.switch_tick <= switch {
-            &s.next
-        } else {
-            &s.active
-        };
-        let from = from_plan.state(ts);
+        let from = s.active.state(ts);
         match KKT.with(|k| solve_tail(k, ts, &from, &s.gates)) {
             Ok(sol) => {
-                if s.switch_tick <= switch {
-                    core::mem::swap(&mut s.active, &mut s.next);
-                }
                 s.next = Plan::new(&sol, ts);
-                s.switch_tick = switch;
+                s.switch_tick = Some(switch);
                 RUN_REPLANNED
             }
             Err(_) => RUN_FAILED,
@@ -333,13 +339,13 @@ pub fn planner_run() -> i32 {
 /// its tick. False (setpoint untouched) when the planner is not initialised.
 pub fn planner_setpoint(sp: &mut RfrSetpoint, tick: u32) -> bool {
     PLANNER.with(|s| {
-        let Some(s) = s else {
+        if !s.ready {
             return false;
-        };
+        }
         s.tick = tick;
-        if tick >= s.switch_tick {
+        if s.switch_tick.is_some_and(|t| tick >= t) {
             core::mem::swap(&mut s.active, &mut s.next);
-            s.switch_tick = u32::MAX;
+            s.switch_tick = None;
         }
         let t = trajectory_time(tick);
         let v = |order: usize| {

@@ -110,6 +110,31 @@ fn bad_announcements_are_ignored() {
     let _ = setpoint(T_START_TICKS + 1800);
     assert!(rfr_planner_gate(0, 1.0, 0.5, 1.0));
     assert_eq!(rfr_planner_run(), planner::RUN_TOO_LATE);
+    // A passed gate cannot be moved, even with gates ahead.
+    assert!(rfr_planner_init());
+    let _ = setpoint(T_START_TICKS + 2500);
+    assert!(rfr_planner_gate(0, 1.0, 0.5, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_TOO_LATE);
+    // One re-plan at a time: a second move waits until the first has switched.
+    assert!(rfr_planner_init());
+    let _ = setpoint(T_START_TICKS + 2500);
+    assert!(rfr_planner_gate(1, 2.0, -0.3, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_REPLANNED);
+    assert!(rfr_planner_gate(2, 3.0, 0.5, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_BUSY);
+    let _ = setpoint(T_START_TICKS + 2500 + LATENCY_TICKS);
+    assert_eq!(rfr_planner_run(), planner::RUN_REPLANNED);
+    let _ = setpoint(T_START_TICKS + 2600 + LATENCY_TICKS);
+    assert!(near(
+        &setpoint(gate_tick(1)).position,
+        [2.0, -0.3, 1.0],
+        PLANNER_GATE.value
+    ));
+    assert!(near(
+        &setpoint(gate_tick(2)).position,
+        [3.0, 0.5, 1.0],
+        PLANNER_GATE.value
+    ));
     // SAFETY: null is allowed.
     assert!(!unsafe { rfr_planner_setpoint(core::ptr::null_mut(), 0) });
 }

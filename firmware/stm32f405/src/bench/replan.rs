@@ -40,7 +40,7 @@ pub fn replan() -> bool {
             ok &= black_box(planner::planner_run()) == RUN_REPLANNED;
         });
     }
-    b.finish(format_args!(" pieces_min=1 pieces_max=4"));
+    b.finish(format_args!(""));
 
     ok &= planner::planner_init();
     let mut b = Bench::new("planning/rfr/replan_setpoint");
