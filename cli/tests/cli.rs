@@ -36,6 +36,31 @@ fn bad_input_is_one_line_and_exit_2() {
         vec!["validate".into(), missing.display().to_string()],
         vec!["replay".into(), missing.display().to_string()],
         vec!["log2csv".into(), missing.display().to_string()],
+        // on-board re-planning: the gates scenario only, gates 0–2, announced in time
+        vec!["fly".into(), "--gate-shift".into(), "1:0,0.1,0".into()],
+        vec![
+            "fly".into(),
+            "--scenario".into(),
+            "gates".into(),
+            "--gate-shift".into(),
+            "3:0,0,0".into(),
+        ],
+        vec![
+            "fly".into(),
+            "--scenario".into(),
+            "gates".into(),
+            "--gate-shift".into(),
+            "1:0,0.1".into(),
+        ],
+        vec![
+            "fly".into(),
+            "--scenario".into(),
+            "gates".into(),
+            "--gate-shift".into(),
+            "1:0,0.1,0@4.9".into(),
+            "--out".into(),
+            dir.path().join("late").display().to_string(),
+        ],
     ];
     for args in cases {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -55,6 +80,40 @@ fn bad_input_is_one_line_and_exit_2() {
             "{a:?}: a cause repeated: {err}"
         );
     }
+}
+
+#[test]
+fn a_moved_gate_is_replanned_on_board_and_passed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rfr(&[
+        "fly",
+        "--scenario",
+        "gates",
+        "--gate-shift",
+        "1:0,0.1,0.05",
+        "--out",
+        &dir.path().display().to_string(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("gate 1 moved by (+0.000, +0.100, +0.050) m, announced at t = 3.500 s"),
+        "{text}"
+    );
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("gate 1 passed"))
+        .expect("gate 1 line");
+    let mm: f64 = line
+        .split(", ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(mm <= 20.0, "{line}");
 }
 
 #[test]
