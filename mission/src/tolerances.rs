@@ -86,3 +86,9 @@ pub mod plan {
     /// leaves ≈ κ·ε ≈ 1e-10; bound 1e-7, the polish acceptance threshold.
     pub const VIOLATION: f64 = 1e-7;
 }
+/// On-board re-planning: how close the vehicle passes a gate's centre (m) — the static
+/// plan's flight and the re-planned flight through the moved gate alike (lab set-up,
+/// motion-capture positions fused). The goal set for the planner in the loop.
+pub const GATE_PASSAGE_M: f64 = 0.02;
+/// On-board re-planning: angle of the velocity to the gate's normal at the passage (deg).
+pub const GATE_PASSAGE_DEG: f64 = 3.0;

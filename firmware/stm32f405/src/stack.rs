@@ -4,8 +4,9 @@
 //! itself, or use below the painted [`PAINT_WORDS`].
 #![allow(unsafe_code)] // raw reads and writes of the free RAM below the stack pointer
 
-/// Words painted below the stack pointer (8 KB).
-pub const PAINT_WORDS: usize = 2048;
+/// Words painted below the stack pointer (8 KB; 24 KB with the on-board planner, whose
+/// solve builds its problem on the stack).
+pub const PAINT_WORDS: usize = if cfg!(feature = "replan") { 6144 } else { 2048 };
 /// The painted word.
 pub const PATTERN: u32 = 0xA5C3_5A3C;
 
