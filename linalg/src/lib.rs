@@ -25,4 +25,4 @@ pub mod trig;
 
 pub use matrix::*;
 pub use quaternion::Quaternion;
-pub use real::Real;
+pub use real::{sym_rank2_sub9_generic, Real};

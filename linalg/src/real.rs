@@ -195,13 +195,39 @@ pub trait Real:
     fn sq(self) -> Self {
         self * self
     }
+
+    /// `p ← p − (k wᵀ + w kᵀ)` on a symmetric 9×9 `p` (rows): each upper-triangle entry
+    /// `p_ij − (k_i w_j + w_i k_j)` is computed once and stored at `(i, j)` and `(j, i)`
+    /// (the expression is symmetric under the swap, so `p` stays exactly symmetric).
+    /// Returns the rounded sum of `|p_ij|` over the new strict upper triangle, row by row
+    /// (NaN if any entry is NaN). On the Cortex-M4F the `f32` version is one assembly
+    /// block with the same operations: rows moved with `vldm`/`vstm`, `k` and `w` held in
+    /// registers throughout.
+    fn sym_rank2_sub9(p: &mut [[Self; 9]; 9], k: &[Self; 9], w: &[Self; 9]) -> Self;
+}
+
+/// [`Real::sym_rank2_sub9`] in plain arithmetic: the default for every type, and the
+/// reference the Cortex-M4F kernel is tested against.
+#[inline(always)]
+pub fn sym_rank2_sub9_generic<T: Real>(p: &mut [[T; 9]; 9], k: &[T; 9], w: &[T; 9]) -> T {
+    let mut sum = T::ZERO;
+    for i in 0..9 {
+        p[i][i] -= k[i] * w[i] + w[i] * k[i];
+        for j in (i + 1)..9 {
+            let v = p[i][j] - (k[i] * w[j] + w[i] * k[j]);
+            sum += v.abs();
+            p[i][j] = v;
+            p[j][i] = v;
+        }
+    }
+    sum
 }
 
 macro_rules! impl_real {
     ($t:ident, $m:ident, $bits:ty, $sbits:ty, $sqrt:path, $fma:path,
      $sin:path, $cos:path, $sincos:path, $tan:path, $asin:path, $acos:path, $atan:path,
      $atan2:path, $exp:path, $ln:path, $pow:path, $hypot:path, $floor:path, $ceil:path,
-     $round:path, $copysign:path, $fabs:path) => {
+     $round:path, $copysign:path, $fabs:path, $rank2:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -293,6 +319,10 @@ macro_rules! impl_real {
             fn abs(self) -> Self {
                 $fabs(self)
             }
+            #[inline(always)]
+            fn sym_rank2_sub9(p: &mut [[Self; 9]; 9], k: &[Self; 9], w: &[Self; 9]) -> Self {
+                $rank2(p, k, w)
+            }
             #[inline]
             fn hypot(self, y: Self) -> Self {
                 $hypot(self, y)
@@ -383,7 +413,8 @@ impl_real!(
     libm::ceilf,
     libm::roundf,
     libm::copysignf,
-    hw::fabsf
+    hw::fabsf,
+    hw::sym_rank2_sub9
 );
 impl_real!(
     f64,
@@ -408,7 +439,8 @@ impl_real!(
     libm::ceil,
     libm::round,
     libm::copysign,
-    hw::fabs
+    hw::fabs,
+    sym_rank2_sub9_generic
 );
 
 /// Target-specific leaf operations.
@@ -426,6 +458,355 @@ mod hw {
 
     #[cfg(not(all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
     pub use libm::{fmaf, sqrtf};
+
+    /// [`super::Real::sym_rank2_sub9`] for `f32` off the Cortex-M4F.
+    #[cfg(not(all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
+    #[inline(always)]
+    pub fn sym_rank2_sub9(p: &mut [[f32; 9]; 9], k: &[f32; 9], w: &[f32; 9]) -> f32 {
+        super::sym_rank2_sub9_generic(p, k, w)
+    }
+
+    /// [`super::Real::sym_rank2_sub9`] on the Cortex-M4F: `k` in s14–s22, `w` in s23–s31,
+    /// one row of the upper triangle (diagonal first) loaded into s0–s8 by `vldm`, updated
+    /// in place and stored back by `vstm`, each off-diagonal entry also stored to its
+    /// mirror. The operations and their order are those of `sym_rank2_sub9_generic`
+    /// (`vmul`, `vmul`, `vadd`, `vsub` per entry: no fused or chained multiply-add), so
+    /// the results are the same bit for bit. The compiler keeps every value in the FPU
+    /// registers across 45 entries only by spilling; here none is spilled.
+    #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn sym_rank2_sub9(p: &mut [[f32; 9]; 9], k: &[f32; 9], w: &[f32; 9]) -> f32 {
+        let sum: u32;
+        // SAFETY: reads `k`, `w` (9 floats each) and reads and writes `p` (81 floats)
+        // through pointers derived from the references, at offsets below 324 bytes; no
+        // stack; every FPU register it writes is declared clobbered.
+        unsafe {
+            core::arch::asm!(
+                "vldmia {k}, {{s14-s22}}",
+                "vldmia {w}, {{s23-s31}}",
+                "vldmia {p}, {{s0-s8}}",
+                "vmul.f32 s9, s14, s23",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s14, s24",
+                "vmul.f32 s10, s23, s15",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s11, s1",
+                "vstr s1, [{p}, #36]",
+                "vmul.f32 s9, s14, s25",
+                "vmul.f32 s10, s23, s16",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #72]",
+                "vmul.f32 s9, s14, s26",
+                "vmul.f32 s10, s23, s17",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #108]",
+                "vmul.f32 s9, s14, s27",
+                "vmul.f32 s10, s23, s18",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s4, s4, s9",
+                "vabs.f32 s9, s4",
+                "vadd.f32 s11, s11, s9",
+                "vstr s4, [{p}, #144]",
+                "vmul.f32 s9, s14, s28",
+                "vmul.f32 s10, s23, s19",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s5, s5, s9",
+                "vabs.f32 s9, s5",
+                "vadd.f32 s11, s11, s9",
+                "vstr s5, [{p}, #180]",
+                "vmul.f32 s9, s14, s29",
+                "vmul.f32 s10, s23, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s6, s6, s9",
+                "vabs.f32 s9, s6",
+                "vadd.f32 s11, s11, s9",
+                "vstr s6, [{p}, #216]",
+                "vmul.f32 s9, s14, s30",
+                "vmul.f32 s10, s23, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s7, s7, s9",
+                "vabs.f32 s9, s7",
+                "vadd.f32 s11, s11, s9",
+                "vstr s7, [{p}, #252]",
+                "vmul.f32 s9, s14, s31",
+                "vmul.f32 s10, s23, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s8, s8, s9",
+                "vabs.f32 s9, s8",
+                "vadd.f32 s11, s11, s9",
+                "vstr s8, [{p}, #288]",
+                "vstmia {p}, {{s0-s8}}",
+                "add {t}, {p}, #40",
+                "vldmia {t}, {{s0-s7}}",
+                "vmul.f32 s9, s15, s24",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s15, s25",
+                "vmul.f32 s10, s24, s16",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #76]",
+                "vmul.f32 s9, s15, s26",
+                "vmul.f32 s10, s24, s17",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #112]",
+                "vmul.f32 s9, s15, s27",
+                "vmul.f32 s10, s24, s18",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #148]",
+                "vmul.f32 s9, s15, s28",
+                "vmul.f32 s10, s24, s19",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s4, s4, s9",
+                "vabs.f32 s9, s4",
+                "vadd.f32 s11, s11, s9",
+                "vstr s4, [{p}, #184]",
+                "vmul.f32 s9, s15, s29",
+                "vmul.f32 s10, s24, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s5, s5, s9",
+                "vabs.f32 s9, s5",
+                "vadd.f32 s11, s11, s9",
+                "vstr s5, [{p}, #220]",
+                "vmul.f32 s9, s15, s30",
+                "vmul.f32 s10, s24, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s6, s6, s9",
+                "vabs.f32 s9, s6",
+                "vadd.f32 s11, s11, s9",
+                "vstr s6, [{p}, #256]",
+                "vmul.f32 s9, s15, s31",
+                "vmul.f32 s10, s24, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s7, s7, s9",
+                "vabs.f32 s9, s7",
+                "vadd.f32 s11, s11, s9",
+                "vstr s7, [{p}, #292]",
+                "vstmia {t}, {{s0-s7}}",
+                "add {t}, {p}, #80",
+                "vldmia {t}, {{s0-s6}}",
+                "vmul.f32 s9, s16, s25",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s16, s26",
+                "vmul.f32 s10, s25, s17",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #116]",
+                "vmul.f32 s9, s16, s27",
+                "vmul.f32 s10, s25, s18",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #152]",
+                "vmul.f32 s9, s16, s28",
+                "vmul.f32 s10, s25, s19",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #188]",
+                "vmul.f32 s9, s16, s29",
+                "vmul.f32 s10, s25, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s4, s4, s9",
+                "vabs.f32 s9, s4",
+                "vadd.f32 s11, s11, s9",
+                "vstr s4, [{p}, #224]",
+                "vmul.f32 s9, s16, s30",
+                "vmul.f32 s10, s25, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s5, s5, s9",
+                "vabs.f32 s9, s5",
+                "vadd.f32 s11, s11, s9",
+                "vstr s5, [{p}, #260]",
+                "vmul.f32 s9, s16, s31",
+                "vmul.f32 s10, s25, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s6, s6, s9",
+                "vabs.f32 s9, s6",
+                "vadd.f32 s11, s11, s9",
+                "vstr s6, [{p}, #296]",
+                "vstmia {t}, {{s0-s6}}",
+                "add {t}, {p}, #120",
+                "vldmia {t}, {{s0-s5}}",
+                "vmul.f32 s9, s17, s26",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s17, s27",
+                "vmul.f32 s10, s26, s18",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #156]",
+                "vmul.f32 s9, s17, s28",
+                "vmul.f32 s10, s26, s19",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #192]",
+                "vmul.f32 s9, s17, s29",
+                "vmul.f32 s10, s26, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #228]",
+                "vmul.f32 s9, s17, s30",
+                "vmul.f32 s10, s26, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s4, s4, s9",
+                "vabs.f32 s9, s4",
+                "vadd.f32 s11, s11, s9",
+                "vstr s4, [{p}, #264]",
+                "vmul.f32 s9, s17, s31",
+                "vmul.f32 s10, s26, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s5, s5, s9",
+                "vabs.f32 s9, s5",
+                "vadd.f32 s11, s11, s9",
+                "vstr s5, [{p}, #300]",
+                "vstmia {t}, {{s0-s5}}",
+                "add {t}, {p}, #160",
+                "vldmia {t}, {{s0-s4}}",
+                "vmul.f32 s9, s18, s27",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s18, s28",
+                "vmul.f32 s10, s27, s19",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #196]",
+                "vmul.f32 s9, s18, s29",
+                "vmul.f32 s10, s27, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #232]",
+                "vmul.f32 s9, s18, s30",
+                "vmul.f32 s10, s27, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #268]",
+                "vmul.f32 s9, s18, s31",
+                "vmul.f32 s10, s27, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s4, s4, s9",
+                "vabs.f32 s9, s4",
+                "vadd.f32 s11, s11, s9",
+                "vstr s4, [{p}, #304]",
+                "vstmia {t}, {{s0-s4}}",
+                "add {t}, {p}, #200",
+                "vldmia {t}, {{s0-s3}}",
+                "vmul.f32 s9, s19, s28",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s19, s29",
+                "vmul.f32 s10, s28, s20",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #236]",
+                "vmul.f32 s9, s19, s30",
+                "vmul.f32 s10, s28, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #272]",
+                "vmul.f32 s9, s19, s31",
+                "vmul.f32 s10, s28, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s3, s3, s9",
+                "vabs.f32 s9, s3",
+                "vadd.f32 s11, s11, s9",
+                "vstr s3, [{p}, #308]",
+                "vstmia {t}, {{s0-s3}}",
+                "add {t}, {p}, #240",
+                "vldmia {t}, {{s0-s2}}",
+                "vmul.f32 s9, s20, s29",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s20, s30",
+                "vmul.f32 s10, s29, s21",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #276]",
+                "vmul.f32 s9, s20, s31",
+                "vmul.f32 s10, s29, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s2, s2, s9",
+                "vabs.f32 s9, s2",
+                "vadd.f32 s11, s11, s9",
+                "vstr s2, [{p}, #312]",
+                "vstmia {t}, {{s0-s2}}",
+                "add {t}, {p}, #280",
+                "vldmia {t}, {{s0-s1}}",
+                "vmul.f32 s9, s21, s30",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vmul.f32 s9, s21, s31",
+                "vmul.f32 s10, s30, s22",
+                "vadd.f32 s9, s9, s10",
+                "vsub.f32 s1, s1, s9",
+                "vabs.f32 s9, s1",
+                "vadd.f32 s11, s11, s9",
+                "vstr s1, [{p}, #316]",
+                "vstmia {t}, {{s0-s1}}",
+                "vldr s0, [{p}, #320]",
+                "vmul.f32 s9, s22, s31",
+                "vadd.f32 s9, s9, s9",
+                "vsub.f32 s0, s0, s9",
+                "vstr s0, [{p}, #320]",
+                "vmov {sum}, s11",
+                p = in(reg) p.as_mut_ptr(),
+                k = in(reg) k.as_ptr(),
+                w = in(reg) w.as_ptr(),
+                t = out(reg) _,
+                sum = lateout(reg) sum,
+                out("s0") _, out("s1") _, out("s2") _, out("s3") _,
+                out("s4") _, out("s5") _, out("s6") _, out("s7") _,
+                out("s8") _, out("s9") _, out("s10") _, out("s11") _,
+                out("s12") _, out("s13") _, out("s14") _, out("s15") _,
+                out("s16") _, out("s17") _, out("s18") _, out("s19") _,
+                out("s20") _, out("s21") _, out("s22") _, out("s23") _,
+                out("s24") _, out("s25") _, out("s26") _, out("s27") _,
+                out("s28") _, out("s29") _, out("s30") _, out("s31") _,
+                options(nostack, preserves_flags),
+            );
+        }
+        f32::from_bits(sum)
+    }
 
     /// `vsqrt.f32` on the Cortex-M4F. The operand travels through a core register
     /// because stable Rust has no `sreg` operand class on this target; `s15` is

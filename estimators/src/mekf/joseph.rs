@@ -60,7 +60,8 @@ pub(super) use {each_diag9, each_upper9};
 
 /// [`joseph_full_rows`] on the upper triangle, mirrored: the same value in every entry
 /// (each entry's expression is symmetric under the swap of i and j, and IEEE addition
-/// and multiplication commute). Fully unrolled.
+/// and multiplication commute). The arithmetic is [`Real::sym_rank2_sub9`] (an assembly
+/// kernel on the Cortex-M4F, the same operations in the same order).
 #[inline(always)]
 pub(super) fn joseph_upper_mirror<T: Real>(
     p: &mut Matrix9<T>,
@@ -68,25 +69,18 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     w: &[T; 9],
     (lo, hi): (T, T),
 ) -> bool {
+    // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
+    // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
+    // fail it); only when the sum exceeds hi are the entries checked one by one.
+    let sum = T::sym_rank2_sub9(&mut p.data, k, w);
     // The diagonal: two comparisons each; only if one is outside `[lo, hi]` (or NaN) does
     // the cold pass bound it, entry by entry as `joseph_full_rows`.
     let mut diag_in = true;
     each_diag9!(|i| {
-        let d = p.data[i][i] - (k[i] * w[i] + w[i] * k[i]);
-        p.data[i][i] = d;
+        let d = p.data[i][i];
         diag_in &= (d >= lo) & (d <= hi);
     });
     let in_bounds = diag_in || bound_diagonal(p, lo, hi);
-    // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
-    // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
-    // fail it); only when the sum exceeds hi are the entries checked one by one.
-    let mut sum = T::ZERO;
-    each_upper9!(|i, j| {
-        let v = p.data[i][j] - (k[i] * w[j] + w[i] * k[j]);
-        sum += v.abs();
-        p.data[i][j] = v;
-        p.data[j][i] = v;
-    });
     in_bounds && (sum <= hi || all_within(p, hi))
 }
 

@@ -22,6 +22,10 @@ pub const CASES: &[Case] = &[
         run: mul_add_fused,
     },
     Case {
+        name: "linalg::sym_rank2_sub9_bits",
+        run: sym_rank2_sub9_bits,
+    },
+    Case {
         name: "linalg::cholesky_9x9_residual",
         run: cholesky_9x9_residual,
     },
@@ -327,6 +331,61 @@ fn mul_add_fused() -> CaseResult {
     }
     if Real::mul_add(2.0f32, 3.0, 4.0) != 10.0 {
         return Err("mul_add(2, 3, 4) != 10");
+    }
+    Ok(())
+}
+
+/// The Cortex-M4F kernel of `Real::sym_rank2_sub9` against the plain arithmetic, bit for
+/// bit (every entry and the returned sum), on random symmetric inputs with special values
+/// (±0, subnormals, ±∞, NaN, huge entries) planted in `p`, `k` and `w`.
+fn sym_rank2_sub9_bits() -> CaseResult {
+    const SPECIAL: [f32; 8] = [
+        0.0,
+        -0.0,
+        1.0e-40,
+        -3.0e-39,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        3.0e38,
+    ];
+    let mut rng = Lcg::new(19);
+    for case in 0..64u32 {
+        let mut p = [[0.0f32; 9]; 9];
+        let (mut k, mut w) = ([0.0f32; 9], [0.0f32; 9]);
+        for i in 0..9 {
+            for j in i..9 {
+                let v = rng.next_f32() * 2.0;
+                p[i][j] = v;
+                p[j][i] = v;
+            }
+            k[i] = rng.next_f32();
+            w[i] = rng.next_f32() * 3.0;
+        }
+        if case % 2 == 1 {
+            let pick = |r: &mut Lcg| SPECIAL[(r.next_u32() % 8) as usize];
+            let (i, j) = ((rng.next_u32() % 9) as usize, (rng.next_u32() % 9) as usize);
+            let v = pick(&mut rng);
+            p[i][j] = v;
+            p[j][i] = v;
+            k[(rng.next_u32() % 9) as usize] = pick(&mut rng);
+            w[(rng.next_u32() % 9) as usize] = pick(&mut rng);
+        }
+        let mut q = p;
+        let a = <f32 as Real>::sym_rank2_sub9(&mut p, &k, &w);
+        let b = linalg::sym_rank2_sub9_generic(&mut q, &k, &w);
+        let same = |x: f32, y: f32| x.to_bits() == y.to_bits();
+        if !same(a, b) {
+            return Err("sym_rank2_sub9: sum differs from the plain arithmetic");
+        }
+        if !p
+            .iter()
+            .flatten()
+            .zip(q.iter().flatten())
+            .all(|(x, y)| same(*x, *y))
+        {
+            return Err("sym_rank2_sub9: an entry differs from the plain arithmetic");
+        }
     }
     Ok(())
 }
