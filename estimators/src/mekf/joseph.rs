@@ -90,11 +90,21 @@ pub(super) fn joseph_upper_mirror<T: Real>(
 #[inline(never)]
 pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) -> bool {
     let mut in_bounds = true;
+    if !(lo >= -hi) {
+        // An entry within [lo, hi] may lie beyond ±hi: test every one.
+        for i in 0..9 {
+            in_bounds &= p.data[i][i].abs() <= hi;
+            p.data[i][i] = bound_diag(p.data[i][i], lo, hi);
+        }
+        return in_bounds;
+    }
+    // With lo ≥ −hi every entry within [lo, hi] is within ±hi, so only the entries
+    // bounded here need the ±hi test.
     for i in 0..9 {
         let d = p.data[i][i];
-        in_bounds &= d.abs() <= hi;
         // `bound_diag`, with the in-range case (most entries here) first.
         if !((d >= lo) & (d <= hi)) {
+            in_bounds &= d.abs() <= hi;
             p.data[i][i] = if d < lo { lo } else { hi };
         }
     }
