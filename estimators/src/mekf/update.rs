@@ -383,6 +383,11 @@ impl<T: Real> Mekf<T> {
             bump(&mut self.stats.rejected_numeric);
             return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
+        // Nothing below can fail or reads the state: the increments are applied now, so
+        // they are not kept live across the covariance pass.
+        for i in 0..9 {
+            self.x[i] += dx[i];
+        }
         // Joseph form (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ with P h = ph and hᵀ P h + r = s:
         // P − (k phᵀ + ph kᵀ) + s k kᵀ = P − (k wᵀ + w kᵀ), w = ph − (s/2) k. The identity
         // holds for any gain k (it is not the short form P − k phᵀ, which needs
@@ -409,9 +414,6 @@ impl<T: Real> Mekf<T> {
         self.unflushed = self.unflushed.saturating_add(1);
         if !in_bounds || self.unflushed >= UPDATES_PER_FLUSH {
             self.bound_covariance();
-        }
-        for i in 0..9 {
-            self.x[i] += dx[i];
         }
         bump(&mut self.stats.fused);
         UpdateOutcome::Fused
