@@ -145,6 +145,10 @@ pub trait Real:
     /// comparisons cost six instructions and a constant on the Cortex-M4 (compare,
     /// flag transfer and branch each); with constant bounds this is three or four.
     fn in_open_closed(self, lo: Self, hi: Self) -> bool;
+    /// `lo ≤ self ≤ hi` (false for NaN), for bounds with `0 < lo ≤ hi ≤ +∞`, as one
+    /// unsigned comparison of the bit patterns, like [`Self::in_open_closed`] (a zero `lo`
+    /// would leave `−0` out).
+    fn in_closed(self, lo: Self, hi: Self) -> bool;
     /// `+0` if `|self| < tiny`, else `self` (NaN kept), for `tiny ≥ +0` and not NaN: one
     /// integer comparison of the bit patterns with the sign shifted out, where the float
     /// form costs an abs, a compare, a flag transfer and a float move.
@@ -384,6 +388,13 @@ macro_rules! impl_real {
                     // One unsigned range test.
                     x.wrapping_sub(lo.wrapping_add(1)) < hi.wrapping_sub(lo)
                 }
+            }
+            #[inline(always)]
+            fn in_closed(self, lo: Self, hi: Self) -> bool {
+                // bits(self) ∈ [bits(lo), bits(hi)]: one unsigned range test.
+                let (x, lo, hi): ($bits, $bits, $bits) =
+                    (self.to_bits(), lo.to_bits(), hi.to_bits());
+                x.wrapping_sub(lo) <= hi.wrapping_sub(lo)
             }
         }
     };
@@ -884,8 +895,9 @@ mod tests {
         assert_eq!((T::ONE + e).mul_add(T::ONE - e, -T::ONE), -(e * e));
     }
 
-    /// `in_open_closed` agrees with `lo < x && x <= hi` on the special values, values next
-    /// to the bounds and a sweep of bit patterns (every sign, NaN payloads, subnormals).
+    /// `in_open_closed` agrees with `lo < x && x <= hi`, and `in_closed` with
+    /// `lo <= x && x <= hi`, on the special values, values next to the bounds and a sweep
+    /// of bit patterns (every sign, NaN payloads, subnormals).
     #[test]
     fn in_open_closed_is_the_float_comparison() {
         let bounds = [
@@ -933,12 +945,26 @@ mod tests {
                     lo < x && x <= hi,
                     "{x:e} in ({lo:e}, {hi:e}]"
                 );
+                if lo > 0.0 {
+                    assert_eq!(
+                        x.in_closed(lo, hi),
+                        lo <= x && x <= hi,
+                        "{x:e} in [{lo:e}, {hi:e}]"
+                    );
+                }
                 let (x, lo, hi) = (f64::from(x), f64::from(lo), f64::from(hi));
                 assert_eq!(
                     x.in_open_closed(lo, hi),
                     lo < x && x <= hi,
                     "{x:e} in ({lo:e}, {hi:e}]"
                 );
+                if lo > 0.0 {
+                    assert_eq!(
+                        x.in_closed(lo, hi),
+                        lo <= x && x <= hi,
+                        "{x:e} in [{lo:e}, {hi:e}]"
+                    );
+                }
             }
         }
     }

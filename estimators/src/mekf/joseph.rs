@@ -73,14 +73,29 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
     // fail it); only when the sum exceeds hi are the entries checked one by one.
     let sum = T::sym_rank2_sub9(&mut p.data, k, w);
-    // The diagonal: two comparisons each; only if one is outside `[lo, hi]` (or NaN) does
-    // the cold pass bound it, entry by entry as `joseph_full_rows`.
-    let mut diag_in = true;
-    each_diag9!(|i| {
-        let d = p.data[i][i];
-        diag_in &= (d >= lo) & (d <= hi);
-    });
-    let in_bounds = diag_in || bound_diagonal(p, lo, hi);
+    let in_bounds = if lo > T::ZERO && lo <= hi && hi <= T::INFINITY {
+        // The diagonal bounded as `bound_diag` does, each entry's range test one integer
+        // comparison (`in_closed`); an entry within [lo, hi] is within ±hi (lo > 0), so
+        // only the bounded ones need the ±hi test.
+        let mut ok = true;
+        each_diag9!(|i| {
+            let d = p.data[i][i];
+            if !d.in_closed(lo, hi) {
+                ok &= d.abs() <= hi;
+                p.data[i][i] = if d < lo { lo } else { hi };
+            }
+        });
+        ok
+    } else {
+        // Other bounds: two float comparisons each; if one is outside `[lo, hi]` (or NaN)
+        // the out-of-line pass bounds it, entry by entry as `joseph_full_rows`.
+        let mut diag_in = true;
+        each_diag9!(|i| {
+            let d = p.data[i][i];
+            diag_in &= (d >= lo) & (d <= hi);
+        });
+        diag_in || bound_diagonal(p, lo, hi)
+    };
     in_bounds && (sum <= hi || all_within(p, hi))
 }
 
