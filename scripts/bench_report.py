@@ -114,6 +114,7 @@ ALONE = [
 GATED = [
     "MEKF vs firmware C",
     "estimator per 10 ms cycle ≤ firmware C",
+    "estimator per 10 ms cycle ≤ 5,600 instructions",
     "Lee step (full feed-forward) + power distribution ≤ 2,000",
     "Lee step (firmware-compatible) + power ≤ firmware C",
     "Mahony ≤ 144 instructions",
