@@ -355,7 +355,8 @@ impl<T: Real> Mekf<T> {
         for j in 0..9 {
             s += h[j] * ph[j];
         }
-        if !(s.is_finite() && s > T::ZERO) {
+        // Finite and positive: one integer range test of the bits.
+        if !s.in_open_closed(T::ZERO, T::MAX) {
             bump(&mut self.stats.rejected_numeric);
             return UpdateOutcome::Rejected(RejectReason::Numeric);
         }
