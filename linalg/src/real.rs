@@ -149,6 +149,11 @@ pub trait Real:
     /// unsigned comparison of the bit patterns, like [`Self::in_open_closed`] (a zero `lo`
     /// would leave `−0` out).
     fn in_closed(self, lo: Self, hi: Self) -> bool;
+    /// The diagonal of a 9×9 `p` (rows) bounded to `[lo, hi]` for `0 < lo ≤ hi ≤ +∞`: an
+    /// entry below `lo` (−0 and −∞ included) becomes `lo`, above `hi` or NaN becomes `hi`,
+    /// the others are left alone. Returns whether every entry was within `±hi` before
+    /// (false for NaN). All in integer compares of the bit patterns.
+    fn bound_diagonal9(p: &mut [[Self; 9]; 9], lo: Self, hi: Self) -> bool;
     /// `+0` if `|self| < tiny`, else `self` (NaN kept), for `tiny ≥ +0` and not NaN: one
     /// integer comparison of the bit patterns with the sign shifted out, where the float
     /// form costs an abs, a compare, a flag transfer and a float move.
@@ -388,6 +393,25 @@ macro_rules! impl_real {
                     // One unsigned range test.
                     x.wrapping_sub(lo.wrapping_add(1)) < hi.wrapping_sub(lo)
                 }
+            }
+            #[inline(always)]
+            fn bound_diagonal9(p: &mut [[Self; 9]; 9], lo: Self, hi: Self) -> bool {
+                let (lo, hi): ($bits, $bits) = (lo.to_bits(), hi.to_bits());
+                let range = hi.wrapping_sub(lo);
+                // Sign shifted out: |x| ≤ hi as bits, and NaN above the pattern of ∞.
+                let (abs_hi, abs_inf) = (hi << 1, $t::INFINITY.to_bits() << 1);
+                let mut in_bounds = true;
+                for (i, row) in p.iter_mut().enumerate() {
+                    let x = row[i].to_bits();
+                    if x.wrapping_sub(lo) > range {
+                        in_bounds &= (x << 1) <= abs_hi;
+                        // Below lo: a set sign bit (negative as a signed integer) or a
+                        // smaller pattern; NaN is neither (it becomes hi).
+                        let below = ((x as $sbits) < (lo as $sbits)) && (x << 1) <= abs_inf;
+                        row[i] = $t::from_bits(if below { lo } else { hi });
+                    }
+                }
+                in_bounds
             }
             #[inline(always)]
             fn in_closed(self, lo: Self, hi: Self) -> bool {
@@ -966,6 +990,86 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// `bound_diagonal9` agrees bit for bit with the float rule (below lo → lo, above hi
+    /// or NaN → hi) and its `±hi` flag with `|d| ≤ hi`, on special values, values next to
+    /// the bounds and a sweep of bit patterns, for f32 and f64.
+    #[test]
+    fn bound_diagonal9_is_the_float_rule() {
+        let bounds = [
+            (1e-6f32, 100.0f32),
+            (f32::MIN_POSITIVE, f32::INFINITY),
+            (1.0, 1.0),
+        ];
+        let mut xs = std::vec![
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(1),
+            f32::from_bits(0x8000_0001),
+            f32::from_bits(0xffff_ffff),
+        ];
+        for (lo, hi) in bounds {
+            for b in [lo, hi] {
+                xs.extend([
+                    b,
+                    -b,
+                    f32::from_bits(b.to_bits() + 1),
+                    f32::from_bits(b.to_bits() - 1),
+                ]);
+            }
+        }
+        let mut k = 0x2545_f491u32;
+        for _ in 0..20_000 {
+            k ^= k << 13;
+            k ^= k >> 17;
+            k ^= k << 5;
+            xs.push(f32::from_bits(k));
+        }
+        fn rule<T: Real>(d: T, lo: T, hi: T) -> T {
+            if d >= lo && d <= hi {
+                d
+            } else if d < lo {
+                lo
+            } else {
+                hi
+            }
+        }
+        fn check<T: Real>(xs: &[T], lo: T, hi: T) {
+            for c in xs.chunks(9) {
+                let mut p = [[T::ZERO; 9]; 9];
+                for (i, &x) in c.iter().enumerate() {
+                    p[i][i] = x;
+                }
+                let mut q = p;
+                let ok = T::bound_diagonal9(&mut q, lo, hi);
+                let want = (0..9).all(|i| p[i][i].abs() <= hi);
+                assert_eq!(ok, want, "{c:?} in [{lo}, {hi}]");
+                for i in 0..9 {
+                    let (a, b) = (q[i][i], rule(p[i][i], lo, hi));
+                    assert!(
+                        a == b || (a.is_nan() && b.is_nan()),
+                        "{:?} -> {a:?}",
+                        p[i][i]
+                    );
+                    assert!(
+                        !a.is_nan() && (a != T::ZERO || b.copysign(T::ONE) == a.copysign(T::ONE))
+                    );
+                }
+            }
+        }
+        for (lo, hi) in bounds {
+            check(&xs, lo, hi);
+            let xd: std::vec::Vec<f64> = xs.iter().map(|&x| f64::from(x)).collect();
+            check(&xd, f64::from(lo), f64::from(hi));
         }
     }
 

@@ -74,18 +74,8 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     // fail it); only when the sum exceeds hi are the entries checked one by one.
     let sum = T::sym_rank2_sub9(&mut p.data, k, w);
     let in_bounds = if lo > T::ZERO && lo <= hi && hi <= T::INFINITY {
-        // The diagonal bounded as `bound_diag` does, each entry's range test one integer
-        // comparison (`in_closed`); an entry within [lo, hi] is within ±hi (lo > 0), so
-        // only the bounded ones need the ±hi test.
-        let mut ok = true;
-        each_diag9!(|i| {
-            let d = p.data[i][i];
-            if !d.in_closed(lo, hi) {
-                ok &= d.abs() <= hi;
-                p.data[i][i] = if d < lo { lo } else { hi };
-            }
-        });
-        ok
+        // The diagonal bounded as `bound_diag` does, in integer compares of the bits.
+        T::bound_diagonal9(&mut p.data, lo, hi)
     } else {
         // Other bounds: two float comparisons each; if one is outside `[lo, hi]` (or NaN)
         // the out-of-line pass bounds it, entry by entry as `joseph_full_rows`.
