@@ -338,6 +338,8 @@ fn mul_add_fused() -> CaseResult {
 /// The Cortex-M4F kernel of `Real::sym_rank2_sub9` against the plain arithmetic, bit for
 /// bit (every entry and the returned sum), on random symmetric inputs with special values
 /// (±0, subnormals, ±∞, NaN, huge entries) planted in `p`, `k` and `w`.
+// Index loops: each entry is written at (i, j) and its mirror (j, i).
+#[allow(clippy::needless_range_loop)]
 fn sym_rank2_sub9_bits() -> CaseResult {
     const SPECIAL: [f32; 8] = [
         0.0,
