@@ -62,7 +62,8 @@ pub(super) use {each_diag9, each_upper9};
 
 /// [`joseph_full_rows`] on the upper triangle, mirrored: the same value in every entry
 /// (each entry's expression is symmetric under the swap of i and j, and IEEE addition
-/// and multiplication commute). Fully unrolled.
+/// and multiplication commute). The arithmetic is [`Real::sym_rank2_sub9`] (an assembly
+/// kernel on the Cortex-M4F, the same operations in the same order).
 #[inline(always)]
 pub(super) fn joseph_upper_mirror<T: Real>(
     p: &mut Matrix9<T>,
@@ -70,25 +71,23 @@ pub(super) fn joseph_upper_mirror<T: Real>(
     w: &[T; 9],
     (lo, hi): (T, T),
 ) -> bool {
-    // The diagonal: two comparisons each; only if one is outside `[lo, hi]` (or NaN) does
-    // the cold pass bound it, entry by entry as `joseph_full_rows`.
-    let mut diag_in = true;
-    each_diag9!(|i| {
-        let d = p.data[i][i] - (k[i] * w[i] + w[i] * k[i]);
-        p.data[i][i] = d;
-        diag_in &= (d >= lo) & (d <= hi);
-    });
-    let in_bounds = diag_in || bound_diagonal(p, lo, hi);
     // The off-diagonal check `|v| ≤ hi` as one sum: a rounded sum of non-negative
     // terms is at least each term, so `Σ|v| ≤ hi` proves every `|v| ≤ hi` (NaN or ∞
     // fail it); only when the sum exceeds hi are the entries checked one by one.
-    let mut sum = T::ZERO;
-    each_upper9!(|i, j| {
-        let v = p.data[i][j] - (k[i] * w[j] + w[i] * k[j]);
-        sum += v.abs();
-        p.data[i][j] = v;
-        p.data[j][i] = v;
-    });
+    let sum = T::sym_rank2_sub9(&mut p.data, k, w);
+    let in_bounds = if lo > T::ZERO && lo <= hi && hi <= T::INFINITY {
+        // The diagonal bounded as `bound_diag` does, in integer compares of the bits.
+        T::bound_diagonal9(&mut p.data, lo, hi)
+    } else {
+        // Other bounds: two float comparisons each; if one is outside `[lo, hi]` (or NaN)
+        // the out-of-line pass bounds it, entry by entry as `joseph_full_rows`.
+        let mut diag_in = true;
+        each_diag9!(|i| {
+            let d = p.data[i][i];
+            diag_in &= (d >= lo) & (d <= hi);
+        });
+        diag_in || bound_diagonal(p, lo, hi)
+    };
     in_bounds && (sum <= hi || all_within(p, hi))
 }
 
@@ -98,11 +97,21 @@ pub(super) fn joseph_upper_mirror<T: Real>(
 #[inline(never)]
 pub(super) fn bound_diagonal<T: Real>(p: &mut Matrix9<T>, lo: T, hi: T) -> bool {
     let mut in_bounds = true;
+    if !(lo >= -hi) {
+        // An entry within [lo, hi] may lie beyond ±hi: test every one.
+        for i in 0..9 {
+            in_bounds &= p.data[i][i].abs() <= hi;
+            p.data[i][i] = bound_diag(p.data[i][i], lo, hi);
+        }
+        return in_bounds;
+    }
+    // With lo ≥ −hi every entry within [lo, hi] is within ±hi, so only the entries
+    // bounded here need the ±hi test.
     for i in 0..9 {
         let d = p.data[i][i];
-        in_bounds &= d.abs() <= hi;
         // `bound_diag`, with the in-range case (most entries here) first.
         if !((d >= lo) & (d <= hi)) {
+            in_bounds &= d.abs() <= hi;
             p.data[i][i] = if d < lo { lo } else { hi };
         }
     }
