@@ -852,7 +852,7 @@ mod hw {
                 out("s20") _, out("s21") _, out("s22") _, out("s23") _,
                 out("s24") _, out("s25") _, out("s26") _, out("s27") _,
                 out("s28") _, out("s29") _, out("s30") _, out("s31") _,
-                options(nostack, preserves_flags),
+                options(nostack),
             );
         }
         f32::from_bits(sum)
@@ -876,7 +876,7 @@ mod hw {
                 x = in(reg) x.to_bits(),
                 r = lateout(reg) r,
                 out("s15") _,
-                options(pure, nomem, nostack, preserves_flags),
+                options(pure, nomem, nostack),
             );
         }
         f32::from_bits(r)
@@ -903,7 +903,7 @@ mod hw {
                 out("s13") _,
                 out("s14") _,
                 out("s15") _,
-                options(pure, nomem, nostack, preserves_flags),
+                options(pure, nomem, nostack),
             );
         }
         f32::from_bits(r)
