@@ -5,7 +5,9 @@
 //! * [`Matrix`] / [`Vector`] — fixed-size, row-major, `Copy`;
 //! * [`Quaternion`] — Hamilton, `(w, x, y, z)`, body → world;
 //! * [`so3`] — hat, vee, exp, log on rotation matrices;
-//! * [`decomp`] — Cholesky, LDLᵀ, LU with partial pivoting, solve and inverse.
+//! * [`decomp`] — Cholesky, LDLᵀ, LU with partial pivoting, solve and inverse;
+//! * [`dim`] — dimension arithmetic: stacking, block-diagonal, KKT, Kronecker and
+//!   splits whose result size the compiler derives (`typenum` bridged to const generics).
 //!
 //! Nothing here allocates or panics on numeric input: degenerate cases (zero norm,
 //! singular or indefinite matrices, non-finite values) return `None` or a documented
@@ -15,6 +17,7 @@
 #![deny(unsafe_code)] // one audited exception: the FPU leaf instructions in `real`
 
 pub mod decomp;
+pub mod dim;
 mod matrix;
 pub mod quaternion;
 mod real;
