@@ -859,7 +859,11 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
             f"//! bound update {mi * nf} (G·b), recovery {n * (nr + nf)} (X·b + Z·ξ).\n",
         ]
     out.append("\n")
-    out.append("use linalg::{Real, Vector3};\nuse planning::minsnap::{PlanError, Problem};\n")
+    if mi:
+        out.append("use linalg::{Real, Vector3};\n"
+                   "use planning::minsnap::{KktOf, PlanError, Problem, ReducedOf};\n")
+    else:
+        out.append("use linalg::{Real, Vector3};\nuse planning::minsnap::{KktOf, PlanError, Problem};\n")
     if mi:
         out.append("use planning::minsnap::admm::{\n    f32_table, Detect, GenScalar, Index, QpData, Settings,\n};\n")
         out.append("use planning::minsnap::reduced::Reduction;\n")
@@ -872,7 +876,14 @@ def emit(name: str, qp: Qp, doc: str) -> tuple[str, str, list[str]]:
     out.append(f"/// Reduced variables (null-space dimension of the equalities).\npub const NR: usize = {nr};\n")
     out.append(f"/// Inequality rows.\npub const MI: usize = {mi};\n")
     out.append(f"/// KKT dimension of the reduced QP, NR + MI.\npub const K: usize = {nr + mi};\n")
-    out.append(f"/// Pieces.\npub const PIECES: usize = {len(qp.durations)};\n\n")
+    out.append(f"/// Pieces.\npub const PIECES: usize = {len(qp.durations)};\n")
+    # The solver types, sized by the compiler from the constants above (no sum spelled).
+    out.append("/// The KKT solver of the full problem (storage N + M, derived).\n"
+               "pub type Kkt<T> = KktOf<T, N, M>;\n")
+    if mi:
+        out.append("/// The reduced solver of this structure (ADMM storage NR + MI, derived).\n"
+                   "pub type Solver<'a, T> = ReducedOf<'a, T, N, NF, NR, MI>;\n")
+    out.append("\n")
     out.append(build_fn(qp))
     out.append("// The dimensions fit the index type (the nonzero counts do: they are column-pointer\n"
                "// entries, whose literals the compiler checks).\n")

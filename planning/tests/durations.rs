@@ -6,9 +6,7 @@ mod minsnap_common;
 
 use linalg::Vector3;
 use minsnap_common::tol;
-use planning::minsnap::{
-    allocate_durations, refine_durations, KktSolver, PlanError, Problem, RefineError,
-};
+use planning::minsnap::{allocate_durations, refine_durations, PlanError, Problem, RefineError};
 
 fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
     Vector3::new(x, y, z)
@@ -101,7 +99,7 @@ fn planned_cost(w: &[Vector3<f64>; 4], d: &[f64]) -> Option<f64> {
     p.rest(3, w[3], 4).ok()?;
     p.fix(1, 0, w[1]).ok()?;
     p.fix(2, 0, w[2]).ok()?;
-    let s = KktSolver::<f64, 46>::new(&p).ok()?.solve(&p).ok()?;
+    let s = p.kkt_solver().ok()?.solve(&p).ok()?;
     Some((0..3).map(|a| p.cost(&s.coef[a])).sum())
 }
 

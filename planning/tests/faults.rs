@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use linalg::Vector3;
-use planning::minsnap::{allocate_durations, KktSolver, PlanError, Problem};
+use planning::minsnap::{allocate_durations, KktOf, PlanError, Problem};
 use planning::{flat_state, FlatOutput, Piece, Trajectory, Vehicle};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -15,7 +15,6 @@ use proptest::test_runner::RngSeed;
 const PIECES: usize = 4;
 const NV: usize = 8 * PIECES;
 const M: usize = 48;
-const K: usize = NV + M;
 
 fn nasty() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -59,7 +58,7 @@ fn plan(
     p.rest(n - 1, waypoints[n - 1], 4)?;
     // The KKT matrix (80×80 f64 plus its LU) is factored in boxed storage, never on
     // the test thread's stack.
-    let mut kkt = Box::new(KktSolver::<f64, K>::UNFACTORED);
+    let mut kkt = Box::new(KktOf::<f64, NV, M>::UNFACTORED);
     kkt.factor(&p)?;
     kkt.solve(&p)
 }

@@ -11,18 +11,10 @@ mod problems;
 use linalg::Vector3;
 use minsnap_common::{clarabel_axis, dense_a, tol};
 use planning::minsnap::admm::Status;
-use planning::minsnap::{KktSolver, PlanError, Problem, ReducedSolver, RowKind};
+use planning::minsnap::{PlanError, Problem, RowKind};
 use problems::{qp_course, qp_slalom};
 
-type SlalomSolver<'a, T> = ReducedSolver<
-    'a,
-    T,
-    { qp_slalom::N },
-    { qp_slalom::NF },
-    { qp_slalom::NR },
-    { qp_slalom::MI },
-    { qp_slalom::K },
->;
+type SlalomSolver<'a, T> = qp_slalom::Solver<'a, T>;
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
@@ -33,7 +25,7 @@ fn course_example_kkt_matches_the_exact_solve_and_meets_the_gate() {
     let p = qp_course::build::<f64>().expect("build");
     assert_eq!(p.equalities(), 22);
     assert_eq!(p.unknowns(), 24);
-    let kkt = KktSolver::<f64, 46>::new(&p).expect("factor");
+    let kkt = p.kkt_solver().expect("factor");
     let s = kkt.solve(&p).expect("solve");
     let scale = fixtures::qp_course::KKT_X
         .iter()
@@ -77,14 +69,8 @@ fn course_example_kkt_matches_the_exact_solve_and_meets_the_gate() {
 fn course_example_kkt_f32_matches_f64() {
     let p64 = qp_course::build::<f64>().expect("build");
     let p32 = qp_course::build::<f32>().expect("build");
-    let s64 = KktSolver::<f64, 46>::new(&p64)
-        .expect("f64")
-        .solve(&p64)
-        .expect("solve");
-    let s32 = KktSolver::<f32, 46>::new(&p32)
-        .expect("f32")
-        .solve(&p32)
-        .expect("solve");
+    let s64 = p64.kkt_solver().expect("f64").solve(&p64).expect("solve");
+    let s32 = p32.kkt_solver().expect("f32").solve(&p32).expect("solve");
     for k in 0..=30 {
         let t = k as f64 * 0.1;
         let a = s64.eval(t, 0);
@@ -99,8 +85,7 @@ fn equality_only_slalom_matches_generator_kkt_fixture() {
     let full = qp_slalom::build::<f64>().expect("build");
     let p = full.equalities_only();
     assert_eq!(p.rows().len(), qp_slalom::M - qp_slalom::MI);
-    let kkt =
-        KktSolver::<f64, { qp_slalom::N + qp_slalom::M - qp_slalom::MI }>::new(&p).expect("factor");
+    let kkt = p.kkt_solver().expect("factor");
     let s = kkt.solve(&p).expect("solve");
     let scale = fixtures::qp_slalom::KKT_X
         .iter()
@@ -476,12 +461,9 @@ fn non_finite_inputs_are_reported() {
         Err(PlanError::NonFinite { .. })
     ));
     // … and by the ADMM's own bound update
-    let mut admm = planning::minsnap::Admm::<
-        f64,
-        { qp_slalom::NR },
-        { qp_slalom::MI },
-        { qp_slalom::K },
-    >::new(qp_slalom::data())
+    let mut admm = planning::minsnap::AdmmOf::<f64, { qp_slalom::NR }, { qp_slalom::MI }>::new(
+        qp_slalom::data(),
+    )
     .expect("data");
     let mut l = [0.0; qp_slalom::MI];
     let u = [1.0; qp_slalom::MI];
@@ -506,7 +488,7 @@ fn constraint_set_errors_name_their_cause() {
     p.add_continuity(6).expect("cont");
     p.rest(0, Vector3::zeros(), 6).expect("start");
     p.rest(3, Vector3::new(1.0, 0.0, 0.0), 6).expect("end");
-    let e = KktSolver::<f64, 64>::new(&p).err();
+    let e = p.kkt_solver().err();
     assert_eq!(
         e,
         Some(PlanError::OverConstrained {
@@ -523,7 +505,7 @@ fn constraint_set_errors_name_their_cause() {
     p.fix(1, 0, Vector3::new(0.0, 0.5, 0.0)).expect("wp");
     p.fix(1, 0, Vector3::new(0.0, 0.6, 0.0)).expect("wp2");
     assert_eq!(
-        KktSolver::<f64, 64>::new(&p).err(),
+        p.kkt_solver().err(),
         Some(PlanError::Inconsistent {
             row: RowKind::Fixed { knot: 1, order: 0 },
             axis: 1
@@ -538,7 +520,7 @@ fn constraint_set_errors_name_their_cause() {
     p.fix(1, 0, Vector3::new(0.0, 0.5, 0.0)).expect("wp");
     p.fix(1, 0, Vector3::new(0.0, 0.5, 0.0)).expect("wp2");
     assert_eq!(
-        KktSolver::<f64, 64>::new(&p).err(),
+        p.kkt_solver().err(),
         Some(PlanError::Redundant {
             row: RowKind::Fixed { knot: 1, order: 0 }
         })
@@ -547,10 +529,7 @@ fn constraint_set_errors_name_their_cause() {
     // underdetermined: no continuity — pieces 1 and 2 are free cubics
     let mut p = three_piece();
     p.rest(0, Vector3::zeros(), 4).expect("start");
-    assert_eq!(
-        KktSolver::<f64, 64>::new(&p).err(),
-        Some(PlanError::Underdetermined)
-    );
+    assert_eq!(p.kkt_solver().err(), Some(PlanError::Underdetermined));
 
     // builder-level errors
     let mut p = three_piece();
@@ -581,19 +560,13 @@ fn constraint_set_errors_name_their_cause() {
     let mut p = three_piece();
     p.corridor(0, 2, Vector3::zeros(), Vector3::new(1.0, 1.0, 1.0))
         .expect("box");
-    assert_eq!(
-        KktSolver::<f64, 64>::new(&p).err(),
-        Some(PlanError::HasInequalities)
-    );
+    assert_eq!(p.kkt_solver().err(), Some(PlanError::HasInequalities));
 }
 
 #[test]
 fn solution_converts_to_poly4d_pieces() {
     let p = qp_course::build::<f64>().expect("build");
-    let s = KktSolver::<f64, 46>::new(&p)
-        .expect("factor")
-        .solve(&p)
-        .expect("solve");
+    let s = p.kkt_solver().expect("factor").solve(&p).expect("solve");
     let traj: planning::CfTrajectory<f64> = s.to_trajectory().expect("fits");
     for k in 0..=300 {
         let t = k as f64 * 0.01;

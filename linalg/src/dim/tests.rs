@@ -65,6 +65,8 @@ fn kkt_layout() {
     let a = m23();
     let k = p.kkt(&a);
     let _: &Matrix<f64, 5, 5> = &k;
-    let want = p.hstack(&a.transpose()).vstack(&a.hstack(&Matrix::<f64, 2, 2>::zeros()));
+    let want = p
+        .hstack(&a.transpose())
+        .vstack(&a.hstack(&Matrix::<f64, 2, 2>::zeros()));
     assert_eq!(k, want);
 }

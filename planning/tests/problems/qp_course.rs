@@ -8,7 +8,7 @@
 //! prescribed values; 0 inequalities).
 
 use linalg::{Real, Vector3};
-use planning::minsnap::{PlanError, Problem};
+use planning::minsnap::{KktOf, PlanError, Problem};
 use planning::minsnap::admm::Index;
 
 /// Decision variables per axis.
@@ -25,6 +25,8 @@ pub const MI: usize = 0;
 pub const K: usize = 2;
 /// Pieces.
 pub const PIECES: usize = 3;
+/// The KKT solver of the full problem (storage N + M, derived).
+pub type Kkt<T> = KktOf<T, N, M>;
 
 /// The problem this data was generated for (the same builder calls as the generator).
 pub fn build<T: Real>() -> Result<Problem<T, N, M>, PlanError> {

@@ -26,7 +26,7 @@
 //! bound update 768 (G·b), recovery 1856 (X·b + Z·ξ).
 
 use linalg::{Real, Vector3};
-use planning::minsnap::{PlanError, Problem};
+use planning::minsnap::{KktOf, PlanError, Problem, ReducedOf};
 use planning::minsnap::admm::{
     f32_table, Detect, GenScalar, Index, QpData, Settings,
 };
@@ -46,6 +46,10 @@ pub const MI: usize = 48;
 pub const K: usize = 61;
 /// Pieces.
 pub const PIECES: usize = 8;
+/// The KKT solver of the full problem (storage N + M, derived).
+pub type Kkt<T> = KktOf<T, N, M>;
+/// The reduced solver of this structure (ADMM storage NR + MI, derived).
+pub type Solver<'a, T> = ReducedOf<'a, T, N, NF, NR, MI>;
 
 /// The problem this data was generated for (the same builder calls as the generator).
 pub fn build<T: Real>() -> Result<Problem<T, N, M>, PlanError> {
