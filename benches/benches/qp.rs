@@ -24,19 +24,11 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use linalg::Vector3;
 use planning::minsnap::admm::GenScalar;
 use planning::minsnap::basis::NCOEF;
-use planning::minsnap::{KktSolver, Problem, ReducedSolver};
+use planning::minsnap::Problem;
 use qp_problems::{qp_course, qp_slalom};
 use std::hint::black_box;
 
-type Slalom<'a, T> = ReducedSolver<
-    'a,
-    T,
-    { qp_slalom::N },
-    { qp_slalom::NF },
-    { qp_slalom::NR },
-    { qp_slalom::MI },
-    { qp_slalom::K },
->;
+type Slalom<'a, T> = qp_slalom::Solver<'a, T>;
 
 /// Clarabel data of one axis of the full QP: (P upper, A, b, cones).
 fn clarabel_data<const NV: usize, const M: usize>(
@@ -308,10 +300,10 @@ fn course(c: &mut Criterion) {
     let mut p64 = qp_course::build::<f64>().unwrap();
     let mut p32 = qp_course::build::<f32>().unwrap();
     c.bench_function("qp/course/kkt_factor_f64", |b| {
-        b.iter(|| black_box(KktSolver::<f64, 46>::new(black_box(&p64)).unwrap()))
+        b.iter(|| black_box(black_box(&p64).kkt_solver().unwrap()))
     });
-    let k64 = KktSolver::<f64, 46>::new(&p64).unwrap();
-    let k32 = KktSolver::<f32, 46>::new(&p32).unwrap();
+    let k64 = p64.kkt_solver().unwrap();
+    let k32 = p32.kkt_solver().unwrap();
     // the gate row: position at knot 1 (row 20 in builder order)
     let gate = p64
         .rows()

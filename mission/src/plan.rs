@@ -38,7 +38,7 @@
 use anyhow::{bail, Context, Result};
 use linalg::Vector3;
 use planning::minsnap::host::{Group, HostProblem, HostSettings, HostSolution, HOST_INFTY};
-use planning::minsnap::{allocate_durations, KktSolver, Problem};
+use planning::minsnap::{allocate_durations, KktOf, Problem};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -53,7 +53,6 @@ pub const DEFAULT_SAMPLES: usize = 8;
 pub const MAX_SAMPLES: usize = 256;
 const NV: usize = 8 * MAX_PIECES;
 const M: usize = 160;
-const K: usize = NV + M;
 
 /// A gate at a waypoint.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
@@ -582,7 +581,7 @@ fn plan_direct(f: &PlanFile, durations: &[f64]) -> Result<crate::scenario::Missi
     p.rest(n - 1, v3(last), 4).map_err(e)?;
     // The KKT factor is K² scalars (0.5 MB): factorised in place on the heap, so planning
     // needs no large stack.
-    let mut kkt = Box::new(KktSolver::<f64, K>::UNFACTORED);
+    let mut kkt = Box::new(KktOf::<f64, NV, M>::UNFACTORED);
     let sol = kkt
         .factor(&p)
         .and_then(|()| kkt.solve(&p))

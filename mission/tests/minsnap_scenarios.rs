@@ -17,7 +17,7 @@ use control::Config;
 use linalg::{Quaternion, Vector3};
 use mission::closed_loop::{self as harness, fly_trajectory, nominal_plant, tuned_gains};
 use mission::tolerances as tol;
-use planning::minsnap::{KktSolver, Problem, ReducedSolver};
+use planning::minsnap::{KktOf, Problem};
 use planning::{flat_state, CfTrajectory, Trajectory, Vehicle};
 use qp_problems::{qp_course, qp_slalom};
 
@@ -208,7 +208,7 @@ fn course(scale: f64) -> CfTrajectory<f64> {
     p.rest(3, Vector3::new(0.0, 1.0, 0.0), 4).unwrap();
     p.fix(1, 0, Vector3::new(0.0, 0.5, 0.0)).unwrap();
     p.fix(1, 2, Vector3::new(8.66025404, 0.0, -4.81)).unwrap();
-    let s = KktSolver::<f64, 46>::new(&p).unwrap().solve(&p).unwrap();
+    let s = p.kkt_solver().unwrap().solve(&p).unwrap();
     s.to_trajectory::<31>()
         .unwrap()
         .translated(&Vector3::new(0.0, 0.0, 1.0), 0.0)
@@ -232,7 +232,7 @@ const COURSE_MOTOR_MARGIN: f64 = 0.8;
 fn course_example_as_specified_exceeds_the_crazyflie_motors() {
     // The generated course (3 × 1 s) equals this builder's.
     let p = qp_course::build::<f64>().unwrap();
-    let s = KktSolver::<f64, 46>::new(&p).unwrap().solve(&p).unwrap();
+    let s = p.kkt_solver().unwrap().solve(&p).unwrap();
     let a = s.to_trajectory::<31>().unwrap();
     let b = course(1.0);
     for k in 0..=30 {
@@ -365,15 +365,8 @@ fn course_example_time_scaled_until_flyable_passes_the_gate() {
 #[test]
 fn slalom_through_rolled_windows() {
     let p = qp_slalom::build::<f64>().unwrap();
-    let mut solver = ReducedSolver::<
-        f64,
-        { qp_slalom::N },
-        { qp_slalom::NF },
-        { qp_slalom::NR },
-        { qp_slalom::MI },
-        { qp_slalom::K },
-    >::new(qp_slalom::reduction(), qp_slalom::data())
-    .unwrap();
+    let mut solver =
+        qp_slalom::Solver::<f64>::new(qp_slalom::reduction(), qp_slalom::data()).unwrap();
     let s = solver.solve(&p).unwrap();
     let traj: CfTrajectory<f64> = s.to_trajectory().unwrap();
     let rolls = [25.0f64, -25.0, 25.0];
@@ -419,7 +412,7 @@ fn figure8_replanned_through_its_own_knots() {
     }
     // The dense KKT of 12 pieces is ≈ 0.4 MB: factored in a boxed solver's own storage,
     // so it never passes through the test thread's stack.
-    let mut kkt = Box::new(KktSolver::<f64, 220>::UNFACTORED);
+    let mut kkt = Box::new(KktOf::<f64, 96, 120>::UNFACTORED);
     kkt.factor(&p).unwrap();
     let s = kkt.solve(&p).unwrap();
     let (traj, knots, cost) = (
