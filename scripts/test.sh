@@ -126,8 +126,9 @@ setup_debian_packages() {
 }
 
 setup_rust() {
-    # A bare rustup may have no default toolchain yet.
-    rustup show active-toolchain >/dev/null 2>&1 || rustup default stable
+    # The toolchain pinned in rust-toolchain.toml, with its target and components
+    # (rustup >= 1.28 installs it on `toolchain install`; older rustups on first use).
+    rustup toolchain install 2>/dev/null || rustup show >/dev/null
     if rustup target list --installed | grep -qx "$EMBEDDED_TARGET"; then
         echo "rustup target $EMBEDDED_TARGET present"
     else
