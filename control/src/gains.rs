@@ -69,8 +69,10 @@ impl<T: Real> LeeGains<T> {
 
     // ANCHOR: gains_tuned
     /// The gains rfr's closed-loop tests use (docs/control.md gives the reasons): kp 16,
-    /// kd 8 (ωn 4 rad/s, ζ 1), ki 10 with a 0.15 m·s clamp, k_R 0.012, k_Ω 0.0011
-    /// (yaw 0.0016), k_I 0.01. Tuned in simulation with perfect state only.
+    /// kd 8 (ωn 4 rad/s, ζ 1), ki 10 with a 0.15 m·s clamp, k_R 0.024, k_Ω 0.0011
+    /// (yaw 0.0016), k_I 0.02 with a 0.025 rad·s clamp. Tuned in simulation with perfect
+    /// state only, against an e_R twice Lee's: k_R, k_I doubled and the ∫e_R clamp
+    /// halved give bit for bit the same commands as that tuning.
     pub fn tuned() -> Self {
         Self {
             kp: v3(16.0, 16.0, 16.0),
@@ -79,10 +81,10 @@ impl<T: Real> LeeGains<T> {
             i_pos_limit: v3(0.15, 0.15, 0.15),
             i_pos_zone: T::from_f64(0.1),
             i_vel_zone: T::from_f64(0.1),
-            kr: v3(0.012, 0.012, 0.012),
+            kr: v3(0.024, 0.024, 0.024),
             kw: v3(0.0011, 0.0011, 0.0016),
-            ki_att: v3(0.01, 0.01, 0.01),
-            i_att_limit: v3(0.05, 0.05, 0.05),
+            ki_att: v3(0.02, 0.02, 0.02),
+            i_att_limit: v3(0.025, 0.025, 0.025),
         }
     }
     // ANCHOR_END: gains_tuned

@@ -342,8 +342,9 @@ impl<T: Real> LeeController<T> {
         let g = &self.gains;
         let j = self.params.inertia;
         let rtrd = r.transpose_mul(rd);
-        let rdtr = rtrd.transpose();
-        let e_r = so3::vee(&(rdtr - rtrd)); // vee already halves
+        // Eq. (10): e_R = ½ (R_dᵀR − RᵀR_d)^∨. `vee(X)` reads ½ (X − Xᵀ)^∨, so for
+        // X = R_dᵀR it is e_R itself (no second product, no subtraction).
+        let e_r = so3::vee(&rtrd.transpose());
         let w_ref = rtrd * *wd;
         let e_w = *w - w_ref;
         let i_att = clamp3(&(self.i_att + e_r * dt), &g.i_att_limit);

@@ -114,7 +114,10 @@ fn attitude_torque_matches_eq16() {
     let (o, d) = c.step_with_diagnostics(&s, &sp, DT);
     let r = q.to_rotation_matrix();
     let rd = qd.to_rotation_matrix();
-    let e_r = linalg::so3::vee(&(rd.transpose() * r - r.transpose() * rd));
+    // Eq. (10), e_R = ½ (R_dᵀR − RᵀR_d)^∨, with ^∨ the inverse of the hat map read
+    // off the skew matrix directly (not `so3::vee`, which halves once more).
+    let a = rd.transpose() * r - r.transpose() * rd;
+    let e_r = Vector3::new(a[(2, 1)], a[(0, 2)], a[(1, 0)]) * 0.5;
     let e_w = w - r.transpose() * rd * wd;
     let j = linalg::Matrix3::from_diagonal(&c.params.inertia);
     let kr = linalg::Matrix3::from_diagonal(&c.gains.kr);
@@ -189,6 +192,35 @@ fn position_integral_is_clamped_only_in_full_mode() {
         full.step(&far, &hover_sp(), DT);
     }
     assert_eq!(full.position_integral(), Vector3::zeros());
+}
+
+/// A rotation error of θ about one body axis gives e_R = sin θ on that axis (Lee 2010
+/// Eq. (10): R_dᵀR = exp(θ ê), ½ (X − Xᵀ)^∨ = sin θ e), for each axis and both signs.
+#[test]
+fn attitude_error_is_sin_of_angle() {
+    let qd = Quaternion::from_euler(0.2, -0.1, 0.7);
+    for axis in 0..3 {
+        for theta in [0.3, -1.2] {
+            let mut phi = Vector3::zeros();
+            phi[axis] = theta;
+            let r = qd.to_rotation_matrix() * linalg::so3::exp(&phi);
+            let mut c = ctrl(FeedForward::Full);
+            let s = VehicleState {
+                attitude: Quaternion::from_rotation_matrix(&r),
+                ..VehicleState::at_rest(Vector3::zeros())
+            };
+            let sp = Setpoint::Attitude(AttitudeSetpoint {
+                attitude: qd,
+                angular_velocity: Vector3::zeros(),
+                angular_acceleration: Vector3::zeros(),
+                thrust: 0.3,
+            });
+            let d = c.step_with_diagnostics(&s, &sp, DT).1;
+            let mut want = Vector3::zeros();
+            want[axis] = f64::sin(theta);
+            assert!((d.e_r - want).amax() < F64_IDENTITY, "{:?} vs {want:?}", d.e_r);
+        }
+    }
 }
 
 #[test]

@@ -56,13 +56,9 @@ pub fn rk4_step<const N: usize>(
         .unwrap_or(Vector::from_fn(|_, _| f64::NAN))
 }
 
-/// Half the `e_r` of `control::LeeController`'s attitude loop (its diagnostics).
-///
-/// The controller computes `so3::vee(R_dᵀR − RᵀR_d)`; `vee` reads the axial vector of a
-/// skew matrix, which this difference already is, so the controller's `e_r` is twice the
-/// paper's `e_R` (Lee, Leok, McClamroch 2010, Eq. 10) and twice the firmware's
-/// `controller_lee.c` (`0.5 · (eRM₂₁, eRM₀₂, eRM₁₀)`): its `k_R` acts as `2 k_R`. The
-/// exercise asks for the paper's `e_R`.
+/// The `e_r` of `control::LeeController`'s attitude loop (its diagnostics): the paper's
+/// `e_R` (Lee, Leok, McClamroch 2010, Eq. 10), as the firmware's `controller_lee.c`
+/// (`0.5 · (eRM₂₁, eRM₀₂, eRM₁₀)`).
 pub fn attitude_error(r: &Matrix3<f64>, rd: &Matrix3<f64>) -> Vector3<f64> {
     let mut c = LeeController::<f64>::default();
     let mut state = VehicleState::at_rest(Vector3::zeros());
@@ -73,7 +69,7 @@ pub fn attitude_error(r: &Matrix3<f64>, rd: &Matrix3<f64>) -> Vector3<f64> {
         angular_acceleration: Vector3::zeros(),
         thrust: 0.3,
     });
-    c.step_with_diagnostics(&state, &sp, 0.002).1.e_r * 0.5
+    c.step_with_diagnostics(&state, &sp, 0.002).1.e_r
 }
 
 /// `estimators::Mahony::update` from the given state. The filter starts with a zero
