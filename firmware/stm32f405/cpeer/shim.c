@@ -99,6 +99,23 @@ float rfr_c_lee_thrust(void)
   return lee_control.thrustSi;
 }
 
+/* The last step's torque (N·m), for the comparison with rfr's firmware-compatible step. */
+void rfr_c_lee_torque(float *out)
+{
+  out[0] = lee_control.torque[0];
+  out[1] = lee_control.torque[1];
+  out[2] = lee_control.torque[2];
+}
+
+/* The controller's model after init: mass (kg), J diagonal (kg·m²). */
+void rfr_c_lee_model(float *out)
+{
+  out[0] = lee.mass;
+  out[1] = lee.J.x;
+  out[2] = lee.J.y;
+  out[3] = lee.J.z;
+}
+
 /* ---- Kalman core ---- */
 static kalmanCoreData_t kc;
 static kalmanCoreParams_t kp;

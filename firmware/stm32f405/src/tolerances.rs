@@ -68,3 +68,30 @@ pub fn spd_inverse_residual_bound(n: usize, kappa_inf: f32, ax_abs: f32) -> f32 
 pub fn quaternion_drift_bound(steps: usize) -> f32 {
     steps as f32 * 20.0 * U32
 }
+
+/// An allowed distance between rfr and the Crazyflie firmware's own C on the same inputs
+/// (not a target-vs-host bound: two implementations of the same formulas).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeerTolerance {
+    /// Largest relative thrust difference.
+    pub thrust_rel: f32,
+    /// Largest torque difference per component, relative to the C torque's largest one.
+    pub torque_rel: f32,
+    /// Why this bound is right.
+    pub reason: &'static str,
+}
+
+/// rfr's firmware-compatible Lee step (firmware gains, run in f64 on the widened f32
+/// inputs) against `controllerLee` in f32, one step from zeroed integrators. Same
+/// formulas; the difference is the C's own f32 rounding: R from the unnormalised
+/// quaternion, newlib's `sinf`/`cosf` for the yaw (≈1 ULP), e_R as a difference of
+/// rotation-matrix entries (the inputs' errors are a few degrees, so ≈10 u of entry
+/// rounding is ≈2e-6 relative in e_R), and a torque that sums terms of either sign. The
+/// f32-vs-f32 comparison measured 5.6e-7 (torque) and 2.2e-7 (thrust); the limits are
+/// ≈20× and ≈10× that, i.e. ≈170 u and ≈34 u. Twice or half Lee's e_R (the error this
+/// check exists for) moves the torque by a k_R e_R term of ≳10 % of it.
+pub const LEE_VS_FIRMWARE_C: PeerTolerance = PeerTolerance {
+    thrust_rel: 2e-6,
+    torque_rel: 1e-5,
+    reason: "C's f32 rounding (unnormalised quaternion, newlib sinf/cosf) vs rfr in f64",
+};

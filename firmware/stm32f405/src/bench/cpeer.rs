@@ -15,6 +15,8 @@ extern "C" {
     fn rfr_c_lee_load(r: *const f32, x: *const f32);
     fn rfr_c_lee_run();
     fn rfr_c_lee_thrust() -> f32;
+    fn rfr_c_lee_torque(out: *mut f32);
+    fn rfr_c_lee_model(out: *mut f32);
     fn sensfusion6Init();
     fn sensfusion6UpdateQ(gx: f32, gy: f32, gz: f32, ax: f32, ay: f32, az: f32, dt: f32);
     fn mw_sensfusion6Init();
@@ -35,6 +37,7 @@ extern "C" {
 /// Runs every firmware-C peer; false if one of them produced a non-finite result.
 pub fn run_all() -> bool {
     let mut ok = lee();
+    ok &= lee_matches_firmware();
     complementary();
     ok &= kalman();
     ok
@@ -54,39 +57,7 @@ fn lee() -> bool {
         let control::Setpoint::Position(r) = sp else {
             return false;
         };
-        let deg = 180.0 / core::f32::consts::PI;
-        let rin = [
-            r.position[0],
-            r.position[1],
-            r.position[2],
-            r.velocity[0],
-            r.velocity[1],
-            r.velocity[2],
-            r.acceleration[0],
-            r.acceleration[1],
-            r.acceleration[2],
-            r.jerk[0],
-            r.jerk[1],
-            r.jerk[2],
-            r.yaw * deg,
-            r.yaw_rate * deg,
-        ];
-        let q = x.attitude;
-        let xin = [
-            x.position[0],
-            x.position[1],
-            x.position[2],
-            x.velocity[0],
-            x.velocity[1],
-            x.velocity[2],
-            q.x,
-            q.y,
-            q.z,
-            q.w,
-            x.angular_velocity[0] * deg,
-            x.angular_velocity[1] * deg,
-            x.angular_velocity[2] * deg,
-        ];
+        let (rin, xin) = c_inputs(&r, &x);
         // SAFETY: as above.
         unsafe { rfr_c_lee_load(rin.as_ptr(), xin.as_ptr()) };
         // SAFETY: as above.
@@ -95,6 +66,140 @@ fn lee() -> bool {
         ok &= unsafe { rfr_c_lee_thrust() }.is_finite();
     }
     b.finish(format_args!(""));
+    ok
+}
+
+/// rfr's Lee input in the units and order of the shim's `rfr_c_lee_load` (deg, deg/s).
+fn c_inputs(r: &control::Reference<f32>, x: &control::VehicleState<f32>) -> ([f32; 14], [f32; 13]) {
+    let deg = 180.0 / core::f32::consts::PI;
+    let rin = [
+        r.position[0],
+        r.position[1],
+        r.position[2],
+        r.velocity[0],
+        r.velocity[1],
+        r.velocity[2],
+        r.acceleration[0],
+        r.acceleration[1],
+        r.acceleration[2],
+        r.jerk[0],
+        r.jerk[1],
+        r.jerk[2],
+        r.yaw * deg,
+        r.yaw_rate * deg,
+    ];
+    let q = x.attitude;
+    let xin = [
+        x.position[0],
+        x.position[1],
+        x.position[2],
+        x.velocity[0],
+        x.velocity[1],
+        x.velocity[2],
+        q.x,
+        q.y,
+        q.z,
+        q.w,
+        x.angular_velocity[0] * deg,
+        x.angular_velocity[1] * deg,
+        x.angular_velocity[2] * deg,
+    ];
+    (rin, xin)
+}
+
+/// f32 → f64, exactly.
+fn v64(v: &linalg::Vector3<f32>) -> linalg::Vector3<f64> {
+    linalg::Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+}
+
+/// rfr's firmware-compatible Lee step with the firmware's gains against `controllerLee`
+/// itself, on the 200 inputs of the Lee rows: each phase from zeroed integrators on both
+/// sides (rfr's ∫e_R clamp then never binds; the firmware has none), rfr's model set to
+/// the C controller's mass and inertia. Fails (and prints the worst phase) unless thrust
+/// and torque agree within `LEE_VS_FIRMWARE_C`. rfr runs in f64 on the (exactly widened)
+/// f32 inputs: the same generic code as the f32 flight step, but a second f32 caller of
+/// it would change how LLVM inlines the benchmarked rows and move their counts.
+fn lee_matches_firmware() -> bool {
+    use control::{Config, FeedForward, LeeController, LeeGains, Params};
+    use core::fmt::Write;
+    use rfr_stm32f405::tolerances::LEE_VS_FIRMWARE_C as TOL;
+    let mut model = [0.0f32; 4];
+    // SAFETY: the shim's init and accessors; `model` has the 4 floats it writes.
+    unsafe {
+        rfr_c_lee_init();
+        rfr_c_lee_model(model.as_mut_ptr());
+    }
+    let mut params = Params::<f64>::crazyflie(model[0] as f64);
+    params.inertia = linalg::Vector3::new(model[1] as f64, model[2] as f64, model[3] as f64);
+    let (mut worst_t, mut worst_tau, mut worst_k) = (0.0f64, 0.0f64, 0);
+    for k in 0..200 {
+        let (x, sp) = inputs::lee_inputs(k);
+        let control::Setpoint::Position(r) = sp else {
+            return false;
+        };
+        let (rin, xin) = c_inputs(&r, &x);
+        let mut tau_c = [0.0f32; 3];
+        // SAFETY: as in `lee`; `tau_c` has the 3 floats the shim writes.
+        let thrust_c = unsafe {
+            rfr_c_lee_init();
+            rfr_c_lee_load(rin.as_ptr(), xin.as_ptr());
+            rfr_c_lee_run();
+            rfr_c_lee_torque(tau_c.as_mut_ptr());
+            rfr_c_lee_thrust()
+        };
+        let x64 = control::VehicleState {
+            position: v64(&x.position),
+            velocity: v64(&x.velocity),
+            attitude: linalg::Quaternion {
+                w: x.attitude.w as f64,
+                x: x.attitude.x as f64,
+                y: x.attitude.y as f64,
+                z: x.attitude.z as f64,
+            },
+            angular_velocity: v64(&x.angular_velocity),
+        };
+        let r64 = control::Reference {
+            position: v64(&r.position),
+            velocity: v64(&r.velocity),
+            acceleration: v64(&r.acceleration),
+            jerk: v64(&r.jerk),
+            snap: r.snap.as_ref().map(v64),
+            yaw: r.yaw as f64,
+            yaw_rate: r.yaw_rate as f64,
+            yaw_acceleration: r.yaw_acceleration as f64,
+            angular_velocity: r.angular_velocity.as_ref().map(v64),
+            angular_acceleration: r.angular_acceleration.as_ref().map(v64),
+        };
+        let mut ctrl = LeeController::<f64>::new(
+            LeeGains::firmware(),
+            params,
+            Config {
+                feed_forward: FeedForward::FirmwareCompat,
+                ..Config::default()
+            },
+        );
+        let out = ctrl.step(&x64, &control::Setpoint::Position(r64), 0.002);
+        if out.fault.is_some() {
+            return false;
+        }
+        let c = out.command;
+        let scale = tau_c.iter().fold(0.0f64, |m, v| m.max(v.abs() as f64));
+        let d_tau =
+            (0..3).fold(0.0f64, |m, i| m.max((c.torque[i] - tau_c[i] as f64).abs())) / scale;
+        let d_t = (c.thrust - thrust_c as f64).abs() / (thrust_c as f64).abs();
+        if !(d_tau <= worst_tau) {
+            (worst_tau, worst_k) = (d_tau, k);
+        }
+        worst_t = worst_t.max(d_t);
+    }
+    let ok = worst_t <= TOL.thrust_rel as f64 && worst_tau <= TOL.torque_rel as f64;
+    let _ = writeln!(
+        crate::Out,
+        "check lee-vs-firmware-c: 200 phases, thrust rel. err. max {worst_t:.2e} (limit {:.0e}), torque rel. err. max {worst_tau:.2e} at phase {worst_k} (limit {:.0e}): {}",
+        TOL.thrust_rel,
+        TOL.torque_rel,
+        if ok { "ok" } else { "FAILED" }
+    );
     ok
 }
 
