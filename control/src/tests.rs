@@ -218,7 +218,11 @@ fn attitude_error_is_sin_of_angle() {
             let d = c.step_with_diagnostics(&s, &sp, DT).1;
             let mut want = Vector3::zeros();
             want[axis] = f64::sin(theta);
-            assert!((d.e_r - want).amax() < F64_IDENTITY, "{:?} vs {want:?}", d.e_r);
+            assert!(
+                (d.e_r - want).amax() < F64_IDENTITY,
+                "{:?} vs {want:?}",
+                d.e_r
+            );
         }
     }
 }
