@@ -132,6 +132,7 @@ fn lee_matches_firmware() -> bool {
     let mut params = Params::<f64>::crazyflie(model[0] as f64);
     params.inertia = linalg::Vector3::new(model[1] as f64, model[2] as f64, model[3] as f64);
     let (mut worst_t, mut worst_tau, mut worst_k) = (0.0f64, 0.0f64, 0);
+    let mut finite = true;
     for k in 0..200 {
         let (x, sp) = inputs::lee_inputs(k);
         let control::Setpoint::Position(r) = sp else {
@@ -187,12 +188,13 @@ fn lee_matches_firmware() -> bool {
         let d_tau =
             (0..3).fold(0.0f64, |m, i| m.max((c.torque[i] - tau_c[i] as f64).abs())) / scale;
         let d_t = (c.thrust - thrust_c as f64).abs() / (thrust_c as f64).abs();
-        if !(d_tau <= worst_tau) {
+        finite &= d_tau.is_finite() && d_t.is_finite();
+        if d_tau > worst_tau {
             (worst_tau, worst_k) = (d_tau, k);
         }
         worst_t = worst_t.max(d_t);
     }
-    let ok = worst_t <= TOL.thrust_rel as f64 && worst_tau <= TOL.torque_rel as f64;
+    let ok = finite && worst_t <= TOL.thrust_rel as f64 && worst_tau <= TOL.torque_rel as f64;
     let _ = writeln!(
         crate::Out,
         "check lee-vs-firmware-c: 200 phases, thrust rel. err. max {worst_t:.2e} (limit {:.0e}), torque rel. err. max {worst_tau:.2e} at phase {worst_k} (limit {:.0e}): {}",
