@@ -28,8 +28,8 @@ pub const CTRL_DT: f64 = 2e-3;
 /// 0.15 m·s allows 1.5 m/s² of integral action (a 15 % mass error), and it only
 /// integrates while ‖eₓ‖ ≤ 0.1 m and ‖eᵥ‖ ≤ 0.1 m/s (no charging during steps).
 /// Attitude: the firmware's roll/pitch loop has a slow pole at ≈6.8 rad/s (k_R/J = 422,
-/// k_Ω/J = 69), too close to the position loop; k_R 0.012 / k_Ω 0.0011 give
-/// ωn ≈ 27 rad/s, ζ ≈ 1.2, still below the 50 rad/s pole of the mismatch case's 20 ms
+/// k_Ω/J = 69), too close to the position loop; k_R 0.024 / k_Ω 0.0011 give
+/// ωn ≈ 38 rad/s, ζ ≈ 0.87, still below the 50 rad/s pole of the mismatch case's 20 ms
 /// motors.
 pub fn tuned_gains<T: Real>() -> LeeGains<T> {
     LeeGains::tuned()
