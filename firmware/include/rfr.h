@@ -875,9 +875,11 @@ bool rfr_planner_gate(uint32_t k, float x, float y, float z);
 
 #if defined(RFR_REPLAN)
 /**
- * The planner task's body (a lower-priority task than the stabilizer): re-plans the
- * remaining trajectory after a gate announcement. 0 idle, 1 re-planned (active from
- * the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+ * Re-plans the remaining trajectory after a gate announcement. 0 idle, 1 re-planned
+ * (active from the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+ * Must not preempt or be preempted by [`rfr_planner_setpoint`] (no lock: call them one
+ * after the other, as the SIL does); a planner task below the stabilizer needs a
+ * locked snapshot and publication first.
  */
 int32_t rfr_planner_run(void);
 #endif

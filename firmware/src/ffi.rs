@@ -172,9 +172,11 @@ pub extern "C" fn rfr_planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
     app::planner::planner_gate(k, x, y, z)
 }
 
-/// The planner task's body (a lower-priority task than the stabilizer): re-plans the
-/// remaining trajectory after a gate announcement. 0 idle, 1 re-planned (active from
-/// the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+/// Re-plans the remaining trajectory after a gate announcement. 0 idle, 1 re-planned
+/// (active from the announcement's tick + `LATENCY_TICKS`), negative: refused or failed.
+/// Must not preempt or be preempted by [`rfr_planner_setpoint`] (no lock: call them one
+/// after the other, as the SIL does); a planner task below the stabilizer needs a
+/// locked snapshot and publication first.
 #[cfg(feature = "replan")]
 #[no_mangle]
 pub extern "C" fn rfr_planner_run() -> i32 {

@@ -8,12 +8,19 @@
 //! `GATES` along +x at `GATE_SPEED`, rest at `END`, `LEG_S` per leg, continuity
 //! through snap, flown from tick `T_START_TICKS` (a hover before).
 //!
-//! A measured gate position (`planner_gate`) is re-planned by `planner_run`, the
-//! body of a lower-priority task: it solves the remaining trajectory from the planned
+//! A measured gate position (`planner_gate`) is re-planned by `planner_run`: it solves the remaining trajectory from the planned
 //! state (position … snap) at the switch tick, `LATENCY_TICKS` after the announcement,
 //! through the gates still ahead; `planner_setpoint` switches to it at that tick, so
 //! the setpoint stays continuous through snap. The solve takes longer than one tick's
 //! spare time, hence the latency (the instruction count is in the benchmark firmware).
+//! A result whose switch tick has passed when the solve ends is refused (`RUN_TOO_LATE`),
+//! and a refused move is forgotten (the accepted plan's gates stay).
+//!
+//! `planner_run` and `planner_setpoint` must not preempt each other: the planner's state
+//! is a [`StabilizerCell`], not a lock, and today's SIL and host call them one after
+//! the other. Running the solve in a lower-priority task than the stabilizer needs the
+//! snapshot and the publication made critical sections, and the next plan and its
+//! switch tick handed over with a Release flag the setpoint reads with Acquire.
 //!
 //! Cannot: move a gate less than `MIN_LEAD_S` before it is reached, re-plan again while
 //! a re-plan waits for its switch (`RUN_BUSY`: the move stays pending), change the
@@ -160,12 +167,26 @@ struct State {
     /// Tick at which `next` becomes active.
     switch_tick: Option<u32>,
     gates: [[f32; 3]; 3],
+    /// The gates of the last accepted plan (`active`, or `next` once it is set).
+    accepted: [[f32; 3]; 3],
     /// A gate moved since the last [`planner_run`].
     pending: bool,
     /// Bit k: gate k moved since the last re-plan.
     moved: u32,
     /// The last tick a setpoint was asked for.
     tick: u32,
+}
+
+impl State {
+    /// A refused re-plan: its gates go back to the accepted plan's, except those
+    /// announced again since (pending for the next run).
+    fn refuse(&mut self) {
+        for (k, (g, a)) in self.gates.iter_mut().zip(&self.accepted).enumerate() {
+            if self.moved & (1 << k) == 0 {
+                *g = *a;
+            }
+        }
+    }
 }
 
 /// No plan (all bits zero).
@@ -183,6 +204,7 @@ const UNSET: State = State {
     next: EMPTY,
     switch_tick: None,
     gates: [[0.0; 3]; 3],
+    accepted: [[0.0; 3]; 3],
     pending: false,
     moved: 0,
     tick: 0,
@@ -273,6 +295,7 @@ pub fn planner_init() -> bool {
         s.ready = true;
         s.active = Plan::new(&sol, 0.0);
         s.gates = GATES;
+        s.accepted = GATES;
         true
     })
 }
@@ -299,18 +322,24 @@ pub fn planner_gate(k: u32, x: f32, y: f32, z: f32) -> bool {
     })
 }
 
-/// The lower-priority task's body: re-plans after a gate announcement (one of the
-/// `RUN_*` values).
+/// Re-plans after a gate announcement (one of the `RUN_*` values): the planner task's
+/// body, to be called when no [`planner_setpoint`] can run (see the module docs).
 pub fn planner_run() -> i32 {
-    PLANNER.with(|s| {
+    run(|| ())
+}
+
+/// [`planner_run`] with `during_solve` called between the solve and the publication
+/// of its result (tests stand in a slow solve with it).
+pub(crate) fn run(during_solve: impl FnOnce()) -> i32 {
+    let snapshot = PLANNER.with(|s| {
         if !s.ready {
-            return RUN_NOT_READY;
+            return Err(RUN_NOT_READY);
         }
         if !s.pending {
-            return RUN_IDLE;
+            return Err(RUN_IDLE);
         }
         if s.switch_tick.is_some() {
-            return RUN_BUSY;
+            return Err(RUN_BUSY);
         }
         s.pending = false;
         let switch = s.tick.saturating_add(LATENCY_TICKS);
@@ -320,17 +349,31 @@ pub fn planner_run() -> i32 {
         let late =
             (0..GATES.len()).any(|k| moved & (1 << k) != 0 && knot_time(k + 1) - ts < MIN_LEAD_S);
         if late || ts >= knot_time(LEGS - 1) {
+            s.refuse();
+            return Err(RUN_TOO_LATE);
+        }
+        Ok((switch, ts, s.active.state(ts), s.gates))
+    });
+    let (switch, ts, from, gates) = match snapshot {
+        Ok(snapshot) => snapshot,
+        Err(code) => return code,
+    };
+    let sol = KKT.with(|k| solve_tail(k, ts, &from, &gates));
+    during_solve();
+    PLANNER.with(|s| {
+        let Ok(sol) = sol else {
+            s.refuse();
+            return RUN_FAILED;
+        };
+        // A solve that outlasted its switch tick would switch late: a setpoint jump.
+        if s.tick >= switch {
+            s.refuse();
             return RUN_TOO_LATE;
         }
-        let from = s.active.state(ts);
-        match KKT.with(|k| solve_tail(k, ts, &from, &s.gates)) {
-            Ok(sol) => {
-                s.next = Plan::new(&sol, ts);
-                s.switch_tick = Some(switch);
-                RUN_REPLANNED
-            }
-            Err(_) => RUN_FAILED,
-        }
+        s.next = Plan::new(&sol, ts);
+        s.switch_tick = Some(switch);
+        s.accepted = gates;
+        RUN_REPLANNED
     })
 }
 

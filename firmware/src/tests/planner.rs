@@ -169,3 +169,83 @@ fn every_gate_can_be_moved_while_ahead() {
         );
     }
 }
+
+#[test]
+fn a_solve_that_outlasts_its_switch_tick_is_refused() {
+    let _g = fresh();
+    assert!(rfr_planner_init());
+    let announce = T_START_TICKS + 2500;
+    let switch = announce + LATENCY_TICKS;
+    let before: Vec<RfrSetpoint> = (0..=switch + 1).map(setpoint).collect();
+    assert!(rfr_planner_init());
+    for t in 0..=announce {
+        let _ = setpoint(t);
+    }
+    assert!(rfr_planner_gate(1, 2.05, -0.3, 1.05));
+    // The stabilizer reaches the switch tick while the solve is still running.
+    let mut late = Vec::new();
+    let code = planner::run(|| late.extend((announce + 1..=switch).map(setpoint)));
+    assert_eq!(code, planner::RUN_TOO_LATE);
+    // The old plan throughout: no switch, no jump.
+    assert_eq!(late[..], before[announce as usize + 1..=switch as usize]);
+    assert_eq!(setpoint(switch + 1), before[switch as usize + 1]);
+    assert!(near(
+        &setpoint(gate_tick(1)).position,
+        GATES[1],
+        PLANNER_GATE.value
+    ));
+    // A solve that ends one tick before the switch is published.
+    assert!(rfr_planner_init());
+    let _ = setpoint(announce);
+    assert!(rfr_planner_gate(1, 2.05, -0.3, 1.05));
+    let code = planner::run(|| {
+        let _ = setpoint(switch - 1);
+    });
+    assert_eq!(code, planner::RUN_REPLANNED);
+}
+
+#[test]
+fn a_refused_move_does_not_leak_into_a_later_replan() {
+    let _g = fresh();
+    // Refused as too late (gate 0 at 2 s, 1.85 s at the switch).
+    assert!(rfr_planner_init());
+    let _ = setpoint(T_START_TICKS + 1800);
+    assert!(rfr_planner_gate(0, 1.0, 0.6, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_TOO_LATE);
+    // A later re-plan (gate 0 still ahead of its switch) keeps gate 0 where it was.
+    let _ = setpoint(T_START_TICKS + 1810);
+    assert!(rfr_planner_gate(2, 3.0, 0.5, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_REPLANNED);
+    let _ = setpoint(T_START_TICKS + 1810 + LATENCY_TICKS);
+    assert!(near(
+        &setpoint(gate_tick(0)).position,
+        GATES[0],
+        PLANNER_GATE.value
+    ));
+    assert!(near(
+        &setpoint(gate_tick(2)).position,
+        [3.0, 0.5, 1.0],
+        PLANNER_GATE.value
+    ));
+    // Refused as a slow solve: the same.
+    assert!(rfr_planner_init());
+    let _ = setpoint(T_START_TICKS + 2500);
+    assert!(rfr_planner_gate(1, 2.0, -0.2, 1.0));
+    let code = planner::run(|| {
+        let _ = setpoint(T_START_TICKS + 2500 + LATENCY_TICKS);
+    });
+    assert_eq!(code, planner::RUN_TOO_LATE);
+    assert!(rfr_planner_gate(2, 3.0, 0.5, 1.0));
+    assert_eq!(rfr_planner_run(), planner::RUN_REPLANNED);
+    let _ = setpoint(T_START_TICKS + 2600 + LATENCY_TICKS);
+    assert!(near(
+        &setpoint(gate_tick(1)).position,
+        GATES[1],
+        PLANNER_GATE.value
+    ));
+    assert!(near(
+        &setpoint(gate_tick(2)).position,
+        [3.0, 0.5, 1.0],
+        PLANNER_GATE.value
+    ));
+}
