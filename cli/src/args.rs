@@ -63,9 +63,9 @@ pub(crate) struct PlanArgs {
     /// Body-rate limit ‖ω‖ [rad/s].
     #[arg(long, default_value_t = 20.0)]
     pub(crate) max_rate: f64,
-    /// Tilt limit [deg].
-    #[arg(long, default_value_t = 75.0)]
-    pub(crate) max_tilt: f64,
+    /// Tilt limit [deg] [default: the controller's tilt clamp, 60°].
+    #[arg(long)]
+    pub(crate) max_tilt: Option<f64>,
 }
 
 #[derive(Args)]

@@ -318,13 +318,17 @@ fn plan(a: &PlanArgs) -> Result<()> {
     use mission::feasibility::{check, default_vehicle, feasible_scale, Limits};
     let limits = Limits {
         max_rate: a.max_rate,
-        max_tilt_deg: a.max_tilt,
+        max_tilt_deg: a.max_tilt.unwrap_or(Limits::default().max_tilt_deg),
         margin: a.margin,
     };
     if !(a.margin.is_finite() && (0.0..0.5).contains(&a.margin)) {
         anyhow::bail!("--margin must lie in [0, 0.5), got {}", a.margin);
     }
-    if !(a.max_rate.is_finite() && a.max_rate > 0.0 && a.max_tilt.is_finite() && a.max_tilt > 0.0) {
+    if !(a.max_rate.is_finite()
+        && a.max_rate > 0.0
+        && limits.max_tilt_deg.is_finite()
+        && limits.max_tilt_deg > 0.0)
+    {
         anyhow::bail!("--max-rate and --max-tilt must be finite and positive");
     }
     let file = mission::plan::read_file(&a.file)?;

@@ -879,8 +879,10 @@ fn feasible_plan_flies_without_motor_saturation() {
     assert!(sat.ends_with(" 0.000 s"), "{sat}");
 }
 
-/// The course with its 60° gate as a thrust direction (examples/course_gate.toml):
-/// `rfr plan --feasible` prints the scale, and `rfr fly` of the result saturates no motor.
+/// The course with its 60° gate as a thrust direction (examples/course_gate.toml): not
+/// flyable with the default tilt limit (the controller's 60° clamp, with margin); with
+/// `--max-tilt 75` `rfr plan --feasible` prints the scale, and `rfr fly` of the result
+/// saturates no motor.
 #[test]
 fn course_gate_feasible_flies_without_motor_saturation() {
     let dir = tempfile::tempdir().unwrap();
@@ -891,6 +893,16 @@ fn course_gate_feasible_flies_without_motor_saturation() {
         "plan",
         &example.display().to_string(),
         "--feasible",
+        "--out",
+        &plan_dir.display().to_string(),
+    ]);
+    assert!(!r.status.success());
+    let r = rfr(&[
+        "plan",
+        &example.display().to_string(),
+        "--feasible",
+        "--max-tilt",
+        "75",
         "--out",
         &plan_dir.display().to_string(),
     ]);

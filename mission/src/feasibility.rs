@@ -9,6 +9,7 @@
 //! the smallest of them over the samples. Limits: nominal (flatness) inputs only — no
 //! tracking error, no motor dynamics; yaw is whatever the trajectory says (0 here).
 
+use crate::closed_loop::controller_params;
 use crate::plan::{PlanFile, Planned};
 use crate::scenario::MissionTrajectory;
 use anyhow::{bail, Result};
@@ -29,13 +30,21 @@ pub struct Limits {
 }
 
 impl Default for Limits {
+    /// 20 rad/s, the controller's tilt clamp (`control::Params::max_tilt_tan` of
+    /// `rfr fly`'s controller: 60°, beyond which the commanded force is clipped and the
+    /// trajectory is not tracked), margin 0.05.
     fn default() -> Self {
         Self {
             max_rate: 20.0,
-            max_tilt_deg: 75.0,
+            max_tilt_deg: controller_max_tilt_deg(),
             margin: 0.05,
         }
     }
+}
+
+/// The tilt at which `rfr fly`'s controller clamps the commanded force \[deg\].
+pub fn controller_max_tilt_deg() -> f64 {
+    controller_params::<f64>().max_tilt_tan.atan().to_degrees()
 }
 
 /// What limits the margin.

@@ -72,19 +72,37 @@ fn course_structure_with_60_degree_gate_is_reported_not_flyable() {
     assert!(e.to_string().contains("no flyable timing"), "{e}");
 }
 
-/// examples/course_gate.toml (free knots every 0.5 s, thrust ≤ 12 m/s²) comes out
-/// flyable with the default margin, the gate still at 60°.
+/// examples/course_gate.toml's gate asks for a 60° tilt, exactly the controller's clamp:
+/// with the default limits (the clamp, margin 0.05, i.e. at most 57°) no timing is
+/// flyable. With the tilt limit lifted to 75° (motors and rate alone) it is at ×1.089,
+/// the gate still at 60° — flown at the clamp, with no room for feedback.
 #[test]
-fn course_gate_example_is_flyable_with_its_timing() {
+fn course_gate_example_is_flyable_only_at_the_tilt_clamp() {
     let f = read_file(&example("course_gate.toml")).unwrap();
     let d = durations_of(&f).unwrap();
     let v = default_vehicle();
     let limits = Limits::default();
-    let (s, planned, c) = feasible_scale(&f, &d, &v, &limits).unwrap();
-    assert!(c.flyable(limits.margin), "{c:?}");
+    assert!(feasible_scale(&f, &d, &v, &limits).is_err());
+    let lifted = Limits {
+        max_tilt_deg: 75.0,
+        ..limits
+    };
+    let (s, planned, c) = feasible_scale(&f, &d, &v, &lifted).unwrap();
+    assert!(c.flyable(lifted.margin), "{c:?}");
+    assert!(
+        c.max_tilt_deg > limits.max_tilt_deg * (1.0 - limits.margin),
+        "{c:?}"
+    );
     let t_gate = (d[0] + d[1]) * s;
     let st = planned.trajectory.eval(t_gate);
     let thrust = st.acc + linalg::Vector3::new(0.0, 0.0, mission::plan::gravity());
     let tilt = (thrust.z() / thrust.norm()).acos().to_degrees();
     assert!((tilt - 60.0).abs() < 1e-6, "tilt {tilt} at scale {s}");
+}
+
+/// The default tilt limit is the controller's clamp (tan 60°).
+#[test]
+fn default_tilt_limit_is_the_controllers_clamp() {
+    let l = Limits::default().max_tilt_deg;
+    assert!((l - 60.0).abs() < 1e-9, "{l}");
 }
