@@ -113,7 +113,7 @@ fn a_moved_gate_is_replanned_on_board_and_passed() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!(mm <= 20.0, "{line}");
+    assert!(mm <= mission::tolerances::GATE_PASSAGE_M * 1e3, "{line}");
 }
 
 #[test]

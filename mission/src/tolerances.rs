@@ -85,6 +85,14 @@ pub mod plan {
     /// m/s², snap-continuity rows carry 840/T⁴ factors): a dense LU on the scaled KKT
     /// leaves ≈ κ·ε ≈ 1e-10; bound 1e-7, the polish acceptance threshold.
     pub const VIOLATION: f64 = 1e-7;
+    /// The planned trajectory (poly4d pieces) against the mission file's own numbers
+    /// (waypoints, boxes, bounds at their samples), in m, m/s, m/s²: the solver's
+    /// [`VIOLATION`] bound; the conversion to poly4d and its evaluation add ≈ 1e-13.
+    pub const FILE_CONSTRAINT: f64 = VIOLATION;
+    /// The tilt kept at a gate posed as a thrust direction (deg), and the thrust's
+    /// component off the gate's tilt plane (fraction of ‖thrust‖): two equality rows met
+    /// to [`VIOLATION`] in m/s² on a ≈ 10 m/s² thrust, i.e. ≈ 1e-8 rad; bound 1e-6.
+    pub const GATE_TILT: f64 = 1e-6;
 }
 /// On-board re-planning: how close the vehicle passes a gate's centre (m) — the static
 /// plan's flight and the re-planned flight through the moved gate alike (lab set-up,

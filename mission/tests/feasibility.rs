@@ -97,7 +97,10 @@ fn course_gate_example_is_flyable_only_at_the_tilt_clamp() {
     let st = planned.trajectory.eval(t_gate);
     let thrust = st.acc + linalg::Vector3::new(0.0, 0.0, mission::plan::gravity());
     let tilt = (thrust.z() / thrust.norm()).acos().to_degrees();
-    assert!((tilt - 60.0).abs() < 1e-6, "tilt {tilt} at scale {s}");
+    assert!(
+        (tilt - 60.0).abs() < mission::tolerances::plan::GATE_TILT,
+        "tilt {tilt} at scale {s}"
+    );
 }
 
 /// The default tilt limit is the controller's clamp (tan 60°).

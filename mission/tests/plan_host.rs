@@ -139,6 +139,129 @@ fn course_gate_matches_clarabel_and_keeps_the_tilt() {
     let s = t.eval(1.0);
     let thrust = s.acc + linalg::Vector3::new(0.0, 0.0, mission::plan::gravity());
     let tilt = (thrust.z() / thrust.norm()).acos().to_degrees();
-    assert!((tilt - 60.0).abs() < 1e-6, "tilt {tilt}");
-    assert!(thrust.y().abs() < 1e-6 * thrust.norm(), "{thrust:?}");
+    assert!(
+        (tilt - 60.0).abs() < tolerances::plan::GATE_TILT,
+        "tilt {tilt}"
+    );
+    assert!(
+        thrust.y().abs() < tolerances::plan::GATE_TILT * thrust.norm(),
+        "{thrust:?}"
+    );
+}
+
+/// A `[f64; 3]` field of a TOML table.
+fn vec3(t: &toml::Value, key: &str) -> Option<[f64; 3]> {
+    let a = t.get(key)?.as_array()?;
+    let x = |i: usize| {
+        let v = &a[i];
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    };
+    Some([x(0)?, x(1)?, x(2)?])
+}
+
+/// The solved trajectory against the mission file itself, read as plain TOML (not through
+/// the code under test): each waypoint's position at its knot, each segment's box and
+/// |v|, |a| and (polytope) thrust bounds at the sample times the file states (bounds are posed there
+/// only), and, sampled every 1 ms, how far the trajectory leaves a box or bound between
+/// those samples (printed: the format allows it). Returns the checks made.
+fn check_against_file(file: &str) -> usize {
+    let text = std::fs::read_to_string(example(file)).unwrap();
+    let toml: toml::Value = toml::from_str(&text).unwrap();
+    let traj = plan_mission(&read_file(&example(file)).unwrap())
+        .unwrap()
+        .trajectory;
+    let g = mission::plan::gravity();
+    let tol = tolerances::plan::FILE_CONSTRAINT;
+    let wps = toml["waypoint"].as_array().unwrap();
+    let file_samples = toml.get("samples").and_then(|v| v.as_integer());
+    let (mut checks, mut t0, mut between) = (0, 0.0, 0.0f64);
+    for (k, w) in wps.iter().enumerate() {
+        let dur = if k == 0 {
+            0.0
+        } else {
+            w["duration"].as_float().unwrap()
+        };
+        let t1 = t0 + dur;
+        if let Some(p) = vec3(w, "position") {
+            let s = traj.eval(t1);
+            for a in 0..3 {
+                assert!(
+                    (s.pos[a] - p[a]).abs() <= tol,
+                    "{file} waypoint {k}: {:?}",
+                    s.pos
+                );
+            }
+            checks += 1;
+        }
+        if k > 0 {
+            let bx = w.get("box");
+            let vmax = vec3(w, "velocity_max").or_else(|| vec3(&toml, "velocity_max"));
+            let amax = vec3(w, "acceleration_max").or_else(|| vec3(&toml, "acceleration_max"));
+            let tmax = toml.get("thrust_max").and_then(|v| v.as_float());
+            let n = w
+                .get("samples")
+                .and_then(|v| v.as_integer())
+                .or(file_samples)
+                .unwrap_or(8) as usize;
+            let taus: Vec<f64> = match w.get("tau").and_then(|v| v.as_array()) {
+                Some(t) => t.iter().map(|v| v.as_float().unwrap()).collect(),
+                None => (1..=n).map(|s| s as f64 / (n + 1) as f64).collect(),
+            };
+            // Largest excursion beyond this segment's limits at time t (≤ 0 inside).
+            let excess = |t: f64| {
+                let s = traj.eval(t);
+                let mut e = f64::NEG_INFINITY;
+                for a in 0..3 {
+                    if let Some(b) = bx {
+                        let (lo, hi) = (vec3(b, "lower").unwrap(), vec3(b, "upper").unwrap());
+                        e = e.max(lo[a] - s.pos[a]).max(s.pos[a] - hi[a]);
+                    }
+                    if let Some(v) = vmax {
+                        e = e.max(s.vel[a].abs() - v[a]);
+                    }
+                    if let Some(m) = amax {
+                        e = e.max(s.acc[a].abs() - m[a]);
+                    }
+                }
+                if let Some(m) = tmax {
+                    // As posed: d·(a + g e₃) ≤ tmax for the unit vectors d of
+                    // {−1, 0, 1}³ ∖ {0} (a polytope around the ball ‖a + g e₃‖ ≤ tmax).
+                    let f = [s.acc[0], s.acc[1], s.acc[2] + g];
+                    for d in 0..27 {
+                        let d = [d % 3, d / 3 % 3, d / 9].map(|c| c as f64 - 1.0);
+                        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                        if n > 0.0 {
+                            e = e.max((d[0] * f[0] + d[1] * f[1] + d[2] * f[2]) / n - m);
+                        }
+                    }
+                }
+                e
+            };
+            if bx.is_some() || vmax.is_some() || amax.is_some() || tmax.is_some() {
+                for tau in &taus {
+                    let e = excess(t0 + tau * dur);
+                    assert!(e <= tol, "{file} segment {k} at τ = {tau}: {e:e} over");
+                    checks += 1;
+                }
+                let steps = (dur / 1e-3).round() as usize;
+                for i in 0..=steps {
+                    between = between.max(excess(t0 + (i as f64 * 1e-3).min(dur)));
+                }
+            }
+        }
+        t0 = t1;
+    }
+    assert!((traj.duration() - t0).abs() <= tol, "{file}: duration");
+    eprintln!("{file}: {checks} checks; between samples (1 ms) a limit is exceeded by up to {between:.3e}");
+    checks
+}
+
+#[test]
+fn corridor_meets_its_file() {
+    assert!(check_against_file("corridor.toml") > 40);
+}
+
+#[test]
+fn course_gate_meets_its_file() {
+    assert!(check_against_file("course_gate.toml") > 40);
 }
