@@ -128,6 +128,24 @@ fn bits(f: &Flight) -> Vec<u64> {
         .collect()
 }
 
+/// Bytes the SIL image paints below its stack pointer with `replan` (4 × the
+/// stm32f405 crate's `stack::PAINT_WORDS`, read from its source): a high-water reading
+/// of this depth is a floor (every painted word overwritten), not a measurement.
+fn painted_bytes() -> u32 {
+    let src = include_str!("../../firmware/stm32f405/src/stack.rs");
+    let line = src
+        .lines()
+        .find(|l| l.starts_with("pub const PAINT_WORDS"))
+        .expect("PAINT_WORDS in stack.rs");
+    let words: u32 = line
+        .split("replan\") { ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|w| w.parse().ok())
+        .expect("the replan paint depth");
+    4 * words
+}
+
 #[test]
 #[ignore = "needs QEMU and the SIL image built with --features replan; run by scripts/test.sh qemu"]
 fn sil_replanned_flight_equals_the_abi_flight_bit_for_bit() {
@@ -162,6 +180,11 @@ fn sil_replanned_flight_equals_the_abi_flight_bit_for_bit() {
         start.elapsed().as_secs_f64()
     );
     assert!(stack > 0);
+    assert!(
+        stack < painted_bytes(),
+        "stack {stack} B reaches the painted {} B: a floor, not a measurement",
+        painted_bytes()
+    );
     assert_eq!(sil.samples.len(), abi.samples.len());
     let (a, b) = (bits(&abi), bits(&sil));
     if let Some(i) = a.iter().zip(&b).position(|(x, y)| x != y) {
