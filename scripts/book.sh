@@ -126,7 +126,8 @@ echo "-- links"
 $PY scripts/book_check.py links "$OUT"
 
 echo "-- exercises against the reference solutions (must pass)"
-cargo test -q -p rfr-exercises --features reference
+cargo test -p rfr-exercises --features reference 2>&1 | tee "$tmp/reference.log"
+[ "${PIPESTATUS[0]}" -eq 0 ] || { echo "book.sh: an exercise check fails on the reference solutions" >&2; exit 1; }
 
 echo "-- exercises against the empty stubs (every check must fail)"
 set +e
@@ -137,7 +138,7 @@ if [ "$rc" -eq 0 ]; then
     echo "book.sh: the exercise checks passed against the empty stubs" >&2
     exit 1
 fi
-$PY scripts/book_check.py stubs "$tmp/stubs.log"
+$PY scripts/book_check.py stubs "$tmp/reference.log" "$tmp/stubs.log"
 
 echo "-- sympy exercise (project venv): reference must pass, stub must fail"
 venv_py="$root/.venv/bin/python"

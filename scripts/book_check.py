@@ -5,7 +5,8 @@
     book_check.py links BUILD_DIR            every relative href/src (and #fragment) in the HTML resolves
     book_check.py svg REPORT OUT PREFIX STEM...   the inline SVG plots of an rfr report.html, one file each
     book_check.py placeholder OUT TEXT       an SVG saying the figure needs the real logs (RFR_DATA)
-    book_check.py stubs LOG                  a `cargo test` log in which every test failed (and some ran)
+    book_check.py stubs REF_LOG LOG          every test that passed in REF_LOG (`cargo test` on the
+                                             reference solutions) fails in LOG (the stubs), no other
 
 Standard library only, so it runs before the project's venv exists.
 """
@@ -50,8 +51,10 @@ def check_includes(src: Path) -> int:
                 errors.append(f"{where}: line ranges drift when the file changes; use an ANCHOR")
                 continue
             lines = target.read_text(encoding="utf-8").splitlines()
-            starts = [i for i, l in enumerate(lines) if re.search(rf"\bANCHOR:\s*{re.escape(anchor)}\b", l)]
-            ends = [i for i, l in enumerate(lines) if re.search(rf"\bANCHOR_END:\s*{re.escape(anchor)}\b", l)]
+            # The exact name: `foo` must not match `foo-bar` (\b stops at the hyphen).
+            name = rf"\s*{re.escape(anchor)}(?![\w-])"
+            starts = [i for i, l in enumerate(lines) if re.search(rf"\bANCHOR:{name}", l)]
+            ends = [i for i, l in enumerate(lines) if re.search(rf"\bANCHOR_END:{name}", l)]
             if len(starts) != 1 or len(ends) != 1:
                 errors.append(
                     f"{where}: anchor '{anchor}' has {len(starts)} ANCHOR and {len(ends)} ANCHOR_END lines in {path} (need one each)"
@@ -157,16 +160,38 @@ def placeholder(out: Path, text: str) -> int:
     return 0
 
 
-def check_stubs(log: Path) -> int:
-    """Every exercise check must fail against the empty stubs, or it checks nothing."""
+def test_results(log: Path) -> dict[tuple[str, str], str]:
+    """(test binary, test name) → "ok" / "FAILED" / "ignored" from a `cargo test` log."""
     text = log.read_text(encoding="utf-8", errors="replace")
-    passed = re.findall(r"^test (\S+) \.\.\. ok$", text, re.M)
-    failed = re.findall(r"^test (\S+) \.\.\. FAILED$", text, re.M)
-    if passed:
-        return fail([f"exercise check '{t}' passes against the empty stub" for t in passed], "checks")
-    if not failed:
-        return fail(["no exercise check ran against the stubs"], "checks")
-    print(f"book: all {len(failed)} exercise checks fail against the empty stubs, as they must")
+    out: dict[tuple[str, str], str] = {}
+    binary = ""
+    for line in text.splitlines():
+        m = re.match(r"^\s*Running (.+?)(?: \(|$)", line)
+        if m:
+            binary = m.group(1)
+            continue
+        m = re.match(r"^test (\S+) \.\.\. (ok|FAILED|ignored)\b", line)
+        if m:
+            out[(binary, m.group(1))] = m.group(2)
+    return out
+
+
+def check_stubs(reference_log: Path, log: Path) -> int:
+    """Exactly the checks that passed against the reference solutions must fail against
+    the empty stubs: a check that passes on a stub checks nothing, and one that did not
+    run (or pass) on the reference proves nothing by failing."""
+    ref = test_results(reference_log)
+    stub = test_results(log)
+    passed_ref = {k for k, v in ref.items() if v == "ok"}
+    failed_stub = {k for k, v in stub.items() if v == "FAILED"}
+    errors = [f"exercise check '{b}: {t}' passes against the empty stub" for (b, t), v in sorted(stub.items()) if v == "ok"]
+    errors += [f"exercise check '{b}: {t}' passed on the reference but does not fail on the stubs" for b, t in sorted(passed_ref - failed_stub)]
+    errors += [f"exercise check '{b}: {t}' fails on the stubs but did not pass on the reference" for b, t in sorted(failed_stub - passed_ref)]
+    if not passed_ref:
+        errors.append("no exercise check passed on the reference run")
+    if errors:
+        return fail(errors, "checks")
+    print(f"book: the {len(failed_stub)} exercise checks that pass on the reference fail against the empty stubs, as they must")
     return 0
 
 
@@ -183,8 +208,8 @@ def main(argv: list[str]) -> int:
         return extract_svgs(Path(args[0]), Path(args[1]), args[2], args[3:])
     if cmd == "placeholder" and len(args) == 2:
         return placeholder(Path(args[0]), args[1])
-    if cmd == "stubs" and len(args) == 1:
-        return check_stubs(Path(args[0]))
+    if cmd == "stubs" and len(args) == 2:
+        return check_stubs(Path(args[0]), Path(args[1]))
     print(__doc__, file=sys.stderr)
     return 2
 

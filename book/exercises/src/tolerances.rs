@@ -19,3 +19,14 @@ pub const F32_AGREE: f32 = 1e-6;
 /// must be within this of 4 (it is 4.0 ± 0.05 for the classical method; Euler gives 1,
 /// a midpoint method 2).
 pub const RK4_ORDER: f64 = 0.3;
+
+/// Agreement after 100 RK4 steps of a damped pendulum: each step may differ by
+/// [`F64_AGREE`] (operation order) and the differences add up over the run, at most
+/// linearly for this stable system: 100 steps, 100 × [`F64_AGREE`].
+pub const RK4_RUN_AGREE: f64 = 100.0 * F64_AGREE;
+
+/// Agreement of a 2000-step Mahony run (attitude and bias integral) with the
+/// estimators crate: per-step differences of [`F64_AGREE`] are damped by the filter's
+/// feedback rather than summed, but the integral term keeps some of them; 1000 ×
+/// [`F64_AGREE`] bounds the run while a wrong gain or sign is off by ≥ 1e-4 at once.
+pub const MAHONY_RUN_AGREE: f64 = 1e3 * F64_AGREE;

@@ -3,7 +3,7 @@
 use estimators::Mahony;
 use linalg::{Quaternion, Vector3};
 use rfr_exercises::solution::mahony_step;
-use rfr_exercises::tolerances::F64_AGREE;
+use rfr_exercises::tolerances::{F64_AGREE, MAHONY_RUN_AGREE};
 use rfr_exercises::MahonyState;
 use testkit::XorShift;
 
@@ -28,7 +28,7 @@ fn a_run_matches_the_estimators_crate() {
             .fold(0.0, f64::max);
         let di = (s.integral - filter.integral()).norm();
         assert!(
-            dq <= 1e3 * F64_AGREE && di <= 1e3 * F64_AGREE,
+            dq <= MAHONY_RUN_AGREE && di <= MAHONY_RUN_AGREE,
             "step {i}: Δq {dq:e}, Δb {di:e}"
         );
     }

@@ -2,7 +2,7 @@
 
 use linalg::{Vector, Vector2};
 use rfr_exercises::solution::rk4_step;
-use rfr_exercises::tolerances::{F64_AGREE, RK4_ORDER};
+use rfr_exercises::tolerances::{F64_AGREE, RK4_ORDER, RK4_RUN_AGREE};
 
 /// The harmonic oscillator `ẍ = −x` as a first-order system.
 fn oscillator(x: &Vector2<f64>) -> Vector2<f64> {
@@ -31,7 +31,7 @@ fn a_nonlinear_system_matches_sims_rk4() {
         a = rk4_step(&f, &a, 0.05);
         b = rfr_exercises::reference::rk4_step(&f, &b, 0.05);
     }
-    assert!((a - b).norm() <= 100.0 * F64_AGREE, "got {a:?}, want {b:?}");
+    assert!((a - b).norm() <= RK4_RUN_AGREE, "got {a:?}, want {b:?}");
 }
 
 /// Global error at t = 2π against the exact solution (cos t, −sin t).
