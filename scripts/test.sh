@@ -295,12 +295,19 @@ check_qemu() {
     # bench-target plugin (needs cc), and must equal the host ABI flight bit for bit with
     # counts of the benchmark tick's size; bad guests (stand-ins at init, the real image
     # asked to panic, hang or send garbage at tick 57) must end the flight with one line
-    # naming the tick. The image carries the on-board planner (feature replan): the gates
-    # flight with a moved gate, re-planned on the target, must equal the host ABI's and
-    # pass the moved gate (replan_flight).
+    # naming the tick. These fly the default image (the flight code as flashed: its
+    # per-tick counts are the app's). Then the image with the on-board planner (feature
+    # replan): the gates flight with a moved gate, re-planned on the target, must equal the
+    # host ABI's and pass the moved gate (replan_flight).
+    local sil_default
+    sil_default="$(mktemp)"
+    (cd "$FW" && cargo build --release --bin sil)
+    cp "$FW/target/thumbv7em-none-eabihf/release/sil" "$sil_default"
+    RFR_SIL_IMAGE="$sil_default" \
+        cargo test -p mission --test sil_flight -- --include-ignored --nocapture || rc=$?
+    rm -f "$sil_default"
+    [ "$rc" -eq 0 ] || return "$rc"
     (cd "$FW" && cargo build --release --bin sil --features replan)
-    RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
-        cargo test -p mission --test sil_flight -- --include-ignored --nocapture
     RFR_SIL_IMAGE="$FW/target/thumbv7em-none-eabihf/release/sil" \
         cargo test -p mission --test replan_flight -- --include-ignored --nocapture
 }
