@@ -192,13 +192,20 @@ impl Session {
                 self.sensors.acc.y = g[4];
                 self.sensors.acc.z = g[5];
                 rfr_estimator_set_flying(true);
-                let setpoint = self.setpoint(t);
+                // The on-board plan's setpoint is flight code and counted; the host's is
+                // used in place (a by-value copy here was counted as flight code).
+                #[cfg(feature = "replan")]
+                let planned = self.setpoint(t);
+                #[cfg(feature = "replan")]
+                let setpoint = &planned;
+                #[cfg(not(feature = "replan"))]
+                let setpoint = &t.setpoint;
                 // SAFETY: valid, aligned references.
                 unsafe {
                     rfr_estimator_step(&mut self.state, t.tick);
                     rfr_controller_step(
                         &mut self.control,
-                        &setpoint,
+                        setpoint,
                         &self.sensors,
                         &self.state,
                         t.tick,
@@ -254,10 +261,9 @@ impl Session {
     }
 
     /// The tick's setpoint: the host's, or the on-board plan's.
+    #[cfg(feature = "replan")]
     fn setpoint(&self, t: &sil::TickRequest) -> firmware::abi::RfrSetpoint {
-        #[allow(unused_mut)]
         let mut sp = t.setpoint;
-        #[cfg(feature = "replan")]
         if self.planned {
             // SAFETY: a valid, aligned reference.
             unsafe { rfr_planner_setpoint(&mut sp, t.tick) };
