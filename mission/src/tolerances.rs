@@ -70,9 +70,10 @@ pub const RECORDED_FIGURE8_TRACKING_M: f64 = 0.05;
 /// SIL flight vs the on-target benchmark's tick (`firmware/rfr/tick_1khz`): the mean
 /// and the heaviest tick's instructions agree within this factor. The benchmark replays
 /// recorded figure-8 inputs that include motion-capture positions (its heaviest tick,
-/// 11,462, fuses one); the SIL flight fuses flow and ToF only, from the closed loop.
-/// Measured: mean 2,500 vs 2,713 (0.92×), heaviest 6,369 vs 11,462 (0.56×). A tick no
-/// longer counted, or counting the host link's frame handling, is off by far more.
+/// 10,247, fuses one); the SIL flight fuses flow and ToF only, from the closed loop.
+/// Measured (the 10 s `rfr fly --sil`): mean 2,448 vs 2,603 (0.94×), heaviest 6,042 vs
+/// 10,247 (0.59×). A tick no longer counted, or counting the host link's frame
+/// handling, is off by far more.
 pub const SIL_VS_BENCH_TICK: f64 = 2.0;
 
 /// Tolerances of the run-time planner (`plan`), each with its reason.

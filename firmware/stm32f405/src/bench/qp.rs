@@ -4,7 +4,7 @@
 use crate::Bench;
 use core::hint::black_box;
 use linalg::Vector3;
-use planning::minsnap::{KktSolver, ReducedSolver, RowKind};
+use planning::minsnap::{ReducedSolver, RowKind};
 use qp_problems::{qp_course, qp_slalom};
 
 /// The generated QP solvers: the equality-only course (pre-factored KKT re-solve for
@@ -16,7 +16,7 @@ pub fn qp() -> bool {
             .rows()
             .iter()
             .position(|r| matches!(r.kind, RowKind::Fixed { knot: 1, order: 0 }));
-        if let (Some(gate), Some(k)) = (gate, KktSolver::<f32, 46>::new(&p).ok()) {
+        if let (Some(gate), Some(k)) = (gate, qp_course::Kkt::<f32>::new(&p).ok()) {
             let mut b = Bench::new("planning/rfr/qp_course_resolve");
             b.state(&k);
             b.state(&p);
