@@ -427,23 +427,13 @@ impl FlightCode for AbiFlightCode {
         let c = &self.control;
         let torque = Vector3::new(c.torque[0], c.torque[1], c.torque[2]);
         let cmd = self.mixer.distribute(c.thrust_si, &torque, None);
-        let s = &self.state;
-        let p = |v: &RfrVec3| Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
-        let q = &s.attitude_quaternion;
-        Some(Actuation {
-            pwm: cmd.pwm,
-            saturated: cmd.saturated,
-            finite: cmd.forces.iter().all(|f| f.is_finite()),
-            p_est: p(&s.position),
-            v_est: p(&s.velocity),
-            q_est: f64q(&Quaternion::new(q.w, q.x, q.y, q.z)),
-            thrust: f64::from(c.thrust_si),
-            torque: Vector3::new(
-                f64::from(c.torque[0]),
-                f64::from(c.torque[1]),
-                f64::from(c.torque[2]),
-            ),
-        })
+        Some(actuation(
+            &self.state,
+            c,
+            cmd.pwm,
+            cmd.saturated,
+            cmd.forces.iter().all(|f| f.is_finite()),
+        ))
     }
 
     fn stats(&self) -> FlightCodeStats {
@@ -456,5 +446,32 @@ impl FlightCode for AbiFlightCode {
 
     fn failure(&self) -> Option<String> {
         self.failure.clone()
+    }
+}
+
+/// The loop's view of one controller tick of the ABI (host or SIL): the ABI's estimate and
+/// control output in SI f64, with the mixer's result.
+pub(crate) fn actuation(
+    s: &RfrState,
+    c: &RfrControl,
+    pwm: [u16; 4],
+    saturated: bool,
+    finite: bool,
+) -> Actuation {
+    let p = |v: &RfrVec3| Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
+    let q = &s.attitude_quaternion;
+    Actuation {
+        pwm,
+        saturated,
+        finite,
+        p_est: p(&s.position),
+        v_est: p(&s.velocity),
+        q_est: f64q(&Quaternion::new(q.w, q.x, q.y, q.z)),
+        thrust: f64::from(c.thrust_si),
+        torque: Vector3::new(
+            f64::from(c.torque[0]),
+            f64::from(c.torque[1]),
+            f64::from(c.torque[2]),
+        ),
     }
 }

@@ -25,14 +25,14 @@
 //! covariance (no NEES), other estimators, counts before the flight has ended.
 
 use crate::firmware_abi::{
-    axis, flight_params, lab_queue, launch_pose, queue, refused, setpoint, OnBoardPlanning, QUEUE,
+    self, axis, flight_params, lab_queue, launch_pose, queue, refused, setpoint, OnBoardPlanning,
+    QUEUE,
 };
 use crate::flight::{EstimatorKind, FlightConfig};
-use crate::flight_code::{f64q, Actuation, FlightCode, FlightCodeStats, Readings};
+use crate::flight_code::{Actuation, FlightCode, FlightCodeStats, Readings};
 use anyhow::{bail, Context, Result};
 use firmware::abi::RfrAxis3;
 use firmware::sil::{self, Response, RESP_WORDS};
-use linalg::{Quaternion, Vector3};
 use sim::QuadrotorState;
 use std::fs::File;
 use std::io::{Read, Write};
@@ -752,26 +752,13 @@ impl FlightCode for SilFlightCode {
         if resp.tick % firmware::app::CONTROL_DIVIDER != 0 {
             return None;
         }
-        let s = &resp.state;
-        let c = &resp.control;
-        let p = |v: &firmware::abi::RfrVec3| {
-            Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z))
-        };
-        let q = &s.attitude_quaternion;
-        Some(Actuation {
-            pwm: resp.pwm,
-            saturated: resp.saturated,
-            finite: resp.finite,
-            p_est: p(&s.position),
-            v_est: p(&s.velocity),
-            q_est: f64q(&Quaternion::new(q.w, q.x, q.y, q.z)),
-            thrust: f64::from(c.thrust_si),
-            torque: Vector3::new(
-                f64::from(c.torque[0]),
-                f64::from(c.torque[1]),
-                f64::from(c.torque[2]),
-            ),
-        })
+        Some(firmware_abi::actuation(
+            &resp.state,
+            &resp.control,
+            resp.pwm,
+            resp.saturated,
+            resp.finite,
+        ))
     }
 
     fn stats(&self) -> FlightCodeStats {
